@@ -15,8 +15,10 @@ from typing import Any
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
+from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave
 from .wheelrail_interface import N_WHEELSETS, VARIABLES
+from .wheelrail_kernels import KIN_FIELDS, CompiledContact
 from .wheelrail_normal import (
     PATCHES,
     ContactInputError,
@@ -42,6 +44,15 @@ class WheelRailSlave(ModelSlave):
         if any(a.stop != b.start for a, b in zip(slices[:-1], slices[1:], strict=True)):
             raise RuntimeError("WheelRail: the Real outputs are not contiguous in the table")
         self._real_out_block = slice(slices[0].start, slices[-1].stop)
+        # flat positions of the kinematics rows the compiled kernel takes (KIN_FIELDS)
+        fmu_name = {"y": "y_ws", "vy": "vy_ws", "psi": "psi_ws", "dpsi": "dpsi_ws",
+                    "omega": "omega_ws", "kappa": "kappa_ws"}
+        idx = np.empty((len(KIN_FIELDS), N_WHEELSETS), dtype=np.int64)
+        for k, f in enumerate(KIN_FIELDS):
+            sl = self._flat_slice[fmu_name.get(f, f)]
+            idx[k] = np.arange(sl.start, sl.stop) if sl.stop - sl.start > 1 else sl.start
+        self._kin_idx = idx
+        self._compiled: CompiledContact | None = None
 
     def configure(self) -> None:
         v = self.v
@@ -71,6 +82,14 @@ class WheelRailSlave(ModelSlave):
         except (TableError, ValueError) as exc:
             raise FmuInputError(str(exc)) from exc
         self.params = ContactParams(mu=mu)
+        # the compiled kernel (wheelrail_kernels.py) when numba is available (common/jit.py)
+        self._compiled = None
+        if jit.enabled():
+            self._compiled = CompiledContact(self.table, self.params, N_WHEELSETS)
+            self._out_rows = self._compiled.output_rows(self._REAL_OUTPUTS)
+        self.log(f"{self.instance_name}: contact evaluation: "
+                 + ("compiled kernel (numba)" if self._compiled is not None else
+                    "numpy (numba not importable or RAILCOSIM_JIT=0)"))
         self.modes = np.zeros(N_WHEELSETS, dtype=np.int64)
         self.oor = np.zeros(N_WHEELSETS, dtype=bool)
         self._last = None
@@ -93,9 +112,21 @@ class WheelRailSlave(ModelSlave):
         except ContactInputError as exc:
             raise FmuInputError(str(exc)) from exc
 
+    def _evaluate_compiled(self) -> CompiledContact:
+        """The compiled evaluation (same results as :meth:`_evaluate`) into its buffers."""
+        cc = self._compiled
+        try:
+            cc.evaluate_array(self._flat["Real"][self._kin_idx], self.modes)
+        except ContactInputError as exc:
+            raise FmuInputError(str(exc)) from exc
+        return cc
+
     def step(self, t: float, h: float) -> None:
         if self._last is not None and not self._outputs_dirty:
             modes, oor = self._last  # outputs already evaluated for these inputs
+        elif self._compiled is not None:
+            cc = self._evaluate_compiled()
+            modes, oor = cc.modes, cc.oor
         else:
             res = self._evaluate()
             modes, oor = res.modes, res.out_of_range
@@ -119,14 +150,20 @@ class WheelRailSlave(ModelSlave):
         return [rows[name] for name in self._REAL_OUTPUTS]
 
     def update_outputs(self) -> None:
-        res = self._evaluate()
         # the Real outputs are one contiguous block of the flat array: one assignment
-        self._flat["Real"][self._real_out_block] = np.concatenate(self._real_outputs(res))
+        if self._compiled is not None:
+            res = self._evaluate_compiled()
+            self._flat["Real"][self._real_out_block] = res.out[self._out_rows].ravel()
+            oor = res.oor
+        else:
+            res = self._evaluate()
+            self._flat["Real"][self._real_out_block] = np.concatenate(self._real_outputs(res))
+            oor = res.out_of_range
         v = self.v
         v["mode"][...] = res.modes
         v["derail"][...] = res.derail
-        self._last = (res.modes.copy(), res.out_of_range.copy())
-        new = res.out_of_range & ~self.oor
+        self._last = (res.modes.copy(), oor.copy())
+        new = oor & ~self.oor
         if np.any(new):
             lo, hi = self.table.y_range
             k = int(np.nonzero(new)[0][0])

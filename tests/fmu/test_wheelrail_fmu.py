@@ -32,10 +32,15 @@ def inputs(t: float) -> dict[str, np.ndarray]:
                 kappa_ws=np.full(4, 1 / 175.26), phi_se_ws=np.full(4, 0.1))
 
 
-@pytest.fixture
-def wr(fmu_path):
+@pytest.fixture(params=["compiled", "numpy"])
+def wr(fmu_path, monkeypatch, request):
+    """The FMU with its compiled contact kernel and with the numpy fallback (common/jit.py)."""
+    monkeypatch.setenv("RAILCOSIM_JIT", "1" if request.param == "compiled" else "0")
     inst = FmuInstance(fmu_path("WheelRail"), "wheelrail")
     inst.setup({"profile_pair": "new_aar"})
+    used = [m for m in inst.messages if "contact evaluation:" in m]
+    assert used and used[-1].endswith("compiled kernel (numba)" if request.param == "compiled"
+                                      else "numpy (numba not importable or RAILCOSIM_JIT=0)")
     yield inst
     inst.close()
 

@@ -1,0 +1,475 @@
+"""Compiled contact evaluation: :func:`evaluate_contact` as one numba kernel (model.md §2.5).
+
+The same equations, in the same order of operations, as the numpy implementation
+in ``wheelrail_normal.py`` (which stays the documented reference and the fallback
+without numba, ``common/jit.py``): table interpolation (C-9), creepages
+(C-17..C-19), Kalker's law with the cubic saturation (C-20..C-22), the normal-force
+fixed point of single- and two-point contact (C-26..C-29, one convergence test
+over all wheels and patches, as there), the consistency procedure (C-33),
+resultants (C-30..C-32), work and Nadal (C-34, C-35) and the rate derivatives
+(C-36). Arrays are ``(patch, side, wheelset)`` as in the numpy code; the kernel
+loops over their elements instead of broadcasting (a contact evaluation is a few
+hundred numpy calls on 16-element arrays, whose cost is the call, not the data).
+
+``tests/unit/test_wheelrail_kernels.py`` compares every output with
+:func:`~.wheelrail_normal.evaluate_contact` in every mode and fallback.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..common.jit import njit
+from .wheelrail_normal import (
+    _PAST,
+    DERAIL_NADAL,
+    DERAIL_OK,
+    DERAIL_RANGE,
+    MODE_SINGLE,
+    MODE_TWO_LEFT,
+    MODE_TWO_RIGHT,
+    V_MIN,
+    ContactParams,
+    ContactResult,
+    Kinematics,
+)
+from .wheelrail_table import RuntimeTable
+
+#: rows of the kinematics array the kernel takes, in :class:`Kinematics` field order
+KIN_FIELDS = ("V", "y", "vy", "psi", "dpsi", "omega", "Q_L", "Q_R", "y_rail_L", "y_rail_R",
+              "v_rail_L", "v_rail_R", "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R",
+              "kappa", "y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R")
+#: per-patch result quantities, each 4 rows (L1, L2, R1, R2) of the output array
+PATCH_QUANTITIES = ("N", "Fx", "Ft", "Mn", "xi_x", "xi_t", "phi", "work")
+#: per-wheelset result rows of the output array, after the per-patch block
+WHEELSET_ROWS = ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "Y_L", "Y_R",
+                 "LV_L", "LV_R", "nadal_L", "nadal_R", "delta_L", "delta_R", "r_L", "r_R",
+                 "dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega", "W_L", "W_R",
+                 "two_point_margin", "entry_margin_L", "entry_margin_R")
+_PATCH_ORDER = ((0, 0), (1, 0), (0, 1), (1, 1))  # L1, L2, R1, R2 as (patch, side)
+N_OUT = 4 * len(PATCH_QUANTITIES) + len(WHEELSET_ROWS)
+_ROW = {name: 4 * len(PATCH_QUANTITIES) + k for k, name in enumerate(WHEELSET_ROWS)}
+# field indices of RUN_FIELDS = (delta, r, arm, ca, cb, k11, k22, k23, k33)
+_D, _R, _ARM, _K11, _K22, _K23, _K33 = 0, 1, 2, 5, 6, 7, 8
+
+
+@dataclass(frozen=True)
+class KernelTable:
+    """The arrays of a :class:`RuntimeTable` the kernel reads (C-9 power form, onsets)."""
+
+    y: np.ndarray          # (m,) excursion nodes [m]
+    coef: np.ndarray       # (m-1, side, field, 4) Hermite cubic per interval
+    on_tread: np.ndarray   # (field, side) tread point at the two-point onset
+    on_flange: np.ndarray  # (field, side) flange point at the onset
+    has_onset: np.ndarray  # (side,) bool
+    yfc: np.ndarray        # (side,) onset excursion, +inf / -inf without one
+
+    @classmethod
+    def of(cls, table: RuntimeTable) -> KernelTable:
+        yL, yR = table.onset_y["left"], table.onset_y["right"]
+        return cls(y=np.ascontiguousarray(table.y, dtype=float),
+                   coef=np.ascontiguousarray(table._coef, dtype=float),
+                   on_tread=np.ascontiguousarray(table.on_tread, dtype=float),
+                   on_flange=np.ascontiguousarray(table.on_flange, dtype=float),
+                   has_onset=np.array([yL is not None, yR is not None]),
+                   yfc=np.array([yL if yL is not None else np.inf,
+                                 yR if yR is not None else -np.inf]))
+
+
+def kinematics_array(kin: Kinematics, n: int) -> np.ndarray:
+    """The ``(len(KIN_FIELDS), n)`` array of ``kin`` (scalars broadcast)."""
+    out = np.empty((len(KIN_FIELDS), n))
+    for k, name in enumerate(KIN_FIELDS):
+        out[k] = getattr(kin, name)
+    return out
+
+
+@njit
+def _saturation_scale(beta: float) -> float:
+    """``S(beta)/beta`` (C-21, C-22), written as ``wheelrail_creep.saturation_scale``."""
+    b = min(beta, 3.0)
+    return (1.0 + b * (b / 27.0 - 1.0 / 3.0)) * (3.0 / max(beta, 3.0))
+
+
+@njit
+def _table_point(y, coef, s, e, g, p, k):
+    """Hermite interpolation (C-9) of side ``s`` at excursion ``e`` into ``g[:, p, s, k]``."""
+    m = y.shape[0]
+    xq = min(max(e, y[0]), y[m - 1])
+    lo, hi = 0, m                       # searchsorted(y, xq, side="right")
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if y[mid] <= xq:
+            lo = mid + 1
+        else:
+            hi = mid
+    i = min(max(lo - 1, 0), m - 2)
+    t = (xq - y[i]) / (y[i + 1] - y[i])
+    for f in range(coef.shape[2]):
+        g[f, p, s, k] = coef[i, s, f, 0] + t * (coef[i, s, f, 1]
+                                                + t * (coef[i, s, f, 2] + t * coef[i, s, f, 3]))
+
+
+@njit
+def _creepages(g, cr, V, omega, edot, psi, yaw_abs):
+    """Creepages of every patch (C-17..C-19) into ``cr[(x, t, phi), p, s, k]``."""
+    n = V.shape[0]
+    for p in range(2):
+        for s in range(2):
+            sg = 1.0 if s == 0 else -1.0
+            for k in range(n):
+                d = g[_D, p, s, k]
+                cd = math.cos(d)
+                cr[0, p, s, k] = (V[k] - g[_R, p, s, k] * omega[k]
+                                  - sg * g[_ARM, p, s, k] * yaw_abs[k]) / V[k]
+                cr[1, p, s, k] = (edot[s, k] / V[k] - psi[k]) / cd
+                cr[2, p, s, k] = (yaw_abs[k] * cd - sg * omega[k] * math.sin(d)) / V[k]
+
+
+@njit
+def _solve(Q, F_two, g, two, cr, mu, max_iter, tol, forces, n_raw):
+    """Normal and creep forces (C-26..C-29): ``_solve`` of wheelrail_normal, per element.
+
+    Writes ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces ``n_raw``;
+    returns the iteration count (one convergence test over all elements).
+    """
+    n = Q.shape[1]
+    N = np.empty((2, 2, n))
+    new = np.empty((2, 2, n))
+    Np = np.empty((2, 2, n))
+    n23 = np.empty((2, 2, n))
+    fx = np.empty((2, 2, n))
+    scale = np.empty((2, 2, n))
+    rt = np.empty((2, 2, n))
+    a1 = np.empty((2, 2, n))
+    a2 = np.empty((2, 2, n))
+    qmax = -np.inf
+    for s in range(2):
+        for k in range(n):
+            N[0, s, k] = Q[s, k] / math.cos(g[_D, 0, s, k])
+            N[1, s, k] = 0.5 * Q[s, k] / math.cos(g[_D, 1, s, k]) if two[s, k] else 0.0
+            qmax = max(qmax, Q[s, k])
+    qmax = 1.0 + qmax
+    it = 0
+    for it in range(1, max_iter + 1):  # noqa: B007
+        for p in range(2):
+            for s in range(2):
+                sg = 1.0 if s == 0 else -1.0
+                for k in range(n):
+                    npk = max(N[p, s, k], 1e-9)
+                    c = np.cbrt(npk)
+                    c23 = c * c
+                    fxk = -g[_K11, p, s, k] * cr[0, p, s, k] * c23
+                    ftk = (-g[_K22, p, s, k] * cr[1, p, s, k] * c23
+                           + -g[_K23, p, s, k] * cr[2, p, s, k] * npk)
+                    sc = _saturation_scale(math.hypot(fxk, ftk) / (mu * npk))
+                    rtk = ftk * sc / npk
+                    d = g[_D, p, s, k]
+                    cd, sgn_sd = math.cos(d), sg * math.sin(d)
+                    a1[p, s, k] = cd + rtk * sgn_sd
+                    a2[p, s, k] = sgn_sd - rtk * cd
+                    Np[p, s, k], n23[p, s, k], fx[p, s, k] = npk, c23, fxk
+                    scale[p, s, k], rt[p, s, k] = sc, rtk
+        change = 0.0
+        for s in range(2):
+            for k in range(n):
+                if two[s, k]:
+                    det = a1[0, s, k] * a2[1, s, k] - a1[1, s, k] * a2[0, s, k]
+                    new[0, s, k] = (Q[s, k] * a2[1, s, k] - a1[1, s, k] * F_two[s, k]) / det
+                    new[1, s, k] = (a1[0, s, k] * F_two[s, k] - a2[0, s, k] * Q[s, k]) / det
+                else:
+                    new[0, s, k] = Q[s, k] / a1[0, s, k]
+                    new[1, s, k] = 0.0
+                for p in range(2):
+                    change = max(change, abs(new[p, s, k] - N[p, s, k]))
+                    N[p, s, k] = new[p, s, k]
+        if change <= tol * qmax:
+            break
+    for p in range(2):
+        for s in range(2):
+            for k in range(n):
+                npk = Np[p, s, k]
+                rx = fx[p, s, k] * scale[p, s, k] / npk
+                rm = ((g[_K23, p, s, k] * npk * cr[1, p, s, k]
+                       - g[_K33, p, s, k] * n23[p, s, k] * n23[p, s, k] * cr[2, p, s, k])
+                      * scale[p, s, k] / npk)
+                nf = max(N[p, s, k], 0.0)
+                n_raw[p, s, k] = N[p, s, k]
+                forces[0, p, s, k] = nf
+                forces[1, p, s, k] = rx * nf
+                forces[2, p, s, k] = rt[p, s, k] * nf
+                forces[3, p, s, k] = rm * nf
+    return it
+
+
+@njit
+def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, tol,
+                   kin, modes_prev, out, modes, derail, oor):
+    """One contact evaluation of all wheelsets (model.md §2.5, C-26..C-36).
+
+    ``kin``: ``(len(KIN_FIELDS), n)``; writes ``out`` ``(N_OUT, n)`` (rows: per-patch
+    quantities L1, L2, R1, R2 of each of ``PATCH_QUANTITIES``, then ``WHEELSET_ROWS``),
+    the final ``modes``, ``derail`` flags and out-of-range flags; returns the
+    largest iteration count of the normal-force solves.
+    """
+    n = kin.shape[1]
+    nf = coef.shape[2]
+    V = np.empty(n)
+    yaw_abs = np.empty(n)
+    e = np.empty((2, n))
+    edot = np.empty((2, n))
+    Q = np.empty((2, n))
+    F_two = np.empty((2, n))
+    k_r = np.empty((2, n))
+    c_r = np.empty((2, n))
+    two = np.zeros((2, n), dtype=np.bool_)
+    cand = np.empty(n, dtype=np.int64)
+    g = np.empty((nf, 2, 2, n))
+    cr = np.empty((3, 2, 2, n))
+    forces = np.empty((4, 2, 2, n))
+    n_raw = np.empty((2, 2, n))
+    lo, hi = ty[0], ty[ty.shape[0] - 1]
+    for k in range(n):
+        V[k] = max(kin[0, k], V_MIN)
+        yaw_abs[k] = kin[4, k] + kin[0, k] * kin[16, k]
+        oor[k] = False
+        for s in range(2):
+            e[s, k] = kin[1, k] - kin[8 + s, k]
+            edot[s, k] = kin[2, k] - kin[10 + s, k]
+            Q[s, k] = kin[6 + s, k]
+            k_r[s, k] = kin[12 + s, k]
+            c_r[s, k] = kin[14 + s, k]
+            if e[s, k] < lo or e[s, k] > hi:
+                oor[k] = True
+            y_fc0 = yfc[s] if math.isfinite(yfc[s]) else 0.0
+            F_two[s, k] = (k_r[s, k] * (kin[1, k] - y_fc0 - kin[17 + s, k])
+                           + c_r[s, k] * (kin[2, k] - kin[19 + s, k]))
+        mp = modes_prev[k]
+        if mp == MODE_TWO_LEFT or mp == MODE_TWO_RIGHT:
+            c = mp
+        elif has_onset[0] and e[0, k] >= yfc[0]:
+            c = MODE_TWO_LEFT
+        elif has_onset[1] and e[1, k] <= yfc[1]:
+            c = MODE_TWO_RIGHT
+        else:
+            c = MODE_SINGLE
+        if (c == MODE_TWO_LEFT and not has_onset[0]) or (c == MODE_TWO_RIGHT
+                                                         and not has_onset[1]):
+            c = MODE_SINGLE
+        cand[k] = c
+        two[0, k] = c == MODE_TWO_LEFT
+        two[1, k] = c == MODE_TWO_RIGHT
+        for s in range(2):
+            if two[s, k]:
+                for f in range(nf):
+                    g[f, 0, s, k] = on_tread[f, s]
+            else:
+                _table_point(ty, coef, s, e[s, k], g, 0, k)
+            for f in range(nf):
+                g[f, 1, s, k] = on_flange[f, s]
+    _creepages(g, cr, V, kin[5], edot, kin[3], yaw_abs)
+    iters = _solve(Q, F_two, g, two, cr, mu, max_iter, tol, forces, n_raw)
+    tpm = _ROW_TWO_POINT_MARGIN
+    any_failed = False
+    failed = np.zeros((2, n), dtype=np.bool_)
+    for k in range(n):
+        nmin = np.inf
+        for s in range(2):
+            if two[s, k]:
+                failed[s, k] = not (n_raw[0, s, k] > 0 and n_raw[1, s, k] > 0)
+                any_failed = any_failed or failed[s, k]
+                nmin = min(nmin, n_raw[0, s, k], n_raw[1, s, k])
+        out[tpm, k] = nmin
+        out[tpm + 1, k] = e[0, k] - yfc[0]
+        out[tpm + 2, k] = yfc[1] - e[1, k]
+    if any_failed:
+        # fall back to single-point: tread if the flange pulled, flange if the tread did
+        g_fb = np.empty((nf, 2, 2, n))
+        cr_fb = np.empty((3, 2, 2, n))
+        f_fb = np.empty((4, 2, 2, n))
+        raw_fb = np.empty((2, 2, n))
+        for s in range(2):
+            fin = yfc[s] if math.isfinite(yfc[s]) else 0.0
+            for k in range(n):
+                if n_raw[1, s, k] <= 0:
+                    e_fb = min(e[s, k], fin) if s == 0 else max(e[s, k], fin)
+                else:
+                    e_fb = max(e[s, k], fin + _PAST) if s == 0 else min(e[s, k], fin - _PAST)
+                _table_point(ty, coef, s, e_fb, g_fb, 0, k)
+                for f in range(nf):
+                    g_fb[f, 1, s, k] = g_fb[f, 0, s, k]
+        _creepages(g_fb, cr_fb, V, kin[5], edot, kin[3], yaw_abs)
+        no_two = np.zeros((2, n), dtype=np.bool_)
+        it2 = _solve(Q, F_two, g_fb, no_two, cr_fb, mu, max_iter, tol, f_fb, raw_fb)
+        iters = max(iters, it2)
+        for s in range(2):
+            for k in range(n):
+                if failed[s, k]:
+                    for p in range(2):
+                        for q in range(4):
+                            forces[q, p, s, k] = f_fb[q, p, s, k]
+                        for q in range(3):
+                            cr[q, p, s, k] = cr_fb[q, p, s, k]
+                    for f in range(nf):
+                        g[f, 0, s, k] = g_fb[f, 0, s, k]
+        for k in range(n):
+            if failed[0, k] or failed[1, k]:
+                cand[k] = MODE_SINGLE
+    _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail)
+    return iters
+
+
+_ROW_TWO_POINT_MARGIN = _ROW["two_point_margin"]
+_ROW_FY = _ROW["Fy_ws"]
+
+
+@njit
+def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail):
+    """Resultants, indices and rate derivatives (C-30..C-36) into ``out``."""
+    n = Q.shape[1]
+    r0 = _ROW_FY
+    for k in range(n):
+        Fy = Mz = Ts = 0.0
+        d_spin = d_yaw = d_lat = d_y = 0.0
+        climb = False
+        for s in range(2):
+            sg = 1.0 if s == 0 else -1.0
+            two_s = cand[k] == (MODE_TWO_LEFT if s == 0 else MODE_TWO_RIGHT)
+            fy_wheel = 0.0
+            dmax = -np.inf                  # max over patches of (delta if loaded else 0)
+            lat_wheel = 0.0
+            for p in range(2):
+                d = g[_D, p, s, k]
+                cd, sd = math.cos(d), math.sin(d)
+                N, Fx, Ft, Mn = (forces[0, p, s, k], forces[1, p, s, k], forces[2, p, s, k],
+                                 forces[3, p, s, k])
+                fy_wheel += Ft * cd - sg * N * sd
+                Mz += -sg * g[_ARM, p, s, k] * Fx + Mn * cd
+                Ts += -g[_R, p, s, k] * Fx - sg * Mn * sd
+                active = N > 0
+                xi_x = cr[0, p, s, k] if active else 0.0
+                xi_t = cr[1, p, s, k] if active else 0.0
+                phi = cr[2, p, s, k] if active else 0.0
+                row = 2 * s + p                 # L1, L2, R1, R2
+                out[row, k] = N
+                out[4 + row, k] = Fx
+                out[8 + row, k] = Ft
+                out[12 + row, k] = Mn
+                out[16 + row, k] = xi_x
+                out[20 + row, k] = xi_t
+                out[24 + row, k] = phi
+                out[28 + row, k] = -(Fx * xi_x + Ft * xi_t)           # (C-34)
+                dmax = max(dmax, d if active else 0.0)
+                # (C-36) secant derivatives at the final normal forces
+                npk = max(N, 1e-9)
+                c23 = npk ** (2.0 / 3.0)
+                f11, f22 = g[_K11, p, s, k] * c23, g[_K22, p, s, k] * c23
+                fxs = -f11 * cr[0, p, s, k]
+                fts = -f22 * cr[1, p, s, k] - g[_K23, p, s, k] * npk * cr[2, p, s, k]
+                sc = _saturation_scale(math.hypot(fxs, fts) / (mu * npk)) if N > 0 else 0.0
+                d_spin += g[_R, p, s, k] ** 2 * f11 * sc / V[k]
+                d_yaw += g[_ARM, p, s, k] ** 2 * f11 * sc / V[k]
+                lat_wheel += f22 * sc / V[k]
+            Fy += fy_wheel
+            d_lat += -c_r[s, k] if two_s else -lat_wheel
+            d_y += -k_r[s, k] if two_s else 0.0
+            t = math.tan(dmax)
+            nad = (t - mu) / (1.0 + mu * t)                               # (C-35)
+            Y = -sg * fy_wheel
+            LV = Y / Q[s, k]
+            if LV > nad and dmax > math.pi / 4:
+                climb = True
+            out[r0 + 3 + s, k] = -fy_wheel                                # F_rail
+            out[r0 + 5 + s, k] = Y
+            out[r0 + 7 + s, k] = LV
+            out[r0 + 9 + s, k] = nad
+            out[r0 + 11 + s, k] = g[_D, 0, s, k]
+            out[r0 + 13 + s, k] = g[_R, 0, s, k]
+        out[r0, k], out[r0 + 1, k], out[r0 + 2, k] = Fy, Mz, Ts
+        out[r0 + 15, k], out[r0 + 16, k] = d_lat, d_y
+        out[r0 + 17, k], out[r0 + 18, k] = -d_yaw, -d_spin
+        out[r0 + 19, k] = out[28, k] + out[29, k]                       # W_L = W_L1 + W_L2
+        out[r0 + 20, k] = out[30, k] + out[31, k]                       # W_R
+        modes[k] = cand[k]
+        derail[k] = DERAIL_RANGE if oor[k] else (DERAIL_NADAL if climb else DERAIL_OK)
+
+
+def _check_array(kin_arr: np.ndarray) -> bool:
+    """The fast input test of ``Kinematics.check`` on the array (True: all allowed)."""
+    return (math.isfinite(float(kin_arr.sum()))
+            and float(kin_arr[6:8].min()) > 0
+            and float(kin_arr[[0, 5, 12, 13, 14, 15]].min()) >= 0)
+
+
+class CompiledContact:
+    """:func:`~.wheelrail_normal.evaluate_contact` through :func:`contact_kernel`."""
+
+    def __init__(self, table: RuntimeTable, params: ContactParams, n: int) -> None:
+        self.table = KernelTable.of(table)
+        self.params = params
+        self.n = n
+        self.out = np.empty((N_OUT, n))
+        self.modes = np.empty(n, dtype=np.int64)
+        self.derail = np.empty(n, dtype=np.int64)
+        self.oor = np.empty(n, dtype=np.bool_)
+
+    def evaluate_array(self, kin_arr: np.ndarray, modes_prev: np.ndarray) -> int:
+        """Evaluate into ``self.out``/``modes``/``derail``/``oor``; returns the iterations.
+
+        Raises ``ContactInputError`` (naming variable and value) for inputs the
+        numpy path would reject.
+        """
+        if not _check_array(kin_arr):
+            Kinematics(**{f: kin_arr[k] for k, f in enumerate(KIN_FIELDS)}).check()
+        t, p = self.table, self.params
+        return int(contact_kernel(t.y, t.coef, t.on_tread, t.on_flange, t.has_onset, t.yfc,
+                                  float(p.mu), int(p.max_iter), float(p.tol), kin_arr,
+                                  np.asarray(modes_prev, dtype=np.int64), self.out,
+                                  self.modes, self.derail, self.oor))
+
+    def result(self, iterations: int) -> ContactResult:
+        """A :class:`ContactResult` of views of the last evaluation."""
+        o = self.out
+
+        def per_patch(q: str) -> dict:
+            b = 4 * PATCH_QUANTITIES.index(q)
+            return {"L1": o[b], "L2": o[b + 1], "R1": o[b + 2], "R2": o[b + 3]}
+
+        rows = {name: o[i] for name, i in _ROW.items()}
+        return ContactResult(
+            Fy_ws=rows["Fy_ws"], Mz_ws=rows["Mz_ws"], Tspin_ws=rows["Tspin_ws"],
+            F_rail_L=rows["F_rail_L"], F_rail_R=rows["F_rail_R"],
+            N=per_patch("N"), Fx=per_patch("Fx"), Ft=per_patch("Ft"), Mn=per_patch("Mn"),
+            xi_x=per_patch("xi_x"), xi_t=per_patch("xi_t"), phi=per_patch("phi"),
+            work=per_patch("work"), Y_L=rows["Y_L"], Y_R=rows["Y_R"], LV_L=rows["LV_L"],
+            LV_R=rows["LV_R"], nadal_L=rows["nadal_L"], nadal_R=rows["nadal_R"],
+            delta_L=rows["delta_L"], delta_R=rows["delta_R"], r_L=rows["r_L"],
+            r_R=rows["r_R"], modes=self.modes, derail=self.derail, out_of_range=self.oor,
+            iterations=iterations,
+            entry_margin=np.array([rows["entry_margin_L"], rows["entry_margin_R"]]),
+            two_point_margin=rows["two_point_margin"], dFy_dvy=rows["dFy_dvy"],
+            dFy_dy=rows["dFy_dy"], dMz_ddpsi=rows["dMz_ddpsi"],
+            dTspin_domega=rows["dTspin_domega"])
+
+    def output_rows(self, names: tuple[str, ...]) -> np.ndarray:
+        """Rows of ``out`` holding the FMU outputs ``names`` (``N_L1``, ``xi_y_R2``,
+        ``W_L``, ``Fy_ws`` ...): ``out[rows].ravel()`` is their concatenation."""
+        fmu = {"xi_y": "xi_t", "W": "work"}
+        rows = []
+        for name in names:
+            base, _, patch = name.rpartition("_")
+            if patch in ("L1", "L2", "R1", "R2"):
+                q = fmu.get(base, base)
+                rows.append(4 * PATCH_QUANTITIES.index(q) + ("L1", "L2", "R1", "R2").index(patch))
+            else:
+                key = name[:-3] if name.endswith("_ws") and name[:-3] in _ROW else name
+                rows.append(_ROW[key])
+        return np.array(rows, dtype=np.int64)
+
+    def evaluate(self, kin: Kinematics, modes_prev: np.ndarray) -> ContactResult:
+        """Same arguments and result as ``evaluate_contact(table, params, kin, modes_prev)``."""
+        it = self.evaluate_array(kinematics_array(kin, self.n), modes_prev)
+        return self.result(it)
