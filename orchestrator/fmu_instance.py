@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .errors import CoSimulationError
+from .fmu_unpack import shared_unpack
 
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")
 
@@ -65,8 +66,9 @@ class FmuInstance:
                                     "(run `railcosim build`)")
         self.md = read_model_description(str(self.path))
         self.rows = rows_of(self.md)
-        self._unzip = Path(extract(str(self.path), unzipdir=unzip_dir))
-        self._owns_unzip = unzip_dir is None
+        shared = shared_unpack(self.path, self.md.guid) if unzip_dir is None else None
+        self._unzip = shared or Path(extract(str(self.path), unzipdir=unzip_dir))
+        self._owns_unzip = unzip_dir is None and shared is None
         self.messages: list[str] = []
         self._errors: list[str] = []
         self.failed = False
