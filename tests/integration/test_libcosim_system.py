@@ -80,8 +80,12 @@ def test_libcosim_matches_the_jacobi_master_in_process(short):
     _agree(ours, theirs, [f"{r}.{w}[{i + 1}]" for r, w, i in cols])
 
 
-def test_libcosim_from_a_fresh_interpreter_with_only_libcosimpy_and_numpy(short):
-    cols, spec, ours = short
+def test_libcosim_from_a_fresh_interpreter_with_only_libcosimpy_and_numpy(scenario,
+                                                                          monkeypatch):
+    # without numba there, the FMUs use their numpy paths (fmus/common/jit.py): so do ours
+    monkeypatch.setenv("RAILCOSIM_JIT", "0")
+    m, cols, spec, ours = _both(scenario, T_SHORT)
+    m.close()
     python = ensure_libcosim_venv(VENV)  # created once (~10 s), then reused
     theirs = run_libcosim(spec, python=python)
     assert "libcosim: 200 steps" in theirs["stdout"]
