@@ -4,16 +4,21 @@ Run: ``.venv/bin/python benchmarks/bench_contact.py``. Prints the median and the
 best of several repeats of :func:`evaluate_contact` (input checks, geometry
 interpolation at 8 wheels, Hertz/Kalker coefficients, creepages, the normal-force
 fixed point with saturation, two-point solve, resultants and indices) for the
-two built-in profile pairs, with one wheelset in two-point contact for new AAR.
+two built-in profile pairs, with one wheelset in two-point contact for new AAR;
+then the same evaluation through the compiled kernel (``wheelrail_kernels.py``,
+what WheelRail.fmu runs when numba is available), in the same process, with the
+ratio, and the kernel's first-call time (compilation or loading numba's cache).
 """
 
 from __future__ import annotations
 
 import statistics
+import time
 import timeit
 
 import numpy as np
 
+from railcosim.fmus.wheelrail.wheelrail_kernels import CompiledContact, kinematics_array
 from railcosim.fmus.wheelrail.wheelrail_normal import ContactParams, Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.wheelrail_prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
@@ -46,6 +51,18 @@ def main(number: int = 2000, repeat: int = 7) -> None:
         print(f"{pair:8s} modes {modes.tolist()}, {res.iterations} iterations: one contact "
               f"evaluation, 4 wheelsets: median {statistics.median(times):.0f} us, "
               f"best {min(times):.0f} us")
+        cc = CompiledContact(rt, params, 4)
+        arr = kinematics_array(kin, 4)
+        t0 = time.perf_counter()
+        cc.evaluate_array(arr, modes)
+        first = time.perf_counter() - t0
+        ctimes = [t / number * 1e6 for t in timeit.repeat(
+            lambda cc=cc, arr=arr, modes=modes: cc.evaluate_array(arr, modes),
+            number=number, repeat=repeat)]
+        print(f"{'':8s} compiled kernel: median {statistics.median(ctimes):.1f} us, best "
+              f"{min(ctimes):.1f} us (numpy/compiled = "
+              f"{statistics.median(times) / statistics.median(ctimes):.0f}); first call "
+              f"{first:.2f} s")
 
 
 if __name__ == "__main__":
