@@ -63,6 +63,15 @@ def test_affine_form_equals_the_element_rows(design, profile, derivs):
         assert np.max(np.abs(got - ref) / scale) < 1e-9, (trial, np.argmax(np.abs(got - ref)))
 
 
+def _state_in_regimes(p, aff, rng, regimes, inside=0.0):
+    """A state near the initial one with each truck's damper in its regime of
+    ``regimes``: 0 at ``inside`` times the band's edge rate, +1 / -1 at 50 times it."""
+    x = initial_state(p, V) + rng.normal(0, 1e-8, N_STATES)
+    target = np.array([inside if r == 0 else 50.0 * r for r in regimes]) * p.T_o / p.c_o
+    x[25:27] += target - (aff.W @ x + aff.w0)
+    return x
+
+
 def _clipped_rk4(aff, y, h):
     k1 = aff.derivative(y)
     k2 = aff.derivative(y + 0.5 * h * k1)
@@ -77,7 +86,6 @@ def test_frozen_regime_map_is_rk4_of_the_clipped_law(design):
     regime, for all nine regime pairs (band, +T_o, -T_o per truck)."""
     p = load_design(design, "new_aar")
     rng = np.random.default_rng(11)
-    band = p.T_o / p.c_o
     h = 1.0e-4
     for r0 in (-1, 0, 1):
         for r1 in (-1, 0, 1):
@@ -89,9 +97,7 @@ def test_frozen_regime_map_is_rk4_of_the_clipped_law(design):
             u.Fy, u.Mz = 1e-2 * u.Fy, 1e-2 * u.Mz
             fr = frame_terms(u, p)
             aff = affine_step(fr, p)
-            x = initial_state(p, V) + rng.normal(0, 1e-8, N_STATES)
-            target = np.array([0.0 if r == 0 else 50.0 * r for r in (r0, r1)]) * band
-            x[25:27] += target - (aff.W @ x + aff.w0)
+            x = _state_in_regimes(p, aff, rng, (r0, r1))
             # the premise: every RK4 stage of this step is in the regime
             k1 = aff.derivative(x)
             k2 = aff.derivative(x + 0.5 * h * k1)
