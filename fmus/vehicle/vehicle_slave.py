@@ -15,10 +15,8 @@ import numpy as np
 from ..common.slave_base import FmuInputError, ModelSlave
 from .vehicle_eom import (
     SL_OMEGA,
-    SL_PT,
-    SL_PW,
-    SL_YT,
     SL_YW,
+    STATE_NAMES,
     FrameTerms,
     VehicleDivergenceError,
     VehicleInputs,
@@ -54,6 +52,13 @@ class VehicleSlave(ModelSlave):
         self.t_start = 0.0
         self.t_now = 0.0
         self.x = np.zeros(34)
+        rows = self._flat_slice
+        # every state is the output of its name (STATE_NAMES): their flat positions
+        pos = []
+        for name in STATE_NAMES:
+            row, _, index = name.partition("[")
+            pos.append(rows[row].start + (int(index[:-1]) - 1 if index else 0))
+        self._state_out_pos = np.array(pos)
 
     def setup_experiment(self, start_time: float, stop_time: Any = None,
                          tolerance: Any = None) -> None:
@@ -97,22 +102,25 @@ class VehicleSlave(ModelSlave):
         # (V-19b) creep damping of the spin used when the contact gives no derivative
         self.spin_damping_estimate = -2.0 * f11 * self.params.r_o**2 / speed
         self.speed, self.h_sub = speed, h_sub
+        self._station_offset = -station_positions(self.params, 0.0)  # (V-1) s_lead minus these
         self.x = initial_state(self.params, speed)
         self._frame_key = None
         self.t_now = self.t_start
 
     # ------------------------------------------------------------------ model calls
     def _inputs(self) -> VehicleInputs:
+        """The held inputs of a step, as views of the variables and of the state (used
+        within the call only: the model copies what it keeps, and neither the inputs
+        nor ``self.x`` change in place while it runs)."""
         v, x = self.v, self.x
         return VehicleInputs(
             V=self.speed, T_drive=float(v["axle_torque"]),
-            Fy=v["Fy_ws"].copy(), Mz=v["Mz_ws"].copy(), Tspin=v["Tspin_ws"].copy(),
-            kappa=v["kappa"].copy(), dkappa_ds=v["dkappa_ds"].copy(),
-            phi_se=v["phi_se"].copy(), dphi_se_ds=v["dphi_se_ds"].copy(),
-            dFy_dvy=v["dFy_dvy_ws"].copy(), dMz_ddpsi=v["dMz_ddpsi_ws"].copy(),
-            dTspin_domega=self._spin_jacobian(), dFy_dy=v["dFy_dy_ws"].copy(),
-            vy_ref=x[15:19].copy(), dpsi_ref=x[19:23].copy(), omega_ref=x[SL_OMEGA].copy(),
-            y_ref=x[SL_YW].copy(),
+            Fy=v["Fy_ws"], Mz=v["Mz_ws"], Tspin=v["Tspin_ws"],
+            kappa=v["kappa"], dkappa_ds=v["dkappa_ds"],
+            phi_se=v["phi_se"], dphi_se_ds=v["dphi_se_ds"],
+            dFy_dvy=v["dFy_dvy_ws"], dMz_ddpsi=v["dMz_ddpsi_ws"],
+            dTspin_domega=self._spin_jacobian(), dFy_dy=v["dFy_dy_ws"],
+            vy_ref=x[15:19], dpsi_ref=x[19:23], omega_ref=x[SL_OMEGA], y_ref=x[SL_YW],
         )
 
     def _track_frame(self, u: VehicleInputs | None = None) -> FrameTerms:
@@ -132,8 +140,8 @@ class VehicleSlave(ModelSlave):
 
     def _spin_jacobian(self) -> np.ndarray:
         given = self.v["dTspin_domega_ws"]
-        if np.any(given):
-            return given.copy()
+        if given.any():
+            return given
         return np.full(N_WHEELSETS, self.spin_damping_estimate)  # (V-19b)
 
     def step(self, t: float, h: float) -> None:
@@ -146,18 +154,12 @@ class VehicleSlave(ModelSlave):
 
     def update_state_outputs(self) -> None:
         """The outputs of the state and time alone: stations and body motions."""
-        v, x, p = self.v, self.x, self.params
-        v["s_station"][...] = station_positions(
-            p, float(v["s0"]) + self.speed * (self.t_now - self.t_start))
+        v = self.v
+        # (V-1) station_positions(p, s_lead), with its offsets computed once
+        v["s_station"][...] = (float(v["s0"]) + self.speed * (self.t_now - self.t_start)
+                               - self._station_offset)
         v["V"][...] = self.speed
-        v["y_ws"][...], v["psi_ws"][...] = x[SL_YW], x[SL_PW]
-        v["vy_ws"][...], v["dpsi_ws"][...] = x[15:19], x[19:23]
-        v["omega_ws"][...] = x[SL_OMEGA]
-        v["y_T"][...], v["psi_T"][...] = x[SL_YT], x[SL_PT]
-        v["vy_T"][...], v["dpsi_T"][...] = x[23:25], x[25:27]
-        for k, name in enumerate(("y_c", "psi_c", "phi_c")):
-            v[name][...] = x[12 + k]
-            v["v" + name if k == 0 else "d" + name][...] = x[27 + k]
+        self._flat["Real"][self._state_out_pos] = self.x
         v["gamma_s"][...] = 0.0
 
     def update_outputs(self) -> None:
