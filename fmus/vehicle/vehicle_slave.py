@@ -4,6 +4,10 @@ Parameters are read and validated on exit from initialisation (``configure``); e
 ``do_step`` integrates the 34 body states over the communication step with the
 inputs held (RK4 sub-steps, V-22). All internal state (the state vector and the
 model time) is saved by the FMU-state hooks.
+
+With numba (``common/jit.py``) and linear element laws, the step and the element-force
+outputs are the compiled kernels of ``vehicle_kernels.py`` (the same equations; the
+numpy functions of ``vehicle_eom``/``vehicle_integrator`` otherwise).
 """
 
 from __future__ import annotations
@@ -12,7 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave
+from . import vehicle_kernels as kernels
 from .vehicle_eom import (
     SL_OMEGA,
     SL_YW,
@@ -20,9 +26,11 @@ from .vehicle_eom import (
     FrameTerms,
     VehicleDivergenceError,
     VehicleInputs,
+    check_state,
     element_forces_prepared,
     initial_state,
     station_positions,
+    structure,
     track_frame_terms,
     with_contact_terms,
 )
@@ -52,13 +60,25 @@ class VehicleSlave(ModelSlave):
         self.t_start = 0.0
         self.t_now = 0.0
         self.x = np.zeros(34)
-        rows = self._flat_slice
+        flat, rows = self._flat["Real"], self._flat_slice
         # every state is the output of its name (STATE_NAMES): their flat positions
         pos = []
         for name in STATE_NAMES:
             row, _, index = name.partition("[")
             pos.append(rows[row].start + (int(index[:-1]) - 1 if index else 0))
         self._state_out_pos = np.array(pos)
+        # the compiled kernels take the held inputs as one view of the flat array and
+        # write their outputs into one buffer (vehicle_kernels.INPUT_ROWS, OUTPUT_ROWS)
+        ins = [rows[n] for n, _ in kernels.INPUT_ROWS]
+        if any(a.stop != b.start for a, b in zip(ins[:-1], ins[1:], strict=True)) or [
+                a.stop - a.start for a in ins] != [k for _, k in kernels.INPUT_ROWS]:
+            raise RuntimeError("Vehicle: the held inputs are not contiguous in the table "
+                               "in the order of vehicle_kernels.INPUT_ROWS")
+        self._u_flat = flat[ins[0].start:ins[-1].stop]
+        self._kernel_out_pos = np.concatenate(
+            [np.arange(rows[n].start, rows[n].stop) for n, _ in kernels.OUTPUT_ROWS])
+        self._kernel_out = np.empty(kernels.N_OUTPUTS)
+        self._kernel: tuple[np.ndarray, ...] | None = None  # KernelModel.arrays()
 
     def setup_experiment(self, start_time: float, stop_time: Any = None,
                          tolerance: Any = None) -> None:
@@ -103,6 +123,10 @@ class VehicleSlave(ModelSlave):
         self.spin_damping_estimate = -2.0 * f11 * self.params.r_o**2 / speed
         self.speed, self.h_sub = speed, h_sub
         self._station_offset = -station_positions(self.params, 0.0)  # (V-1) s_lead minus these
+        # the compiled kernels (vehicle_kernels.py) when numba is available and the
+        # element laws are linear (the affine form of V-24)
+        use_kernel = jit.enabled() and not structure(self.params).hardening
+        self._kernel = kernels.KernelModel.of(self.params).arrays() if use_kernel else None
         self.x = initial_state(self.params, speed)
         self._frame_key = None
         self.t_now = self.t_start
@@ -146,8 +170,16 @@ class VehicleSlave(ModelSlave):
 
     def step(self, t: float, h: float) -> None:
         try:
-            self.x = rk4_advance_prepared(self.x, t, h, self.h_sub, self._frame(),
-                                          self.params)
+            if self._kernel is not None:
+                x, n, k = kernels.step(self.x, h, self.h_sub, self._u_flat, self.speed,
+                                       float(self.v["axle_torque"]),
+                                       self.spin_damping_estimate, self._kernel)
+                if k >= 0:  # (V-23) out of bounds after sub-step k: the numpy path's error
+                    check_state(t + (k + 1) * (h / n), x)
+                self.x = x
+            else:
+                self.x = rk4_advance_prepared(self.x, t, h, self.h_sub, self._frame(),
+                                              self.params)
         except VehicleDivergenceError as exc:
             raise FmuInputError(str(exc)) from exc
         self.t_now = t + h
@@ -164,6 +196,11 @@ class VehicleSlave(ModelSlave):
 
     def update_outputs(self) -> None:
         self.update_state_outputs()
+        if self._kernel is not None:
+            kernels.output_terms(self.x, self._u_flat, self.speed, self._kernel,
+                                 self._kernel_out)
+            self._flat["Real"][self._kernel_out_pos] = self._kernel_out
+            return
         v, x, p = self.v, self.x, self.params
         # the outputs do not depend on the contact inputs (none is direct feedthrough:
         # the wheel loads use the truck accelerations, which the contact does not enter)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from railcosim.fmus.common import jit
 from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.vehicle.vehicle_eom import VehicleInputs, initial_state
 from railcosim.fmus.vehicle.vehicle_integrator import rk4_advance
@@ -58,26 +59,36 @@ def test_static_outputs_and_station_positions(vehicle):
     np.testing.assert_allclose(vehicle.get("s_station")[0], 10.0 + V * 4 * H, rtol=1e-14)
 
 
-def test_outputs_equal_the_pure_model(vehicle):
+@pytest.mark.parametrize("jit_env", ["0", "1"])
+def test_outputs_equal_the_pure_model(fmu_path, monkeypatch, jit_env):
+    """The numpy path (RAILCOSIM_JIT=0) is the pure model bit for bit; the compiled
+    kernels (vehicle_kernels.py, the default with numba) equal it to rounding."""
+    monkeypatch.setenv("RAILCOSIM_JIT", jit_env)  # read by the FMU at configuration
     p = load_design("forced_steered", "new_aar")
     x = initial_state(p, V)
     T = 420 * LBF * FT
     j_spin = np.full(4, -2 * 2.0e7 * p.r_o**2 / V)  # default creep_f11_estimate (V-19b)
-    for n in range(40):
-        t = n * H
-        f = _forcing(t)
-        for k, val in f.items():
-            vehicle.set(k, val)
-        vehicle.do_step(t, H)
-        u = VehicleInputs(V=V, T_drive=T, Fy=f["Fy_ws"], Mz=f["Mz_ws"], Tspin=f["Tspin_ws"],
-                          kappa=f["kappa"], dkappa_ds=f["dkappa_ds"], phi_se=f["phi_se"],
-                          dphi_se_ds=f["dphi_se_ds"], dTspin_domega=j_spin,
-                          omega_ref=x[30:34].copy())
-        x = rk4_advance(x, t, H, 1e-4, u, p)
-    np.testing.assert_array_equal(vehicle.get("y_ws"), x[0:4])
-    np.testing.assert_array_equal(vehicle.get("dpsi_T"), x[25:27])
-    np.testing.assert_array_equal(vehicle.get("phi_c"), x[14])
-    np.testing.assert_array_equal(vehicle.get("omega_ws"), x[30:34])
+    with FmuInstance(fmu_path("Vehicle"), "vehicle") as vehicle:
+        vehicle.setup(PARAMS)
+        for n in range(40):
+            t = n * H
+            f = _forcing(t)
+            for k, val in f.items():
+                vehicle.set(k, val)
+            vehicle.do_step(t, H)
+            u = VehicleInputs(V=V, T_drive=T, Fy=f["Fy_ws"], Mz=f["Mz_ws"],
+                              Tspin=f["Tspin_ws"], kappa=f["kappa"], dkappa_ds=f["dkappa_ds"],
+                              phi_se=f["phi_se"], dphi_se_ds=f["dphi_se_ds"],
+                              dTspin_domega=j_spin, omega_ref=x[30:34].copy())
+            x = rk4_advance(x, t, H, 1e-4, u, p)
+        got = {k: vehicle.get(k) for k in ("y_ws", "dpsi_T", "phi_c", "omega_ws")}
+    for k, ref in (("y_ws", x[0:4]), ("dpsi_T", x[25:27]), ("phi_c", x[14]),
+                   ("omega_ws", x[30:34])):
+        if jit_env == "0" or not jit.AVAILABLE:
+            np.testing.assert_array_equal(got[k], ref)
+        else:
+            np.testing.assert_allclose(got[k], ref, rtol=1e-12,
+                                       atol=1e-12 * np.max(np.abs(ref)))
 
 
 def _drive(inst: FmuInstance, t0: float, n: int) -> list[np.ndarray]:

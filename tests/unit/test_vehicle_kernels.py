@@ -5,8 +5,8 @@ reference; the kernels implement the same equations and must equal it to roundin
 the affine form of a step (V-24) and its sub-step count (V-22), the sub-steps in all
 nine damper-regime pairs and across the band edges (V-25, including a sub-step whose
 RK4 stage leaves the regime while its end does not), the divergence flag (V-23), the
-element-force outputs (V-5 ... V-12, V-20). numba is a dependency: these tests do
-not skip.
+element-force outputs (V-5 ... V-12, V-20), and the slave driven both ways. numba is a
+dependency: these tests do not skip.
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ import pytest
 from test_vehicle_affine import V, _clipped_rk4, _inputs, _state_in_regimes
 
 from railcosim.fmus.common import jit
+from railcosim.fmus.common.slave_base import FmuInputError
+from railcosim.fmus.vehicle import vehicle_analysis as analysis
 from railcosim.fmus.vehicle import vehicle_kernels as K
 from railcosim.fmus.vehicle.vehicle_affine import affine_step
 from railcosim.fmus.vehicle.vehicle_eom import (
@@ -25,6 +27,7 @@ from railcosim.fmus.vehicle.vehicle_eom import (
     element_forces_prepared,
     frame_terms,
     initial_state,
+    station_positions,
     track_frame_terms,
 )
 from railcosim.fmus.vehicle.vehicle_integrator import (
@@ -33,6 +36,7 @@ from railcosim.fmus.vehicle.vehicle_integrator import (
     rk4_advance_prepared,
 )
 from railcosim.fmus.vehicle.vehicle_params import TRUCK_DESIGNS, load_design
+from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
 
 CASES = [(d, p) for d in TRUCK_DESIGNS for p in ("new_aar", "heumann")]
 _KEYS = {"Fy_ws": "Fy", "Mz_ws": "Mz", "Tspin_ws": "Tspin", "dFy_dvy_ws": "dFy_dvy",
@@ -254,3 +258,78 @@ def test_output_terms_equal_the_element_forces(design, profile):
             assert np.max(np.abs(out[pos:pos + size] - r)) <= 1e-13 * scale, name
             pos += size
         assert pos == K.N_OUTPUTS
+
+
+def _slave(monkeypatch, jit_env, design="conventional", **params):
+    monkeypatch.setenv("RAILCOSIM_JIT", jit_env)
+    s = VehicleSlave(instance_name=f"vehicle-jit{jit_env}")
+    s.v["truck_design"][...] = design
+    s.v["speed"][...] = V
+    for k, val in params.items():
+        s.v[k][...] = val
+    s.configure()
+    return s
+
+
+@pytest.mark.parametrize("design", TRUCK_DESIGNS)
+def test_the_slave_gives_the_same_run_both_ways(monkeypatch, design):
+    """The slave with the kernels and with the numpy path (RAILCOSIM_JIT=0), driven by
+    a spiral entry and the linear-creep stand-in from a yaw transient that crosses the
+    band edges: states and every output equal to rounding over 300 steps."""
+    p = load_design(design, "new_aar")
+    slaves = [_slave(monkeypatch, "1", design), _slave(monkeypatch, "0", design)]
+    assert slaves[0]._kernel is not None and slaves[1]._kernel is None
+    track = analysis.RampSpiral(start=0.5, length=5.0, phi_c=analysis.balance_cant(V, 175.26))
+    contact = analysis.LinearContact()
+    band = p.T_o / p.c_o
+    for s in slaves:
+        s.x[25:27] = [4.0 * band, -3.0 * band]
+        s.x[10:12] = [2e-3, -1e-3]
+    h = 5e-4
+    runs: list[list[np.ndarray]] = [[], []]
+    states: list[list[np.ndarray]] = [[], []]
+    for k in range(300):
+        x = slaves[1].x  # the same inputs to both: those of the numpy run
+        kap, dkap, ph, dph = track.at(station_positions(p, V * k * h))
+        Fy, Mz, Ts, J = contact.forces(x, kap[0:4], p, V)
+        for s, run, st in zip(slaves, runs, states, strict=True):
+            for name, val in (("Fy_ws", Fy), ("Mz_ws", Mz), ("Tspin_ws", Ts),
+                              ("dFy_dvy_ws", J[0]), ("dMz_ddpsi_ws", J[1]),
+                              ("dTspin_domega_ws", J[2] if k % 2 else 0.0 * J[2]),
+                              ("kappa", kap), ("dkappa_ds", dkap), ("phi_se", ph),
+                              ("dphi_se_ds", dph)):
+                s.v[name][...] = val
+            s.step(k * h, h)
+            s.update_outputs()
+            st.append(s.x.copy())
+            run.append(s._flat["Real"].copy())
+    (got, ref), (sx, rx) = [np.array(r) for r in runs], [np.array(r) for r in states]
+    w = ref[:, slaves[1]._flat_slice["w_rel_T"]]
+    saturated = np.abs(p.c_o * w) > p.T_o
+    assert (saturated[1:] != saturated[:-1]).sum() >= 2  # band edges crossed
+    _close(sx, rx)
+    _close(got, ref)
+
+
+def test_divergence_gives_the_numpy_paths_error(monkeypatch):
+    """(V-23) the same error, naming the same time and state, both ways."""
+    messages = []
+    for jit_env in ("1", "0"):
+        s = _slave(monkeypatch, jit_env)
+        s.v["Fy_ws"][...] = [5e7, 0.0, 0.0, 0.0]
+        with pytest.raises(FmuInputError, match=r"diverged at t = 0\.\d+ s: v?y_ws\[1\]") as e:
+            for n in range(200):
+                s.step(n * 5e-4, 5e-4)
+        messages.append(str(e.value))
+    head = [m.split(" = ")[:2] for m in messages]  # time and state name; the value rounds
+    assert head[0] == head[1]
+
+
+def test_hardening_springs_use_the_numpy_path(monkeypatch):
+    s = _slave(monkeypatch, "1", overrides="py_breakpoints = [0.5] in; "
+               "py_slope_ratios = [3] -")
+    assert s._kernel is None
+    s.step(0.0, 5e-4)
+    assert np.all(np.isfinite(s.x))
+    with pytest.raises(ValueError, match="hardening"):
+        K.KernelModel.of(s.params)
