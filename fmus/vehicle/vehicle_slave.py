@@ -128,6 +128,15 @@ class VehicleSlave(ModelSlave):
         use_kernel = jit.enabled() and not structure(self.params).hardening
         self._kernel = kernels.KernelModel.of(self.params).arrays() if use_kernel else None
         self.x = initial_state(self.params, speed)
+        if self._kernel is not None:
+            # compile (or load from numba's cache) now, in initialisation, not in the
+            # first step: one throw-away step of the initial state
+            kernels.step(self.x.copy(), h_sub, h_sub, self._u_flat, speed,
+                         float(self.v["axle_torque"]), self.spin_damping_estimate,
+                         self._kernel)
+        self.log(f"{self.instance_name}: vehicle step: "
+                 + ("compiled kernel (numba)" if self._kernel is not None else
+                    "numpy (numba not importable, RAILCOSIM_JIT=0 or hardening springs)"))
         self._frame_key = None
         self.t_now = self.t_start
 
