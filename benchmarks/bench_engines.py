@@ -5,6 +5,8 @@ For the demo scenario (scenarios/paper/conventional_new_aar.toml, shortened to
 peak memory):
 
 a      co-simulation with rollback, paper policy (:func:`run_scenario`)
+a0     as a with the FMUs on their numpy paths (``RAILCOSIM_JIT=0``: no compiled
+       kernels, what a host without numba runs)
 b      co-simulation at a fixed 0.5 ms, no rollback (switch locator ``locate=False``),
        ordered transfer, rail-velocity loop solved
 b0     as b with the loop not solved (``LoopParams(enabled=False)``)
@@ -13,7 +15,7 @@ c      reference solver (:func:`run_reference`, default step 0.25 ms)
 d      libcosim (libcosimpy, its own C++ master), the same three FMUs, fixed 0.5 ms
 
 Wall time counts the stepping only (not loading the FMUs). Prints the ratios
-(a)/(c) and (b)/(d), and for (a) where the time goes (cProfile, own time grouped
+(a)/(c), (b)/(d) and (a)/(a0), and for (a) where the time goes (cProfile, own time grouped
 by FMU / master / FMI layer). The quality columns show how the Jacobi runs (bj,
 d) fail the algebraic rail-velocity loop: the rail velocity alternates in sign
 from step to step (jitter) and the leading wheelset's position and outer-wheel
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -36,8 +39,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios/paper/conventional_new_aar.toml"
-ENGINES = ("a", "b", "b0", "bj", "c", "d")
-LABEL = {"a": "cosim, rollback, paper policy", "b": "cosim, fixed 0.5 ms, no rollback",
+ENGINES = ("a", "a0", "b", "b0", "bj", "c", "d")
+LABEL = {"a": "cosim, rollback, paper policy", "a0": "  same, numpy paths (RAILCOSIM_JIT=0)",
+         "b": "cosim, fixed 0.5 ms, no rollback",
          "b0": "  same, loop not solved", "bj": "  same, Jacobi (libcosim's algorithm)",
          "c": "reference solver (RK4 0.25 ms)", "d": "libcosim, fixed 0.5 ms (Jacobi)"}
 H = 0.5e-3
@@ -101,7 +105,7 @@ def _fixed_master(t_end: float, loops: bool, transfer: str = "ordered"):
 
 def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
     """One engine, in this process; returns its figures."""
-    if engine == "a":
+    if engine in ("a", "a0"):
         from railcosim.orchestrator.runner import run_scenario
 
         sc = _scenario(t_end)
@@ -234,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     for eng in args.engines.split(","):
         cmd = [sys.executable, __file__, "--child", eng, "--t-end", str(args.t_end)]
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+        env = {**os.environ, "RAILCOSIM_JIT": "0" if eng == "a0" else "1"}
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
         line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")), None)
         if line is None:
             print(f"{eng}: failed (exit {proc.returncode}): {proc.stderr[-500:]}")
@@ -260,6 +265,8 @@ def main(argv: list[str] | None = None) -> int:
 
     if "a" in results and "c" in results:
         print(f"\n(a)/(c) wall per simulated second: {per('a') / per('c'):.2f}")
+    if "a" in results and "a0" in results:
+        print(f"(a)/(a0) compiled kernels over numpy paths: {per('a') / per('a0'):.2f}")
     if "b" in results and "d" in results:
         print(f"(b)/(d) wall per simulated second: {per('b') / per('d'):.2f}")
     if "bj" in results and "d" in results:
