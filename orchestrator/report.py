@@ -34,6 +34,8 @@ FORCE, WORK = pt.QUANTITIES
 MAIN_SPIRAL_FT = 150.0
 MAIN_DEGREES = 10.0
 MAIN_FOR_SPIRAL = "conventional_new_aar"  #: its 150 ft point when no spiral_* run has one
+#: relative drift of a steady value per 0.5 s above which a run is reported not settled
+SETTLED_DRIFT = 0.005
 
 
 @dataclass
@@ -534,6 +536,12 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
             notes.append("kept from an earlier invocation")
         if rec.get("worker_died"):
             notes.append("worker died")
+        lo = s.get("leading_outer_wheel") or {}
+        drifts = [lo.get("lateral_force_steady_drift"), lo.get("work_steady_drift")]
+        worst = max((abs(d) for d in drifts if d is not None), default=None)
+        if worst is not None and worst > SETTLED_DRIFT:
+            notes.append(f"not settled: steady values still drifting {100 * worst:.1f} % "
+                         "per 0.5 s")
         stat_rows.append([rid, "ok" if r.ok else "failed", str(st.get("accepted", "—")),
                           str(st.get("rejected", "—")), str(st.get("mode_changes", "—")),
                           "—" if r.info("t_end_s") is None else f"{r.info('t_end_s'):.2f}",
@@ -545,7 +553,10 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     doc.add(Table(["run", "status", "steps", "rejected", "mode changes", "t_end [s]",
                    "run wall [s]", "task wall [s]", "real-time factor", "attempts", "notes"],
                   stat_rows,
-                  caption=f"Sum of run wall times {total_run:.1f} s (master loop), "
+                  caption=f"A run is flagged not settled when its leading outer wheel's steady "
+                          f"force or work (mean over the last 0.5 s) differs from the mean over "
+                          f"the 0.5 s before by more than {100 * SETTLED_DRIFT:g} %. "
+                          f"Sum of run wall times {total_run:.1f} s (master loop), "
                           f"{total_task:.1f} s (whole task incl. loading and writing)."
                           + (f" Total wall time of the command: {meta['elapsed_s']:.1f} s."
                              if meta.get("elapsed_s") is not None else "")))

@@ -17,7 +17,9 @@ written last:
     ``complete: false`` and ``error`` when the run stopped early.
 
 Definitions (SI): *steady* is the time-weighted mean over the last 0.5 s of the
-run; *peak* the largest absolute value over the run. The *leading outer wheel*
+run; *peak* the largest absolute value over the run; the *drift* of a steady
+value, its change from the mean over the 0.5 s before, relative: it says whether
+the run ended settled. The *leading outer wheel*
 is wheelset 1's wheel on the outer rail: the right wheel in a left-hand curve,
 the left wheel in a right-hand one. Its *lateral force* is the total lateral
 force between the wheel and its rail (WheelRail ``Y_R``/``Y_L``: rail on wheel,
@@ -107,6 +109,20 @@ def steady_mean(t: np.ndarray, y: np.ndarray, window: float = STEADY_WINDOW_S) -
     if tt.size < 2 or tt[-1] - tt[0] <= 0.0:
         return float(yy[-1]) if yy.size else None
     return float(np.trapezoid(yy, tt) / (tt[-1] - tt[0]))
+
+
+def steady_drift(t: np.ndarray, y: np.ndarray, window: float = STEADY_WINDOW_S) -> float | None:
+    """How far from steady the run ended: the steady mean minus the mean over the
+    window before it, relative to the steady mean (None if the run is too short or
+    the mean is 0). A settled run gives a few 1e-4 or less."""
+    if t.size < 2 or float(t[-1] - t[0]) < 2.0 * window:
+        return None
+    last = steady_mean(t, y, window)
+    before_mask = t <= float(t[-1]) - window
+    prev = steady_mean(t[before_mask], y[before_mask], window)
+    if last is None or prev is None or last == 0.0:
+        return None
+    return float((last - prev) / abs(last))
 
 
 def peak_abs(t: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:
@@ -224,6 +240,9 @@ def summarize(result: Result) -> dict:
             "lateral_force_peak_time_s": _num(lat_peak_t),
             "work_steady_J_per_m": steady(lead),
             "work_peak_J_per_m": lead_peak,
+            "lateral_force_steady_drift": (_num(steady_drift(t, sign * lat))
+                                           if lat.size else None),
+            "work_steady_drift": None if lead is None else _num(steady_drift(t, lead)),
         },
         "front_truck_work_steady_J_per_m": steady(truck),
         "front_truck_work_peak_J_per_m": peak(truck),

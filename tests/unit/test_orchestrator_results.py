@@ -164,3 +164,20 @@ def test_lateral_force_prefers_the_wheel_force_row():
     assert lateral_force_column({"wheelrail.F_rail_R[1]": 0}, "R") == (
         "wheelrail.F_rail_R[1]", -1.0)
     assert lateral_force_column({}, "R") == (None, 1.0)
+
+
+def test_steady_drift_of_an_exponential_settling():
+    """y = c + a exp(-t/tau): the two window means in closed form."""
+    from railcosim.orchestrator.results import steady_drift
+
+    c, a, tau, w = 10.0, 2.0, 1.5, 0.5
+    t = np.linspace(0.0, 6.0, 60001)
+    y = c + a * np.exp(-t / tau)
+
+    def mean(t0, t1):
+        return c + a * tau * (np.exp(-t0 / tau) - np.exp(-t1 / tau)) / (t1 - t0)
+
+    last, prev = mean(6.0 - w, 6.0), mean(6.0 - 2 * w, 6.0 - w)
+    assert steady_drift(t, y) == pytest.approx((last - prev) / last, rel=1e-6)
+    assert steady_drift(t, np.full_like(t, 3.0)) == 0.0
+    assert steady_drift(t[t < 0.9], y[t < 0.9]) is None  # shorter than two windows
