@@ -245,3 +245,15 @@ def test_a_spiral_150ft_run_replaces_the_main_run_in_the_spiral_study(fixture_di
     assert [(ft, r.run_id) for ft, r in rows][1:4] == [
         (50.0, "spiral_50ft"), (100.0, "spiral_100ft"), (150.0, "spiral_150ft")]
     assert all(r.run_id != "conventional_new_aar" for _, r in rows)
+
+
+def test_a_run_that_ended_unsettled_is_flagged(fixture_dir):
+    d = fixture_dir / "runs" / "self_steered_new_aar"
+    s = json.loads((d / "summary.json").read_text())
+    s["leading_outer_wheel"].update(lateral_force_steady_drift=-0.034, work_steady_drift=0.004)
+    (d / "summary.json").write_text(json.dumps(s))
+    text = report.write_report(fixture_dir)[0].read_text()
+    row = next(ln for ln in text.splitlines() if ln.startswith("| self_steered_new_aar |"))
+    assert row.endswith("| not settled: steady values still drifting 3.4 % per 0.5 s |")
+    settled = next(ln for ln in text.splitlines() if ln.startswith("| conventional_new_aar |"))
+    assert "not settled" not in settled  # no drift keys (older summaries): not flagged
