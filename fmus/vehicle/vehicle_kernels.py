@@ -14,7 +14,7 @@ reference and the fallback without numba (``common/jit.py``):
 * :func:`output_terms`: ``element_forces_prepared`` and ``_wheel_loads`` (V-5 ... V-12,
   V-20) for the slave's outputs.
 
-:func:`step` and :func:`outputs` are the two entry points the slave calls (one call
+:func:`step` and :func:`output_terms` are the two entry points the slave calls (one call
 each per communication step). Only for linear element laws (``structure(p).hardening``
 False; the slave uses the numpy path otherwise). Scalar loops over the 4 wheelsets,
 2 trucks and 34 states replace numpy's broadcasting: the numpy path's cost is the
