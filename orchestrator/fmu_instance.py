@@ -21,6 +21,13 @@ from .errors import CoSimulationError
 from .fmu_unpack import shared_unpack
 
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")
+_CREATED = [0]  #: FMU instances created in this process
+
+
+def instances_created() -> int:
+    """How many FMU instances this process has created (cli.main ends such a process
+    without interpreter teardown)."""
+    return _CREATED[0]
 
 
 @dataclass(frozen=True)
@@ -77,6 +84,7 @@ class FmuInstance:
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName=instance_name)
         self._callbacks = self._make_callbacks()
+        _CREATED[0] += 1
         self._fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
         self.time = 0.0
 
