@@ -31,6 +31,7 @@ from .wheelrail_normal import (
     MODE_SINGLE,
     MODE_TWO_LEFT,
     MODE_TWO_RIGHT,
+    PATCHES,
     V_MIN,
     ContactParams,
     ContactResult,
@@ -49,9 +50,22 @@ WHEELSET_ROWS = ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "Y_L", "Y
                  "LV_L", "LV_R", "nadal_L", "nadal_R", "delta_L", "delta_R", "r_L", "r_R",
                  "dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega", "W_L", "W_R",
                  "two_point_margin", "entry_margin_L", "entry_margin_R")
-_PATCH_ORDER = ((0, 0), (1, 0), (0, 1), (1, 1))  # L1, L2, R1, R2 as (patch, side)
 N_OUT = 4 * len(PATCH_QUANTITIES) + len(WHEELSET_ROWS)
 _ROW = {name: 4 * len(PATCH_QUANTITIES) + k for k, name in enumerate(WHEELSET_ROWS)}
+# the kernels' indices, named from the tuples above (a left/right pair: "_L" row, then +1)
+_KIN = {name: k for k, name in enumerate(KIN_FIELDS)}
+(_I_V, _I_Y, _I_VY, _I_PSI, _I_DPSI, _I_OMEGA, _I_Q, _I_Y_RAIL, _I_V_RAIL, _I_K_RAIL,
+ _I_C_RAIL, _I_KAPPA, _I_Y_IRR, _I_V_IRR) = (_KIN[n] for n in (
+    "V", "y", "vy", "psi", "dpsi", "omega", "Q_L", "y_rail_L", "v_rail_L", "k_rail_L",
+    "c_rail_L", "kappa", "y_irr_L", "v_irr_L"))
+# first row of each per-patch quantity (+ 2 side + patch: L1, L2, R1, R2)
+(_O_N, _O_FX, _O_FT, _O_MN, _O_XI_X, _O_XI_T, _O_PHI, _O_WORK) = (
+    4 * PATCH_QUANTITIES.index(q) for q in PATCH_QUANTITIES)
+(_O_FY, _O_MZ, _O_TSPIN, _O_F_RAIL, _O_Y, _O_LV, _O_NADAL, _O_DELTA, _O_R, _O_DFY_DVY,
+ _O_DFY_DY, _O_DMZ_DDPSI, _O_DTSPIN_DOMEGA, _O_W, _O_TWO_POINT_MARGIN, _O_ENTRY_MARGIN) = (
+    _ROW[n] for n in ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "Y_L", "LV_L", "nadal_L",
+                      "delta_L", "r_L", "dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega",
+                      "W_L", "two_point_margin", "entry_margin_L"))
 # field indices of RUN_FIELDS = (delta, r, arm, ca, cb, k11, k22, k23, k33)
 _D, _R, _ARM, _K11, _K22, _K23, _K33 = 0, 1, 2, 5, 6, 7, 8
 
@@ -233,20 +247,20 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, 
     n_raw = np.empty((2, 2, n))
     lo, hi = ty[0], ty[ty.shape[0] - 1]
     for k in range(n):
-        V[k] = max(kin[0, k], V_MIN)
-        yaw_abs[k] = kin[4, k] + kin[0, k] * kin[16, k]
+        V[k] = max(kin[_I_V, k], V_MIN)
+        yaw_abs[k] = kin[_I_DPSI, k] + kin[_I_V, k] * kin[_I_KAPPA, k]
         oor[k] = False
         for s in range(2):
-            e[s, k] = kin[1, k] - kin[8 + s, k]
-            edot[s, k] = kin[2, k] - kin[10 + s, k]
-            Q[s, k] = kin[6 + s, k]
-            k_r[s, k] = kin[12 + s, k]
-            c_r[s, k] = kin[14 + s, k]
+            e[s, k] = kin[_I_Y, k] - kin[_I_Y_RAIL + s, k]
+            edot[s, k] = kin[_I_VY, k] - kin[_I_V_RAIL + s, k]
+            Q[s, k] = kin[_I_Q + s, k]
+            k_r[s, k] = kin[_I_K_RAIL + s, k]
+            c_r[s, k] = kin[_I_C_RAIL + s, k]
             if e[s, k] < lo or e[s, k] > hi:
                 oor[k] = True
             y_fc0 = yfc[s] if math.isfinite(yfc[s]) else 0.0
-            F_two[s, k] = (k_r[s, k] * (kin[1, k] - y_fc0 - kin[17 + s, k])
-                           + c_r[s, k] * (kin[2, k] - kin[19 + s, k]))
+            F_two[s, k] = (k_r[s, k] * (kin[_I_Y, k] - y_fc0 - kin[_I_Y_IRR + s, k])
+                           + c_r[s, k] * (kin[_I_VY, k] - kin[_I_V_IRR + s, k]))
         mp = modes_prev[k]
         if mp == MODE_TWO_LEFT or mp == MODE_TWO_RIGHT:
             c = mp
@@ -270,9 +284,8 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, 
                 _table_point(ty, coef, s, e[s, k], g, 0, k)
             for f in range(nf):
                 g[f, 1, s, k] = on_flange[f, s]
-    _creepages(g, cr, V, kin[5], edot, kin[3], yaw_abs)
+    _creepages(g, cr, V, kin[_I_OMEGA], edot, kin[_I_PSI], yaw_abs)
     iters = _solve(Q, F_two, g, two, cr, mu, max_iter, tol, forces, n_raw)
-    tpm = _ROW_TWO_POINT_MARGIN
     any_failed = False
     failed = np.zeros((2, n), dtype=np.bool_)
     for k in range(n):
@@ -282,9 +295,9 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, 
                 failed[s, k] = not (n_raw[0, s, k] > 0 and n_raw[1, s, k] > 0)
                 any_failed = any_failed or failed[s, k]
                 nmin = min(nmin, n_raw[0, s, k], n_raw[1, s, k])
-        out[tpm, k] = nmin
-        out[tpm + 1, k] = e[0, k] - yfc[0]
-        out[tpm + 2, k] = yfc[1] - e[1, k]
+        out[_O_TWO_POINT_MARGIN, k] = nmin
+        out[_O_ENTRY_MARGIN, k] = e[0, k] - yfc[0]
+        out[_O_ENTRY_MARGIN + 1, k] = yfc[1] - e[1, k]
     if any_failed:
         # fall back to single-point: tread if the flange pulled, flange if the tread did
         g_fb = np.empty((nf, 2, 2, n))
@@ -301,7 +314,7 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, 
                 _table_point(ty, coef, s, e_fb, g_fb, 0, k)
                 for f in range(nf):
                     g_fb[f, 1, s, k] = g_fb[f, 0, s, k]
-        _creepages(g_fb, cr_fb, V, kin[5], edot, kin[3], yaw_abs)
+        _creepages(g_fb, cr_fb, V, kin[_I_OMEGA], edot, kin[_I_PSI], yaw_abs)
         no_two = np.zeros((2, n), dtype=np.bool_)
         it2 = _solve(Q, F_two, g_fb, no_two, cr_fb, mu, max_iter, tol, f_fb, raw_fb)
         iters = max(iters, it2)
@@ -322,15 +335,10 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, 
     return iters
 
 
-_ROW_TWO_POINT_MARGIN = _ROW["two_point_margin"]
-_ROW_FY = _ROW["Fy_ws"]
-
-
 @njit
 def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail):
     """Resultants, indices and rate derivatives (C-30..C-36) into ``out``."""
     n = Q.shape[1]
-    r0 = _ROW_FY
     for k in range(n):
         Fy = Mz = Ts = 0.0
         d_spin = d_yaw = d_lat = d_y = 0.0
@@ -354,14 +362,14 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
                 xi_t = cr[1, p, s, k] if active else 0.0
                 phi = cr[2, p, s, k] if active else 0.0
                 row = 2 * s + p                 # L1, L2, R1, R2
-                out[row, k] = N
-                out[4 + row, k] = Fx
-                out[8 + row, k] = Ft
-                out[12 + row, k] = Mn
-                out[16 + row, k] = xi_x
-                out[20 + row, k] = xi_t
-                out[24 + row, k] = phi
-                out[28 + row, k] = -(Fx * xi_x + Ft * xi_t)           # (C-34)
+                out[_O_N + row, k] = N
+                out[_O_FX + row, k] = Fx
+                out[_O_FT + row, k] = Ft
+                out[_O_MN + row, k] = Mn
+                out[_O_XI_X + row, k] = xi_x
+                out[_O_XI_T + row, k] = xi_t
+                out[_O_PHI + row, k] = phi
+                out[_O_WORK + row, k] = -(Fx * xi_x + Ft * xi_t)      # (C-34)
                 dmax = max(dmax, d if active else 0.0)
                 # (C-36) secant derivatives at the final normal forces
                 npk = max(N, 1e-9)
@@ -382,26 +390,30 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
             LV = Y / Q[s, k]
             if LV > nad and dmax > math.pi / 4:
                 climb = True
-            out[r0 + 3 + s, k] = -fy_wheel                                # F_rail
-            out[r0 + 5 + s, k] = Y
-            out[r0 + 7 + s, k] = LV
-            out[r0 + 9 + s, k] = nad
-            out[r0 + 11 + s, k] = g[_D, 0, s, k]
-            out[r0 + 13 + s, k] = g[_R, 0, s, k]
-        out[r0, k], out[r0 + 1, k], out[r0 + 2, k] = Fy, Mz, Ts
-        out[r0 + 15, k], out[r0 + 16, k] = d_lat, d_y
-        out[r0 + 17, k], out[r0 + 18, k] = -d_yaw, -d_spin
-        out[r0 + 19, k] = out[28, k] + out[29, k]                       # W_L = W_L1 + W_L2
-        out[r0 + 20, k] = out[30, k] + out[31, k]                       # W_R
+            out[_O_F_RAIL + s, k] = -fy_wheel
+            out[_O_Y + s, k] = Y
+            out[_O_LV + s, k] = LV
+            out[_O_NADAL + s, k] = nad
+            out[_O_DELTA + s, k] = g[_D, 0, s, k]
+            out[_O_R + s, k] = g[_R, 0, s, k]
+            out[_O_W + s, k] = out[_O_WORK + 2 * s, k] + out[_O_WORK + 2 * s + 1, k]
+        out[_O_FY, k], out[_O_MZ, k], out[_O_TSPIN, k] = Fy, Mz, Ts
+        out[_O_DFY_DVY, k], out[_O_DFY_DY, k] = d_lat, d_y
+        out[_O_DMZ_DDPSI, k], out[_O_DTSPIN_DOMEGA, k] = -d_yaw, -d_spin
         modes[k] = cand[k]
         derail[k] = DERAIL_RANGE if oor[k] else (DERAIL_NADAL if climb else DERAIL_OK)
+
+
+#: the kinematics rows Kinematics.check requires >= 0: V, omega, rail stiffness, damping
+_NON_NEGATIVE = np.array([_I_V, _I_OMEGA, _I_K_RAIL, _I_K_RAIL + 1, _I_C_RAIL, _I_C_RAIL + 1])
 
 
 def _check_array(kin_arr: np.ndarray) -> bool:
     """The fast input test of ``Kinematics.check`` on the array (True: all allowed)."""
     return (math.isfinite(float(kin_arr.sum()))
-            and float(kin_arr[6:8].min()) > 0
-            and float(kin_arr[[0, 5, 12, 13, 14, 15]].min()) >= 0)
+            and float(kin_arr[_I_Q:_I_Q + 2].min()) > 0
+            and float(kin_arr[_NON_NEGATIVE].min()) >= 0)
+
 
 
 class CompiledContact:
@@ -436,7 +448,7 @@ class CompiledContact:
 
         def per_patch(q: str) -> dict:
             b = 4 * PATCH_QUANTITIES.index(q)
-            return {"L1": o[b], "L2": o[b + 1], "R1": o[b + 2], "R2": o[b + 3]}
+            return {p: o[b + j] for j, p in enumerate(PATCHES)}
 
         rows = {name: o[i] for name, i in _ROW.items()}
         return ContactResult(
@@ -461,9 +473,9 @@ class CompiledContact:
         rows = []
         for name in names:
             base, _, patch = name.rpartition("_")
-            if patch in ("L1", "L2", "R1", "R2"):
+            if patch in PATCHES:
                 q = fmu.get(base, base)
-                rows.append(4 * PATCH_QUANTITIES.index(q) + ("L1", "L2", "R1", "R2").index(patch))
+                rows.append(4 * PATCH_QUANTITIES.index(q) + PATCHES.index(patch))
             else:
                 key = name[:-3] if name.endswith("_ws") and name[:-3] in _ROW else name
                 rows.append(_ROW[key])
