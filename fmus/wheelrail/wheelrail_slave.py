@@ -44,7 +44,7 @@ class WheelRailSlave(ModelSlave):
         if any(a.stop != b.start for a, b in zip(slices[:-1], slices[1:], strict=True)):
             raise RuntimeError("WheelRail: the Real outputs are not contiguous in the table")
         self._real_out_block = slice(slices[0].start, slices[-1].stop)
-        # flat positions of the kinematics rows the compiled kernel takes (KIN_FIELDS)
+        # flat positions of the kinematics rows, in Kinematics field order (KIN_FIELDS)
         fmu_name = {"y": "y_ws", "vy": "vy_ws", "psi": "psi_ws", "dpsi": "dpsi_ws",
                     "omega": "omega_ws", "kappa": "kappa_ws"}
         idx = np.empty((len(KIN_FIELDS), N_WHEELSETS), dtype=np.int64)
@@ -94,17 +94,13 @@ class WheelRailSlave(ModelSlave):
         self.oor = np.zeros(N_WHEELSETS, dtype=bool)
         self._last = None
 
+    def _kinematics_array(self) -> np.ndarray:
+        """The inputs as the ``(KIN_FIELDS, wheelset)`` array (the scalar V broadcast)."""
+        return self._flat["Real"][self._kin_idx]
+
     def _kinematics(self) -> Kinematics:
-        v = self.v
-        n = N_WHEELSETS
-        return Kinematics(
-            V=np.full(n, float(v["V"])), y=v["y_ws"], vy=v["vy_ws"], psi=v["psi_ws"],
-            dpsi=v["dpsi_ws"], omega=v["omega_ws"], Q_L=v["Q_L"], Q_R=v["Q_R"],
-            y_rail_L=v["y_rail_L"], y_rail_R=v["y_rail_R"], v_rail_L=v["v_rail_L"],
-            v_rail_R=v["v_rail_R"], k_rail_L=v["k_rail_L"], k_rail_R=v["k_rail_R"],
-            c_rail_L=v["c_rail_L"], c_rail_R=v["c_rail_R"], kappa=v["kappa_ws"],
-            y_irr_L=v["y_irr_L"], y_irr_R=v["y_irr_R"], v_irr_L=v["v_irr_L"],
-            v_irr_R=v["v_irr_R"])
+        arr = self._kinematics_array()
+        return Kinematics(**{f: arr[k] for k, f in enumerate(KIN_FIELDS)})
 
     def _evaluate(self):
         try:
@@ -116,7 +112,7 @@ class WheelRailSlave(ModelSlave):
         """The compiled evaluation (same results as :meth:`_evaluate`) into its buffers."""
         cc = self._compiled
         try:
-            cc.evaluate_array(self._flat["Real"][self._kin_idx], self.modes)
+            cc.evaluate_array(self._kinematics_array(), self.modes)
         except ContactInputError as exc:
             raise FmuInputError(str(exc)) from exc
         return cc
