@@ -122,7 +122,7 @@ class VehicleSlave(ModelSlave):
         # (V-19b) creep damping of the spin used when the contact gives no derivative
         self.spin_damping_estimate = -2.0 * f11 * self.params.r_o**2 / speed
         self.speed, self.h_sub = speed, h_sub
-        self._station_offset = -station_positions(self.params, 0.0)  # (V-1) s_lead minus these
+        self._stations_at_zero = station_positions(self.params, 0.0)  # (V-1), s_lead = 0
         # the compiled kernels (vehicle_kernels.py) when numba is available and the
         # element laws are linear (the affine form of V-24)
         use_kernel = jit.enabled() and not structure(self.params).hardening
@@ -196,9 +196,9 @@ class VehicleSlave(ModelSlave):
     def update_state_outputs(self) -> None:
         """The outputs of the state and time alone: stations and body motions."""
         v = self.v
-        # (V-1) station_positions(p, s_lead), with its offsets computed once
+        # (V-1) station_positions(p, s_lead) = s_lead + station_positions(p, 0)
         v["s_station"][...] = (float(v["s0"]) + self.speed * (self.t_now - self.t_start)
-                               - self._station_offset)
+                               + self._stations_at_zero)
         v["V"][...] = self.speed
         self._flat["Real"][self._state_out_pos] = self.x
         v["gamma_s"][...] = 0.0
