@@ -31,7 +31,20 @@ import numpy as np
 
 from ..common.jit import njit
 from .vehicle_affine import _constant_part
-from .vehicle_eom import N_POS, N_ROWS, N_STATES, STATE_BOUNDS, structure
+from .vehicle_eom import (
+    N_POS,
+    N_ROWS,
+    N_STATES,
+    ROW_B2,
+    ROW_FZ,
+    ROW_PY,
+    ROW_PZ,
+    ROW_S2,
+    ROW_SX,
+    ROW_SY,
+    STATE_BOUNDS,
+    structure,
+)
 from .vehicle_integrator import CONTACT_STEP_FACTOR
 from .vehicle_params import G0, VehicleParams
 
@@ -52,8 +65,9 @@ N_OUTPUTS = 30
 # the scalar parameters the kernels read, positions in KernelModel.pv
 (_B, _LS, _HCS, _ZT, _ZC, _ZS, _MW, _MT, _MC, _IWY, _IWZ, _G, _FORCED, _CO, _TO, _RO,
  _A) = range(17)
-# row blocks of the 18 element rows (vehicle_eom.ROW_*)
-_PY, _PZ, _SY, _SX, _FZ, _B2, _S2 = 0, 4, 8, 10, 12, 14, 16
+# first row of each block of the 18 element rows
+_PY, _PZ, _SY, _SX, _FZ, _B2, _S2 = (r.start for r in (ROW_PY, ROW_PZ, ROW_SY, ROW_SX, ROW_FZ,
+                                                       ROW_B2, ROW_S2))
 
 
 @dataclass(frozen=True)
