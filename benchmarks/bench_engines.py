@@ -8,20 +8,28 @@ a      co-simulation with rollback, paper policy (:func:`run_scenario`)
 a0     as a with the FMUs on their numpy paths (``RAILCOSIM_JIT=0``: no compiled
        kernels, what a host without numba runs)
 b      co-simulation at a fixed 0.5 ms, no rollback (switch locator ``locate=False``),
-       ordered transfer, rail-velocity loop solved
-b0     as b with the loop not solved (``LoopParams(enabled=False)``)
-bj     railcosim's master on libcosim's algorithm (Jacobi transfer, no loop solving)
+       ordered transfer
+bj     railcosim's master on libcosim's algorithm (Jacobi transfer)
 c      reference solver (:func:`run_reference`, default step 0.25 ms)
 d      libcosim (libcosimpy, its own C++ master), the same three FMUs, fixed 0.5 ms
 
 Wall time counts the stepping only (not loading the FMUs). Prints the ratios
 (a)/(c), (b)/(d) and (a)/(a0), and for (a) where the time goes (cProfile, own time grouped
-by FMU / master / FMI layer). The quality columns show how the Jacobi runs (bj,
-d) fail the algebraic rail-velocity loop: the rail velocity alternates in sign
-from step to step (jitter) and the leading wheelset's position and outer-wheel
-rail force at ``t_end`` differ from the rollback run's.
+by FMU / master / FMI layer). The quality columns compare the fixed-step and
+Jacobi runs (b, bj, d) with the rollback run: the leading wheelset's position and
+outer-wheel rail force at ``t_end``, and the rms step-to-step change of the rail
+velocity (jitter; a rail-velocity loop across an FMU boundary, as in the first
+cut, made it alternate from step to step).
 
-    .venv/bin/python benchmarks/bench_engines.py [--t-end 2] [--engines a,b,b0,bj,c,d]
+``--baseline DIR`` runs engine (a) of another checkout (its own ``.venv`` and
+built FMUs, e.g. ``git worktree add DIR <commit>`` and ``make build`` there)
+side by side with this tree's, alternately, ``--repeat`` times each, and prints
+the median wall time per simulated second of both and their ratio, and the FMI
+calls per communication step of both (counted in a separate run of each, every
+``fmi2*`` function of fmpy's ``FMU2Slave`` wrapped by a counter).
+
+    .venv/bin/python benchmarks/bench_engines.py [--t-end 2] [--engines a,b,bj,c,d]
+    .venv/bin/python benchmarks/bench_engines.py --engines a --baseline ../base --repeat 3
 """
 
 from __future__ import annotations
@@ -39,10 +47,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios/paper/conventional_new_aar.toml"
-ENGINES = ("a", "a0", "b", "b0", "bj", "c", "d")
+ENGINES = ("a", "a0", "b", "bj", "c", "d")
 LABEL = {"a": "cosim, rollback, paper policy", "a0": "  same, numpy paths (RAILCOSIM_JIT=0)",
          "b": "cosim, fixed 0.5 ms, no rollback",
-         "b0": "  same, loop not solved", "bj": "  same, Jacobi (libcosim's algorithm)",
+         "bj": "  same, Jacobi (libcosim's algorithm)",
          "c": "reference solver (RK4 0.25 ms)", "d": "libcosim, fixed 0.5 ms (Jacobi)"}
 H = 0.5e-3
 
@@ -67,17 +75,17 @@ class _Track:
 
     def on_start(self, m):
         self.y, self.v, self.f = [], [], []
-        self.vy, self.vv = m.value("vehicle", "y_ws"), m.value("track", "v_rail_R")
-        self.vf = m.value("wheelrail", "F_rail_R")
+        self.vy = m.value("vehicle", "y_ws")
+        self.wr = m.instances["wheelrail"]
 
     def on_step(self, m, t_ns, h_ns):
         self.y.append(self.vy.copy())
-        self.v.append(self.vv.copy())
-        self.f.append(self.vf.copy())
+        self.v.append(np.asarray(self.wr.get("v_rail_R"), dtype=float))
+        self.f.append(np.asarray(self.wr.get("F_rail_R"), dtype=float))
 
 
-def _fixed_master(t_end: float, loops: bool, transfer: str = "ordered"):
-    from railcosim.orchestrator.master import LoopParams, Master
+def _fixed_master(t_end: float, transfer: str = "ordered"):
+    from railcosim.orchestrator.master import Master
     from railcosim.orchestrator.runner import build_system
     from railcosim.orchestrator.step_policies import (
         FixedPolicy,
@@ -89,7 +97,7 @@ def _fixed_master(t_end: float, loops: bool, transfer: str = "ordered"):
     track = _Track()
     m = Master(build_system(_scenario(t_end)), policy=FixedPolicy(FixedPolicyParams(H)),
                locator=SwitchLocator(SwitchLocatorParams(locate=False)), observers=[track],
-               loops=LoopParams(enabled=loops), transfer=transfer)
+               transfer=transfer)
     error = ""
     with m:
         m.setup()
@@ -121,7 +129,7 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
         st = res.stats
         cols = res.columns
         y = np.column_stack([cols[f"vehicle.y_ws[{i}]"] for i in range(1, 5)])
-        v = np.column_stack([cols[f"track.v_rail_R[{i}]"] for i in range(1, 5)])
+        v = np.column_stack([cols[f"wheelrail.v_rail_R[{i}]"] for i in range(1, 5)])
         f = np.column_stack([cols[f"wheelrail.F_rail_R[{i}]"] for i in range(1, 5)])
         out = {"wall_s": st.wall_time_s, "t_reached_s": st.t_reached_s, "steps": st.accepted,
                "rejected": st.rejected, "error": res.error or "", **_quality(y, v, f)}
@@ -129,9 +137,8 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
         if prof is not None:
             out["profile"] = _profile_groups(prof)
         return out
-    if engine in ("b", "b0", "bj"):
-        return _fixed_master(t_end, loops=engine == "b", transfer="jacobi" if engine == "bj"
-                             else "ordered")
+    if engine in ("b", "bj"):
+        return _fixed_master(t_end, transfer="jacobi" if engine == "bj" else "ordered")
     if engine == "c":
         from railcosim.orchestrator.reference_solver import ReferenceParams, run_reference
         from railcosim.orchestrator.runner import build_system
@@ -143,7 +150,7 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
                 if f"{name}[1]" in cols else np.zeros((0, 4))
         out = {"wall_s": ref.wall_time_s, "t_reached_s": float(cols["t_s"][-1]),
                "steps": ref.steps, "rejected": 0, "error": "",
-               **_quality(stack("vehicle.y_ws"), stack("track.v_rail_R"),
+               **_quality(stack("vehicle.y_ws"), stack("wheelrail.v_rail_R"),
                           stack("wheelrail.F_rail_R"))}
         out["v_rail_jitter_m_s"] = None  # RK4 stages: not a communication-step signal
         return out
@@ -158,7 +165,7 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
         m = jacobi_master(build_system(_scenario(t_end)), H)
         with m:
             m.setup()
-            cols = [(r, row, i) for r, row in (("vehicle", "y_ws"), ("track", "v_rail_R"),
+            cols = [(r, row, i) for r, row in (("vehicle", "y_ws"), ("wheelrail", "v_rail_R"),
                                                ("wheelrail", "F_rail_R")) for i in range(4)]
             spec = libcosim_spec(m, t_end, cols)
         out = run_libcosim(spec)
@@ -216,6 +223,82 @@ def _profile_groups(prof) -> dict:
             "top": [[round(t, 3), name] for t, name in top[:8]]}
 
 
+#: run in a child before the engine: wraps every fmi2* function of each FMU2Slave in a
+#: counter, runs ``SCRIPT --child a --t-end T`` of any checkout, prints the counts
+_COUNTING_CHILD = """
+import collections, json, runpy, sys
+import fmpy.fmi2 as f2
+counts = collections.Counter()
+init = f2.FMU2Slave.__init__
+def counting_init(self, *a, **k):
+    init(self, *a, **k)
+    for name in [n for n in vars(self) if n.startswith("fmi2") and callable(vars(self)[n])]:
+        def wrapped(*args, _fn=vars(self)[name], _name=name):
+            counts[_name] += 1
+            return _fn(*args)
+        setattr(self, name, wrapped)
+f2.FMU2Slave.__init__ = counting_init
+script, t_end = sys.argv[1], sys.argv[2]
+sys.argv = [script, "--child", "a", "--t-end", t_end]
+try:
+    runpy.run_path(script, run_name="__main__")
+except SystemExit:
+    pass
+print("CALLS " + json.dumps(dict(counts)))
+"""
+
+
+def _run_child(python: str, root: Path, args: list[str], env: dict | None = None,
+               code: str | None = None) -> tuple[dict | None, str]:
+    """One child run in ``root`` with ``python``: (its RESULT, stdout+stderr tail)."""
+    script = str(root / "benchmarks" / "bench_engines.py")
+    cmd = [python, "-c", code, script, *args] if code else [python, script, *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=root,
+                          env={**os.environ, **(env or {})})
+    out: dict | None = None
+    for ln in proc.stdout.splitlines():
+        if ln.startswith("RESULT "):
+            out = json.loads(ln[7:])
+        elif ln.startswith("CALLS ") and out is not None:
+            out["calls"] = json.loads(ln[6:])
+    return out, (proc.stdout + proc.stderr)[-800:]
+
+
+def compare_with_baseline(baseline: Path, t_end: float, repeat: int) -> None:
+    """Engine (a) of this tree and of ``baseline``, alternately; medians and FMI calls."""
+    trees = {"this tree": (sys.executable, ROOT),
+             f"baseline {baseline}": (str(baseline / ".venv" / "bin" / "python"), baseline)}
+    walls: dict[str, list[float]] = {name: [] for name in trees}
+    for _ in range(repeat):
+        for name, (python, root) in trees.items():
+            r, tail = _run_child(python, root, ["--child", "a", "--t-end", str(t_end)])
+            if r is None:
+                raise SystemExit(f"{name}: engine a failed: {tail}")
+            walls[name].append(r["wall_s"] / r["t_reached_s"])
+    calls = {}
+    for name, (python, root) in trees.items():
+        r, tail = _run_child(python, root, [str(t_end)], code=_COUNTING_CHILD)
+        if r is None or "calls" not in r:
+            raise SystemExit(f"{name}: counting run failed: {tail}")
+        calls[name] = (r["calls"], r["steps"])
+    print(f"\nengine (a), t_end = {t_end:g} s, {repeat} alternating runs of each tree "
+          "(wall time of the stepping per simulated second):")
+    med = {name: float(np.median(w)) for name, w in walls.items()}
+    for name, w in walls.items():
+        print(f"  {name:40s} median {med[name]:.3f} s  (runs: "
+              + ", ".join(f"{x:.3f}" for x in w) + ")")
+    a, b = med.values()
+    print(f"  ratio this tree / baseline: {a / b:.3f}")
+    print("FMI calls per accepted step (whole run incl. setup / steps):")
+    names = sorted({n for c, _ in calls.values() for n in c})
+    print("  " + f"{'function':28s}" + "".join(f"{name[:24]:>26s}" for name in calls))
+    for fn in names:
+        print("  " + f"{fn:28s}" + "".join(f"{c.get(fn, 0) / st:26.2f}"
+                                            for c, st in calls.values()))
+    print("  " + f"{'all':28s}" + "".join(f"{sum(c.values()) / st:26.2f}"
+                                          for c, st in calls.values()))
+
+
 def _child(engine: str, t_end: float, profile: bool) -> None:
     t0 = time.perf_counter()
     out = run_engine(engine, t_end, profile)
@@ -231,9 +314,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--child", help=argparse.SUPPRESS)
     ap.add_argument("--profile", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--no-profile", action="store_true", help="skip the profile of (a)")
+    ap.add_argument("--baseline", type=Path, help="another checkout: engine (a) side by side")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each tree (--baseline)")
     args = ap.parse_args(argv)
     if args.child:
         _child(args.child, args.t_end, args.profile)
+        return 0
+    if args.baseline:
+        compare_with_baseline(args.baseline.resolve(), args.t_end, args.repeat)
         return 0
     results = {}
     for eng in args.engines.split(","):
@@ -272,14 +360,6 @@ def main(argv: list[str] | None = None) -> int:
     if "bj" in results and "d" in results:
         print(f"(bj)/(d) same algorithm, railcosim's master over libcosim: "
               f"{per('bj') / per('d'):.2f}")
-    if "d" in results or "bj" in results:
-        print("\nlibcosim cannot solve the algebraic loop WheelRail F_rail -> Track v_rail -> "
-              "WheelRail: in (d) and (bj) it acts two transfers late with a gain of about -5, so "
-              "the rail velocity alternates from step to step (jitter above, against "
-              "~1e-4 m/s with the loop solved in b) and the instantaneous forces carry that jitter "
-              "(F1); the figures of merit of the whole run stay within 1% of (a) "
-              "(tests/integration/test_libcosim_system.py). With the loop not solved but the "
-              "contact evaluated at the new point (b0) the same jitter appears.")
     if "a" in results and not args.no_profile:
         cmd = [sys.executable, __file__, "--child", "a", "--t-end", str(T), "--profile"]
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)

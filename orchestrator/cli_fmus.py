@@ -36,16 +36,19 @@ def build(
 @app.command()
 def validate(
     fmus: list[Path] = typer.Argument(None, help="FMU files (default: build/fmus/*.fmu)"),
+    scenario: Path = typer.Option(None, "--scenario", "-s", help="also check the wiring of "
+                                  "this scenario's system (its FMUs and connections)"),
 ) -> None:
-    """Check FMUs with fmpy's validator and railcosim's interface promises."""
+    """Check FMUs with fmpy's validator and railcosim's interface promises, and the
+    wiring of a system (the default one, or --scenario's) for algebraic loops."""
     from railcosim.fmus.fmu_validate import validate as validate_one
 
     paths = fmus or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
-    if not paths:
+    if not paths and scenario is None:
         typer.echo(f"railcosim validate: no FMU given and none in {DEFAULT_FMU_DIR}/ "
                    "(run `railcosim build`)", err=True)
         raise typer.Exit(2)
-    failed = 0
+    failed = 0 if fmus or scenario is not None else _check_wiring(None)
     for p in paths:
         verdict = validate_one(p)
         if verdict.compliant:
@@ -56,8 +59,46 @@ def validate(
             typer.echo(f"{p.name}: NOT compliant, {len(verdict.problems)} problem(s):")
             for problem in verdict.problems:
                 typer.echo(f"  - {problem}")
+    if scenario is not None:
+        failed += _check_wiring(scenario)
     if failed:
         raise typer.Exit(1)
+
+
+def _check_wiring(scenario: Path | None) -> int:
+    """Print the verdict on a system's wiring (the default system of build/fmus/ when
+    ``scenario`` is None); 1 if it closes an algebraic loop or cannot be read, else 0."""
+    from fmpy import read_model_description
+
+    from .errors import RailcosimError
+    from .fmu_instance import rows_of
+    from .master import algebraic_loops, describe_loop, feedthrough_of
+    from .runner import build_system
+    from .scenario import load_scenario
+    from .system import default_system
+
+    try:
+        system = (default_system(DEFAULT_FMU_DIR) if scenario is None
+                  else build_system(load_scenario(scenario)))
+        deps, rows = {}, {}
+        for role, comp in system.components.items():
+            md = read_model_description(str(comp.path))
+            rows[role] = rows_of(md)
+            deps[role] = feedthrough_of(md, rows[role])
+    except (RailcosimError, OSError) as exc:
+        typer.echo(f"railcosim validate: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    conns = [c for c in system.connections if not c.optional
+             or (c.output in rows[c.source] and c.input in rows[c.target])]
+    where = f"system of {scenario}" if scenario is not None else "default system"
+    loops = algebraic_loops(conns, deps)
+    if not loops:
+        typer.echo(f"{where}: {len(conns)} connections, no algebraic loop")
+        return 0
+    typer.echo(f"{where}: {len(loops)} algebraic loop(s) across FMU boundaries:")
+    for lp in loops:
+        typer.echo(f"  - {describe_loop(lp)}")
+    return 1
 
 
 @app.command("docs-interfaces")

@@ -1,4 +1,4 @@
-"""``railcosim track-demo``: Track.fmu driven through the paper's spiral (issue 2 headline)."""
+"""``railcosim track-demo``: Track.fmu driven through the paper's spiral."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import typer
 
 from .cli import app
 
-FT, IN, LBF = 0.3048, 0.0254, 4.4482216152605
+FT, IN = 0.3048, 0.0254
 
 
 @app.command("track-demo")
@@ -30,14 +30,12 @@ def track_demo(
     b, l_s = 3.75 * FT, 23.75 * FT
     offsets = -np.array([0.0, 2 * b, 2 * l_s, 2 * l_s + 2 * b, b, 2 * l_s + b, l_s + b])
     table = Table(title="Track.fmu: leading wheelset through the spiral (45 ft/s, 10 deg, "
-                  "6 in, 4500 lb on the outer rail)")
-    for col in ("t [s]", "s [m]", "kappa [1/m]", "R [ft]", "phi_se [rad]", "cant [in]",
-                "y_rail outer [mm]"):
+                  "6 in)")
+    for col in ("t [s]", "s [m]", "kappa [1/m]", "R [ft]", "phi_se [rad]", "cant [in]"):
         table.add_column(col, justify="right")
     try:
         with FmuInstance(fmu, "track") as track:
             track.setup(params)
-            track.set("F_rail_R", -4500 * LBF)  # outer (right) rail of a left-hand curve
             n = int(round(t_end / h))
             for k in range(n + 1):
                 t = k * h
@@ -48,8 +46,7 @@ def track_demo(
                     radius = f"{1 / kappa / FT:.0f}" if kappa > 1e-9 else "inf"
                     table.add_row(f"{t:.2f}", f"{track.get('s_station')[0]:.2f}",
                                   f"{kappa:.3e}", radius, f"{phi:.4f}",
-                                  f"{np.sin(phi) * 2 * 2.32 * FT / IN:.2f}",
-                                  f"{track.get('y_rail_R')[0] * 1e3:.4f}")
+                                  f"{np.sin(phi) * 2 * 2.32 * FT / IN:.2f}")
                 if k < n:
                     track.do_step(t, h)
     except RailcosimError as exc:

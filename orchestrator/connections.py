@@ -32,10 +32,12 @@ def _same(source: str, target: str, names: tuple[str, ...],
 #: Vehicle -> Track: along-track position of each station [m].
 #: Track -> Vehicle: local geometry at each station.
 #: Vehicle -> WheelRail: wheelset kinematics and wheel loads.
-#: Track -> WheelRail: rail states and local rail stiffness/damping; geometry at
-#:   the wheelset stations (stations 1..4 of the track outputs).
+#: Track -> WheelRail: the rails' local stiffness and damping; geometry at the
+#:   wheelset stations (stations 1..4 of the track outputs).
 #: WheelRail -> Vehicle: resultant forces on each wheelset.
-#: WheelRail -> Track: lateral force of each wheel on its rail.
+#: The massless rails are WheelRail's own state (model.md §1.2, §4.1): no connection
+#: closes an algebraic loop (the rail velocity depends on the rail force, which
+#: depends on the rail velocity, inside one FMU).
 DEFAULT_CONNECTIONS: tuple[Connection, ...] = tuple(
     _same("vehicle", "track", ("s_station",))
     + _same("track", "vehicle", ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds"))
@@ -44,12 +46,7 @@ DEFAULT_CONNECTIONS: tuple[Connection, ...] = tuple(
         "wheelrail",
         ("V", "y_ws", "vy_ws", "psi_ws", "dpsi_ws", "omega_ws", "Q_L", "Q_R"),
     )
-    + _same(
-        "track",
-        "wheelrail",
-        ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R",
-         "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R"),
-    )
+    + _same("track", "wheelrail", ("k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R"))
     + [
         Connection("track", "kappa", "wheelrail", "kappa_ws"),
         Connection("track", "phi_se", "wheelrail", "phi_se_ws"),
@@ -59,8 +56,12 @@ DEFAULT_CONNECTIONS: tuple[Connection, ...] = tuple(
     # the Vehicle holds F + dF/dx (x - x_ref) over the step (model.md C-36, V-19)
     + _same("wheelrail", "vehicle",
             ("dFy_dvy_ws", "dFy_dy_ws", "dMz_ddpsi_ws", "dTspin_domega_ws"), optional=True)
-    + _same("wheelrail", "track", ("F_rail_L", "F_rail_R"))
-    # an irregular track's unstrained rail positions, for the two-point constraint
-    # force (C-29, T-16); absent on the smooth track
+    # ... and the wheelset state they were evaluated at (the linearisation point x_ref):
+    # a master that transfers one step late (Jacobi) hands the Vehicle forces of the
+    # previous state, which V-19 then expands about that state, not the step's start
+    + _same("wheelrail", "vehicle", ("y_ws_eval", "vy_ws_eval", "dpsi_ws_eval",
+                                     "omega_ws_eval"), optional=True)
+    # an irregular track's unstrained rail positions (T-14, T-15, C-29); absent on the
+    # smooth track
     + _same("track", "wheelrail", ("y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R"), optional=True)
 )

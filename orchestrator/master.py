@@ -16,15 +16,15 @@ model.md §4):
    they come), then accept the step across the switch and go on with the new
    modes. Every rejection is recorded.
 
-Time is integer nanoseconds (STYLE.md §5); seconds only at the FMI call.
+Time is integer nanoseconds; seconds only at the FMI call.
 
 The transfer order is derived from the connections and the FMUs' declared
 direct feedthrough (``ModelStructure/Outputs``): connection ``c2`` waits for
-``c1`` when ``c2``'s source output depends on ``c1``'s target input. Algebraic
-loops (e.g. WheelRail ``F_rail`` -> Track ``v_rail`` -> WheelRail) are broken
-where a later role feeds an earlier one in :attr:`SystemDescription.roles`
-order (vehicle, track, wheelrail): that input takes effect at the next
-communication point, as in ARCHITECTURE.md's step 1.
+``c1`` when ``c2``'s source output depends on ``c1``'s target input. A wiring in
+which such waits form a cycle closes an algebraic loop across FMU boundaries,
+which no fixed-step master (ours, libcosim's, fmpy's container) can transfer
+consistently: :func:`algebraic_loops` finds every one and the master refuses to
+run, naming the connections (model.md §4.1).
 
 Observers (:mod:`~railcosim.orchestrator.observers`) are called with
 ``on_start(master)``, ``on_step(master, t_ns, h_ns)`` after every accepted step,
@@ -65,11 +65,12 @@ def _base(name: str) -> str:
     return m["base"] if m else name
 
 
-def feedthrough(inst: FmuInstance) -> dict[str, set[str]]:
-    """Output row -> input rows it depends on at the same instant (modelDescription)."""
-    inputs = {n for n, r in inst.rows.items() if r.causality == "input"}
+def feedthrough_of(md: Any, rows: dict[str, Any]) -> dict[str, set[str]]:
+    """Output row -> input rows it depends on at the same instant, from a
+    modelDescription ``md`` (fmpy's) and its rows (:func:`~.fmu_instance.rows_of`)."""
+    inputs = {n for n, r in rows.items() if r.causality == "input"}
     deps: dict[str, set[str]] = {}
-    for unknown in inst.md.outputs:
+    for unknown in md.outputs:
         row = _base(unknown.variable.name)
         if unknown.dependencies is None:  # FMI 2.0: absent means "all inputs"
             deps.setdefault(row, set()).update(inputs)
@@ -79,45 +80,77 @@ def feedthrough(inst: FmuInstance) -> dict[str, set[str]]:
     return deps
 
 
-def _dependency_graph(connections: Sequence[Connection], deps: dict[str, dict[str, set[str]]],
-                      roles: Sequence[str]) -> tuple[list[set[int]], list[tuple[int, int]]]:
-    """Predecessors of each connection, and the loop edges broken to make it acyclic."""
-    prio = {r: i for i, r in enumerate(roles)}
-    n = len(connections)
-    succ: list[set[int]] = [set() for _ in range(n)]
+def feedthrough(inst: FmuInstance) -> dict[str, set[str]]:
+    """Output row -> input rows it depends on at the same instant (modelDescription)."""
+    return feedthrough_of(inst.md, inst.rows)
+
+
+def _successors(connections: Sequence[Connection],
+                deps: dict[str, dict[str, set[str]]]) -> list[set[int]]:
+    """``j in succ[i]``: connection ``j``'s source output depends on ``i``'s target input
+    at the same instant, so ``j`` must be read after ``i`` is set."""
+    succ: list[set[int]] = [set() for _ in connections]
     for i, c1 in enumerate(connections):
         for j, c2 in enumerate(connections):
             if c1.target == c2.source and c1.input in deps.get(c2.source, {}).get(c2.output, ()):
                 succ[i].add(j)
-    # reachability, to find the edges that lie on a cycle
-    reach = []
-    for i in range(n):
-        seen, stack = set(), list(succ[i])
-        while stack:
-            k = stack.pop()
-            if k not in seen:
-                seen.add(k)
-                stack.extend(succ[k])
-        reach.append(seen)
-    preds: list[set[int]] = [set() for _ in range(n)]
-    broken: list[tuple[int, int]] = []
-    for i in range(n):
-        for j in succ[i]:
-            on_cycle = i in reach[j]
-            c1, c2 = connections[i], connections[j]
-            if on_cycle and prio[c1.source] >= prio[c2.source]:
-                broken.append((i, j))  # break the loop here (solved by the loop solver)
-                continue
-            preds[j].add(i)
-    return preds, broken
+    return succ
 
 
-def broken_loops(connections: Sequence[Connection], deps: dict[str, dict[str, set[str]]],
-                 roles: Sequence[str]) -> list[tuple[Connection, Connection]]:
-    """``(c1, c2)`` pairs where ``c2``'s source output depends on ``c1``'s target input
-    within one algebraic loop, and the transfer sets ``c1`` after reading ``c2``."""
-    _, broken = _dependency_graph(connections, deps, roles)
-    return [(connections[i], connections[j]) for i, j in broken]
+def algebraic_loops(connections: Sequence[Connection],
+                    deps: dict[str, dict[str, set[str]]]) -> list[list[Connection]]:
+    """Every algebraic loop of the wiring: the strongly connected sets of connections
+    (Tarjan) that lie on a cycle of direct feedthrough, each in connection order.
+
+    ``deps[role][output]`` are the inputs of ``role`` that ``output`` depends on
+    (:func:`feedthrough`). An empty list means the transfer has a consistent order.
+    """
+    succ = _successors(connections, deps)
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    stack: list[int] = []
+    on_stack: set[int] = set()
+    loops: list[list[int]] = []
+
+    def visit(v: int) -> None:  # recursion depth <= number of connections
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in succ[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1 or v in succ[v]:
+                loops.append(sorted(comp))
+
+    for v in range(len(connections)):
+        if v not in index:
+            visit(v)
+    return [[connections[i] for i in comp] for comp in sorted(loops)]
+
+
+def describe_loop(loop: Sequence[Connection]) -> str:
+    """One line naming the connections of an algebraic loop."""
+    return "; ".join(f"{c.source}.{c.output} -> {c.target}.{c.input}" for c in loop)
+
+
+def loop_error(loops: Sequence[Sequence[Connection]]) -> InterfaceError:
+    """The error for a wiring that closes algebraic loops (one line per loop)."""
+    return InterfaceError(
+        f"{len(loops)} algebraic loop(s) across FMU boundaries (each output below depends "
+        "at the same instant on the input the next connection sets; no fixed-step master "
+        "can transfer it consistently, model.md §4.1):\n  - "
+        + "\n  - ".join(describe_loop(lp) for lp in loops))
 
 
 def _merge_reads(connections: Sequence[Connection], preds: list[set[int]],
@@ -161,7 +194,7 @@ def jacobi_plan(connections: Sequence[Connection],
                 roles: Sequence[str]) -> list[tuple[str, str, list[Any]]]:
     """Jacobi transfer (libcosim's fixed-step algorithm): read every source output as
     the FMUs left it after the step (inputs still those of the previous point), then
-    set every input. Direct feedthrough and algebraic loops take one step to act."""
+    set every input. Direct feedthrough takes one step to act."""
     prio = {r: i for i, r in enumerate(roles)}
     reads: dict[str, list[str]] = {}
     writes: dict[str, list[str]] = {}
@@ -182,17 +215,22 @@ def transfer_plan(connections: Sequence[Connection], deps: dict[str, dict[str, s
     """Symbolic transfer: ``("get", role, rows)``, ``("copy", "", conns)``, ``("set", role, rows)``.
 
     ``deps[role][output]`` are the inputs of ``role`` that ``output`` depends on.
+    Raises :class:`InterfaceError` naming the connections of any algebraic loop.
     """
+    loops = algebraic_loops(connections, deps)
+    if loops:
+        raise loop_error(loops)
     prio = {r: i for i, r in enumerate(roles)}
     n = len(connections)
-    preds, _ = _dependency_graph(connections, deps, roles)
+    preds: list[set[int]] = [set() for _ in range(n)]
+    for i, after in enumerate(_successors(connections, deps)):
+        for j in after:
+            preds[j].add(i)
     level = [-1] * n
 
-    def lvl(j: int, depth: int = 0) -> int:
+    def lvl(j: int) -> int:
         if level[j] < 0:
-            if depth > n:  # pragma: no cover - cannot happen after breaking cycles
-                raise RuntimeError("transfer plan: dependency cycle")
-            level[j] = 1 + max((lvl(i, depth + 1) for i in preds[j]), default=-1)
+            level[j] = 1 + max((lvl(i) for i in preds[j]), default=-1)
         return level[j]
 
     for j in range(n):
@@ -222,198 +260,17 @@ def transfer_plan(connections: Sequence[Connection], deps: dict[str, dict[str, s
     return plan
 
 
-@dataclass(frozen=True)
-class LoopParams:
-    """Algebraic loops between direct-feedthrough FMUs, solved at each transfer.
-
-    The default wiring has one: WheelRail ``F_rail`` -> Track ``v_rail`` (massless
-    rail: ``c v + k y = F``) -> WheelRail (creepage relative to the rail). With
-    the loop merely broken (``enabled = False``) the iteration gain is
-    ``-(creep damping)/c_rail`` (about -5 for the stiff rail) and the transfer
-    oscillates from step to step. Solved by a diagonal secant (Newton) iteration
-    on the torn inputs (the slopes of the previous point are the first guess):
-    converged when ``|T(x) - x| <= atol + rtol |x|`` element-wise, in the torn
-    inputs' units (default 1e-6 m/s: a creep-force error below 1 N; tightening it
-    to 1e-9 m/s changes the demo's peak flange force by 1e-5 relative). With
-    ``predict`` the transfer first gives the contact the linear extrapolation in
-    time of the last two solutions, which often passes the test with no iteration.
-    """
-
-    enabled: bool = True
-    atol: float = 1.0e-6
-    rtol: float = 1.0e-5
-    max_iterations: int = 20
-    predict: bool = True
-
-    def __post_init__(self) -> None:
-        if self.max_iterations < 1 or self.atol < 0 or self.rtol < 0:
-            raise ValueError("loop solver: need max_iterations >= 1, atol >= 0, rtol >= 0")
-
-
-def _run_ops(ops: Sequence[tuple[int, Any]], hooks: bool = True) -> None:
+def _run_ops(ops: Sequence[tuple[int, Any]]) -> None:
     """Execute transfer-plan operations in order: 0 get a block, 1 copy (destination,
-    source) view pairs, 2 set a block, 3 call a hook (skipped when ``hooks`` is False)."""
+    source) view pairs, 2 set a block."""
     for kind, obj in ops:
         if kind == 0:
             obj.get()
         elif kind == 1:
             for dst, src in obj:
                 dst[...] = src
-        elif kind == 2:
+        else:
             obj.set()
-        elif hooks:
-            obj()
-
-
-class _LoopSolver:
-    """Solves the broken loops of the transfer plan on the torn inputs of one role.
-
-    Torn inputs ``x``: the inputs of the loop's closing connections (WheelRail
-    ``v_rail_*``), set by the transfer from values read before the loop closed.
-    ``T(x)``: the same source outputs read again once everything downstream of
-    ``x`` has been transferred. Diagonal secant iteration on ``T(x) = x``.
-    """
-
-    def __init__(self, master: Master, loops: list[tuple[Connection, Connection]],
-                 params: LoopParams) -> None:
-        self.params = params
-        roles = {c2.target for _c1, c2 in loops}
-        self.active = bool(loops) and len(roles) == 1 and params.enabled
-        self.iterations = 0
-        self.failures = 0
-        self.solves = 0
-        self.max_residual = 0.0
-        if not self.active:
-            return
-        (role,) = roles
-        tears: list[Connection] = []
-        for _c1, c2 in loops:
-            if c2 not in tears:
-                tears.append(c2)
-        inst = master.instances[role]
-        self.tear_set = inst.block([c.input for c in tears], "set")
-        srcs: dict[str, list[str]] = {}
-        for c in tears:
-            rows = srcs.setdefault(c.source, [])
-            if c.output not in rows:
-                rows.append(c.output)
-        self.src_gets = [master.instances[r].block(rows, "get") for r, rows in srcs.items()]
-        fresh = {(r, o): b.view(o) for (r, rows), b in zip(srcs.items(), self.src_gets,
-                                                           strict=True) for o in rows}
-        # (torn input to set, fresh source value T(x), transfer buffer holding x)
-        self.triples = []
-        for c in tears:
-            dst = self.tear_set.view(c.input)
-            src = fresh[(c.source, c.output)]
-            buf = master.value(c.source, c.output)
-            m = min(len(dst), len(src), len(buf))
-            self.triples.append((dst[:m], src[:m], buf[:m]))
-        n = sum(len(t[0]) for t in self.triples)
-        self.x, self.tx = np.zeros(n), np.zeros(n)
-        self.x_prev, self.tx_prev = np.zeros(n), np.zeros(n)
-        self.slope = np.zeros(n)  # dT/dx per element, carried between points (restored)
-        self.best = np.zeros(n)
-        first = [k for k, (kind, obj) in enumerate(master._ops) if kind == 0 and obj.inst is inst]
-        self.downstream = master._ops[first[0]:] if first else []
-        # predictor: extrapolate the last two solutions in time into the transfer's
-        # torn inputs, just before they are set (often converged with no iteration)
-        self.hist_x = np.zeros((2, n))
-        self.hist_t = np.zeros(3)  # t of the two solutions, and their count
-        self.pred = []  # (view in the transfer's set block, master buffer of x)
-        set_k = None
-        for k, (kind, obj) in enumerate(master._ops):
-            if kind == 2 and obj.inst is inst and all(c.input in obj.slices for c in tears):
-                set_k = k
-                break
-        if set_k is not None and params.predict:
-            blk = master._ops[set_k][1]
-            for (dst, _src, buf), c in zip(self.triples, tears, strict=True):
-                self.pred.append((blk.view(c.input)[: len(dst)], buf))
-            master._ops.insert(set_k, (3, self.predict))
-            self.downstream = master._ops[first[0] + (1 if set_k < first[0] else 0):] \
-                if first else []
-        self.master = master
-
-    def predict(self) -> None:
-        if self.hist_t[2] < 2:
-            return
-        t0, t1 = self.hist_t[0], self.hist_t[1]
-        if t1 <= t0:
-            return
-        w = (self.master._t_transfer_ns * 1e-9 - t1) / (t1 - t0)
-        x0, x1 = self.hist_x[0], self.hist_x[1]
-        k = 0
-        for dst, buf in self.pred:
-            n = len(dst)
-            dst[...] = x1[k:k + n] + w * (x1[k:k + n] - x0[k:k + n])
-            buf[...] = dst
-            k += n
-
-    def _remember(self) -> None:
-        t = self.master._t_transfer_ns * 1e-9
-        if self.hist_t[2] >= 1 and t <= self.hist_t[1]:
-            # a restore went back in time: restart the history here
-            self.hist_t[2] = 0
-        self.hist_x[0] = self.hist_x[1]
-        self.hist_x[1] = self.best
-        self.hist_t[0] = self.hist_t[1]
-        self.hist_t[1] = t
-        self.hist_t[2] = min(self.hist_t[2] + 1, 2)
-
-    def _read(self, out: np.ndarray, which: int) -> None:
-        k = 0
-        for t in self.triples:
-            v = t[which]
-            out[k:k + len(v)] = v
-            k += len(v)
-
-    def solve(self) -> None:
-        p = self.params
-        self.solves += 1
-        x, tx = self.x, self.tx
-        self._read(x, 2)  # what the transfer gave the contact
-        for g in self.src_gets:
-            g.get()
-        self._read(tx, 1)
-        for it in range(p.max_iterations + 1):
-            r = tx - x
-            if np.all(np.abs(r) <= p.atol + p.rtol * np.abs(x)):
-                # remember the Newton estimate of the fixed point (no evaluation), not x:
-                # a history of tolerance-level errors would spoil the next prediction
-                denom = 1.0 - self.slope
-                denom[np.abs(denom) < 0.1] = 1.0
-                self.best[...] = x + r / denom
-                break
-            if it == p.max_iterations:
-                self.failures += 1
-                self.best[...] = x
-                break
-            if it > 0:
-                dx = x - self.x_prev
-                ok = np.abs(dx) > 1e-300
-                self.slope[ok] = (tx[ok] - self.tx_prev[ok]) / dx[ok]
-            self.x_prev[...] = x
-            self.tx_prev[...] = tx
-            denom = 1.0 - self.slope
-            small = np.abs(denom) < 0.1
-            denom[small] = np.where(denom[small] < 0, -0.1, 0.1)
-            x += r / denom
-            k = 0
-            for dst, _src, buf in self.triples:
-                n = len(dst)
-                dst[...] = x[k:k + n]
-                buf[...] = x[k:k + n]
-                k += n
-            self.tear_set.set()
-            _run_ops(self.downstream, hooks=False)  # no prediction inside the iteration
-            for g in self.src_gets:
-                g.get()
-            self._read(tx, 1)
-            self.iterations += 1
-        res = float(np.max(np.abs(tx - x))) if x.size else 0.0
-        if res > self.max_residual:
-            self.max_residual = res
-        self._remember()
 
 
 @dataclass(frozen=True)
@@ -537,13 +394,12 @@ class Master:
                  error_rows: Sequence[tuple[str, str]] = (("vehicle", "y_ws"),
                                                           ("vehicle", "psi_ws")),
                  jacobian: JacobianParams | None = JacobianParams(),
-                 loops: LoopParams | None = LoopParams(),
                  transfer: str = "ordered") -> None:
         if transfer not in ("ordered", "jacobi"):
             raise ValueError(f"master: transfer = {transfer!r}; allowed: 'ordered', 'jacobi'")
         #: ``ordered``: the dependency-ordered transfer with the contact evaluated at the
-        #: new point and loops solved (the default); ``jacobi``: :func:`jacobi_plan` after
-        #: every step (the initial point is still transferred in order, loops solved)
+        #: new point (the default); ``jacobi``: :func:`jacobi_plan` after every step (the
+        #: initial point is still transferred in order)
         self.transfer_mode = transfer
         self.system = system
         self.policy = policy or PaperPolicy()
@@ -560,11 +416,8 @@ class Master:
         self._extras = ROLE_EXTRAS if extras is None else extras
         self._error_rows = tuple(error_rows)
         self._jac_params = jacobian
-        self._loop_params = loops or LoopParams(enabled=False)
-        self._loop: _LoopSolver | None = None
         self._jac: _Jacobian | None = None
         self._modes_changed = True
-        self._t_transfer_ns = self.t_ns
         self._set_up = False
 
     # ------------------------------------------------------------------ setup
@@ -601,6 +454,11 @@ class Master:
             self.close()
             raise InterfaceError(f"{len(problems)} interface problem(s):\n  - "
                                  + "\n  - ".join(problems))
+        loops = algebraic_loops(self.system.connections,
+                                {role: feedthrough(inst) for role, inst in self.instances.items()})
+        if loops:  # before any FMU is initialised
+            self.close()
+            raise loop_error(loops)
         try:
             for role, comp in self.system.components.items():
                 self.instances[role].setup(comp.parameters, start_time=to_s(self.t_ns))
@@ -661,13 +519,6 @@ class Master:
             self._mode_fresh = False
         self.modes = self._mode_block.values  # view, refreshed by every transfer
         self._buffers = [b.values for b in get_blocks] + ([] if jacobi else [self.modes])
-        loops = [] if jacobi else broken_loops(self.system.connections, deps, self.system.roles)
-        self.loops = loops
-        self._loop = _LoopSolver(self, loops, self._loop_params)
-        if self._loop.active:
-            self._buffers.extend([self._loop.slope, self._loop.hist_x, self._loop.hist_t])
-        else:
-            self._loop = None
         self._snaps = [_Snapshot(self._buffers) for _ in range(2)]
         self._err_views = [latest[r] for r in self._error_rows if r in latest]
         self._order = list(self.instances.values())
@@ -680,8 +531,6 @@ class Master:
     def transfer(self) -> np.ndarray:
         """Move every connection's values at the current time; read the modes."""
         _run_ops(self._ops)
-        if self._loop is not None:
-            self._loop.solve()
         if self._mode_fresh:
             return self.modes
         return self._mode_block.get()
@@ -694,7 +543,6 @@ class Master:
         t, h = to_s(t_ns), to_s(h_ns)
         for inst in self._order:
             inst.do_step(t, h)
-        self._t_transfer_ns = t_ns + h_ns
         return self.transfer()
 
     def _take(self, slot: int, t_ns: int) -> _Snapshot:
@@ -881,11 +729,6 @@ class Master:
             raise
         finally:
             self.stats.wall_time_s = _time.perf_counter() - wall0
-            if self._loop is not None:
-                self.stats.loop_solves = self._loop.solves
-                self.stats.loop_iterations = self._loop.iterations
-                self.stats.loop_failures = self._loop.failures
-                self.stats.loop_max_residual = self._loop.max_residual
             if self._jac is not None:
                 self.stats.jacobian_updates = self._jac.updates
             for cb in self._cb['on_end']:

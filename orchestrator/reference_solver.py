@@ -9,9 +9,10 @@ followed by the 8 rail displacements (left rails of wheelsets 1..4, then right).
 At every evaluation of ``dX/dt``:
 
 1. stations and track geometry at ``t`` (T-6); wheel loads from the state (V-20);
-2. the massless rails' velocities solve ``c v + k y = F_rail(v)`` (T-7) with the
-   contact forces (the algebraic loop the co-simulation master also solves), by
-   a per-wheel secant iteration started from the previous solution;
+2. the massless rails' velocities solve ``c v + k y = F_rail(v)`` (T-17) with the
+   contact forces, by the same per-rail Newton-secant iteration WheelRail.fmu
+   runs (``wheelrail_rails.solve_rail_velocity``), started from the previous
+   solution;
 3. contact forces (C-26..C-33) from the committed modes of the step's start as
    the consistency procedure's previous modes, vehicle accelerations
    (V-15..V-18) with those forces applied exactly (no hold, no derivatives).
@@ -38,7 +39,6 @@ from typing import Any
 
 import numpy as np
 
-from railcosim.fmus.track.track_rails import rail_velocity
 from railcosim.fmus.track.track_slave import TrackSlave
 from railcosim.fmus.vehicle.vehicle_eom import (
     N_STATES,
@@ -56,6 +56,7 @@ from railcosim.fmus.vehicle.vehicle_eom import (
 )
 from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
 from railcosim.fmus.wheelrail.wheelrail_normal import Kinematics, evaluate_contact
+from railcosim.fmus.wheelrail.wheelrail_rails import solve_rail_velocity
 from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
 
 from .errors import CoSimulationError
@@ -145,9 +146,11 @@ class ReferenceModel:
         self.k = self.track.k
         self.c = self.track.c
         self.layout = self.track.layout
-        self.v_rail = np.zeros(N_RAIL)  # last loop solution (warm start)
+        self.v_rail = np.zeros(N_RAIL)  # last rail-velocity solution (warm start)
+        self.rail_slope = np.zeros(N_RAIL)  # and its secant slopes dF/dv
         self.loop_atol = 1.0e-7  # [m/s]: a creep-force error below 0.1 N
         self._last: tuple[float, bytes, bytes, Any] | None = None
+        self.loop_max_iterations = 30
         self.loop_iterations = 0
         self.evaluations = 0
 
@@ -192,31 +195,22 @@ class ReferenceModel:
         Q = wheel_loads(x, u, self.p)
         table, cparams = self.contact.table, self.contact.params
 
-        def contact(v: np.ndarray) -> Any:
-            self.evaluations += 1
-            return evaluate_contact(table, cparams, self._kinematics(x, y_rail, v, Q, u.kappa),
-                                    modes, check=False)
+        last: list[Any] = [None]
 
-        # (T-7) with the contact in the loop: g(v) = v - (F(v) - k y)/c = 0, per wheel
-        v0 = self.v_rail
-        res0 = contact(v0)
-        g0 = v0 - rail_velocity(y_rail, self._force(res0), self.k, self.c)
-        v, res, g = v0, res0, g0
-        if np.max(np.abs(g)) > self.loop_atol:
-            v1 = v0 - g0  # first secant point: one fixed-point pass
-            for _ in range(30):
-                res1 = contact(v1)
-                g1 = v1 - rail_velocity(y_rail, self._force(res1), self.k, self.c)
-                self.loop_iterations += 1
-                v, res, g = v1, res1, g1
-                if np.max(np.abs(g1)) <= self.loop_atol:
-                    break
-                den = g1 - g0
-                safe = np.abs(den) > 1e-300
-                step = np.where(safe, g1 * (v1 - v0) / np.where(safe, den, 1.0), g1)
-                v0, g0 = v1, g1
-                v1 = v1 - step
-        self.v_rail = v
+        def rail_force(v: np.ndarray) -> np.ndarray:
+            self.evaluations += 1
+            last[0] = evaluate_contact(table, cparams,
+                                       self._kinematics(x, y_rail, v, Q, u.kappa), modes,
+                                       check=False)
+            return self._force(last[0])
+
+        # (T-17) the massless rails with the contact: c v + k y = F(v), per rail
+        sol = solve_rail_velocity(rail_force, y_rail, self.k, self.c, self.v_rail,
+                                  self.rail_slope, atol=self.loop_atol,
+                                  max_iterations=self.loop_max_iterations)
+        self.loop_iterations += sol.iterations
+        res, v = last[0], sol.v
+        self.v_rail, self.rail_slope = v, sol.slope
         u.Fy, u.Mz, u.Tspin = res.Fy_ws, res.Mz_ws, res.Tspin_ws
         xdot = np.empty(N_X)
         xdot[:N_STATES] = derivatives(t, x, u, self.p)
@@ -243,7 +237,8 @@ def _record(t: float, X: np.ndarray, res: Any, modes: np.ndarray,
     rows = {"vehicle.y_ws": x[SL_YW], "vehicle.psi_ws": x[SL_PW], "vehicle.vy_ws": x[15:19],
             "vehicle.dpsi_ws": x[19:23], "vehicle.omega_ws": x[SL_OMEGA],
             "vehicle.y_T": x[SL_YT], "vehicle.psi_T": x[SL_PT],
-            "track.y_rail_L": X[N_STATES:N_STATES + N_WS], "track.y_rail_R": X[N_STATES + N_WS:],
+            "wheelrail.y_rail_L": X[N_STATES:N_STATES + N_WS],
+            "wheelrail.y_rail_R": X[N_STATES + N_WS:],
             "wheelrail.Y_L": res.Y_L, "wheelrail.Y_R": res.Y_R,
             "wheelrail.F_rail_L": res.F_rail_L, "wheelrail.F_rail_R": res.F_rail_R,
             "wheelrail.W_L": res.work["L1"] + res.work["L2"],
@@ -264,6 +259,7 @@ def run_reference(system: SystemDescription, t_end: float,
     wall = time.perf_counter()
     model = ReferenceModel(system)
     model.loop_atol = params.loop_atol
+    model.loop_max_iterations = params.loop_max_iterations
     X = model.initial_state()
     modes = np.zeros(N_WS, dtype=np.int64)
     _, res = model.evaluate(0.0, X, modes)

@@ -44,10 +44,8 @@ class Statistics:
     t_start_s: float = 0.0
     t_reached_s: float = 0.0
     wall_time_s: float = 0.0
-    loop_solves: int = 0
+    #: reference solver: Newton-secant corrections of the rail-velocity solves (T-17)
     loop_iterations: int = 0
-    loop_failures: int = 0
-    loop_max_residual: float = 0.0
     jacobian_updates: int = 0
     mode_changes: list[ModeChange] = field(default_factory=list)
     rejections: list[Rejection] = field(default_factory=list)
@@ -84,10 +82,7 @@ class Statistics:
             **self.as_dict(),
             "rejected_mode": self.rejected_mode,
             "rejected_error": self.rejected_error,
-            "loop_solves": self.loop_solves,
             "loop_iterations": self.loop_iterations,
-            "loop_failures": self.loop_failures,
-            "loop_max_residual": self.loop_max_residual,
             "jacobian_updates": self.jacobian_updates,
             "mode_change_list": [asdict(m) for m in self.mode_changes],
         }

@@ -3,7 +3,7 @@
 pythonfmu 0.7's ``Real`` has no unit, and railcosim's interface check compares
 units; so this script writes ``unit=`` on every Real, a ``UnitDefinitions`` block,
 and empty output dependencies (no output depends on an input at the same instant:
-straight rigid track). ``python examples/minimal_track/build.py OUT_DIR [--no-units]``.
+straight track). ``python examples/minimal_track/build.py OUT_DIR [--no-units]``.
 """
 
 from __future__ import annotations
@@ -14,9 +14,8 @@ import zipfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-UNITS = {"k_rail": "N/m", "c_rail": "N.s/m", "s_station": "m", "F_rail_L": "N", "F_rail_R": "N",
+UNITS = {"k_rail": "N/m", "c_rail": "N.s/m", "s_station": "m",
          "kappa": "1/m", "dkappa_ds": "1/m2", "phi_se": "rad", "dphi_se_ds": "rad/m",
-         "y_rail_L": "m", "y_rail_R": "m", "v_rail_L": "m/s", "v_rail_R": "m/s",
          "k_rail_L": "N/m", "k_rail_R": "N/m", "c_rail_L": "N.s/m", "c_rail_R": "N.s/m"}
 BASE = {"m": 'm="1"', "N": 'kg="1" m="1" s="-2"', "N/m": 'kg="1" s="-2"',
         "N.s/m": 'kg="1" s="-1"', "1/m": 'm="-1"', "1/m2": 'm="-2"', "rad": 'rad="1"',

@@ -1,7 +1,7 @@
 """A straight, rigid track as a Track FMU, written directly with pythonfmu (no railcosim code).
 
-Curvature and cant are zero everywhere, the rails do not move (y_rail = v_rail = 0);
-the rail stiffness and damping are parameters echoed as outputs. Build with
+Curvature and cant are zero everywhere; the rail stiffness and damping are parameters
+echoed as outputs (the massless rails themselves are integrated by the contact FMU). Build with
 ``python examples/minimal_track/build.py OUT_DIR`` (adds the units that pythonfmu's
 ``Real`` cannot declare). docs/interfaces.md, "How to write your own Track/Vehicle FMU".
 """
@@ -14,11 +14,8 @@ N_WHEELSETS, N_STATIONS = 4, 7  # stations: wheelsets 1..4, truck 1, truck 2, ca
 ROWS = (
     ("k_rail", "parameter", 1), ("c_rail", "parameter", 1),
     ("s_station", "input", N_STATIONS),
-    ("F_rail_L", "input", N_WHEELSETS), ("F_rail_R", "input", N_WHEELSETS),
     ("kappa", "output", N_STATIONS), ("dkappa_ds", "output", N_STATIONS),
     ("phi_se", "output", N_STATIONS), ("dphi_se_ds", "output", N_STATIONS),
-    ("y_rail_L", "output", N_WHEELSETS), ("y_rail_R", "output", N_WHEELSETS),
-    ("v_rail_L", "output", N_WHEELSETS), ("v_rail_R", "output", N_WHEELSETS),
     ("k_rail_L", "output", N_WHEELSETS), ("k_rail_R", "output", N_WHEELSETS),
     ("c_rail_L", "output", N_WHEELSETS), ("c_rail_R", "output", N_WHEELSETS),
 )
@@ -27,7 +24,7 @@ START = {"k_rail": 1.459e8, "c_rail": 1.459e5}  # N/m, N*s/m (1e7 lbf/ft, 1e4 lb
 
 class MinimalTrack(Fmi2Slave):
     author = "railcosim example"
-    description = "Straight rigid track (Track role of railcosim)"
+    description = "Straight track (Track role of railcosim)"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -54,5 +51,5 @@ class MinimalTrack(Fmi2Slave):
             self.values[f"c_rail_{side}"][:] = [self.values["c_rail"][0]] * N_WHEELSETS
 
     def do_step(self, current_time, step_size):
-        self._echo_rail()  # geometry and rail motion are identically zero
+        self._echo_rail()  # the geometry is identically zero
         return True

@@ -32,7 +32,8 @@ VARIABLES: tuple[Var, ...] = (
     Var("contact_spacing", "parameter", "m", 2 * 2.32 * FT,
         "lateral distance between the contact points of the two rails (2a)"),
     Var("k_rail", "parameter", "N/m", 1.0e7 * 4.4482216152605 / FT,
-        "lateral stiffness of each rail under each wheel"),
+        "lateral stiffness of each rail under each wheel (the massless rails are integrated "
+        "by the contact FMU, model.md §1.2)"),
     Var("c_rail", "parameter", "N.s/m", 1.0e4 * 4.4482216152605 / FT,
         "lateral damping of each rail under each wheel"),
     Var("n_wheelsets", "parameter", type="Integer", start=_W,
@@ -43,10 +44,6 @@ VARIABLES: tuple[Var, ...] = (
     Var("s_station", "input", "m", 0.0,
         "along-track position of each station (wheelsets 1..4, truck 1, truck 2, carbody)",
         size=_S),
-    Var("F_rail_L", "input", "N", 0.0,
-        "lateral force (+y) of the left wheel of each wheelset on its rail", size=_W),
-    Var("F_rail_R", "input", "N", 0.0,
-        "lateral force (+y) of the right wheel of each wheelset on its rail", size=_W),
     # ---------------------------------------------------------------- outputs
     Var("kappa", "output", "1/m", description="track curvature at each station (T-6)",
         size=_S, depends_on=("s_station",)),
@@ -56,14 +53,6 @@ VARIABLES: tuple[Var, ...] = (
         size=_S, depends_on=("s_station",)),
     Var("dphi_se_ds", "output", "rad/m", description="along-track rate of cant angle (T-6)",
         size=_S, depends_on=("s_station",)),
-    Var("y_rail_L", "output", "m", description="lateral displacement of the left rail under "
-        "each wheelset (T-8)", size=_W),
-    Var("y_rail_R", "output", "m", description="lateral displacement of the right rail under "
-        "each wheelset (T-8)", size=_W),
-    Var("v_rail_L", "output", "m/s", description="lateral velocity of the left rail (T-7)",
-        size=_W, depends_on=("F_rail_L",)),
-    Var("v_rail_R", "output", "m/s", description="lateral velocity of the right rail (T-7)",
-        size=_W, depends_on=("F_rail_R",)),
     Var("k_rail_L", "output", "N/m", description="local lateral stiffness of the left rail",
         size=_W),
     Var("k_rail_R", "output", "N/m", description="local lateral stiffness of the right rail",

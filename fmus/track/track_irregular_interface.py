@@ -1,47 +1,19 @@
 """Variable table of TrackIrregular.fmu: Track.fmu's table plus the irregularity rows.
 
 Every row of Track.fmu comes first, in the same order, with the same name,
-causality, type, unit and start (so value references agree too); only the
-dependencies of the rail outputs change: with irregularities the rail
-displacement and velocity depend directly on the station positions (model.md
-§1.3, T-14, T-15). The extra rows (parameters and the irregularity parts of the rail outputs,
-``y_irr``/``v_irr``, for diagnostics and for a contact model that needs the
-rails' unstrained positions) follow.
+causality, type, unit and start (so value references agree too). The extra rows
+follow: the parameters of the irregularity and the unstrained positions of the
+rails under each wheelset, ``y_irr``/``v_irr`` (model.md §1.3, T-14, T-15), which
+the contact FMU adds to its elastic rail displacements.
 """
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 from ..common.variables import Var
 from .track_interface import N_WHEELSETS
 from .track_interface import VARIABLES as TRACK_VARIABLES
 
 _W = N_WHEELSETS
-
-_DEPENDS = {
-    "y_rail_L": ("s_station",),
-    "y_rail_R": ("s_station",),
-    "v_rail_L": ("F_rail_L", "s_station"),
-    "v_rail_R": ("F_rail_R", "s_station"),
-}
-_DESCRIPTION = {
-    "y_rail_L": "lateral displacement of the left rail under each wheelset: flexible rail "
-                "(T-8) plus irregularity (T-14)",
-    "y_rail_R": "lateral displacement of the right rail under each wheelset: flexible rail "
-                "(T-8) plus irregularity (T-14)",
-    "v_rail_L": "lateral velocity of the left rail: flexible rail (T-7) plus irregularity "
-                "rate (T-15)",
-    "v_rail_R": "lateral velocity of the right rail: flexible rail (T-7) plus irregularity "
-                "rate (T-15)",
-}
-
-
-def _adapt(var: Var) -> Var:
-    if var.name in _DEPENDS:
-        return replace(var, depends_on=_DEPENDS[var.name], description=_DESCRIPTION[var.name])
-    return var
-
 
 EXTRA_VARIABLES: tuple[Var, ...] = (
     Var("irregularity_source", "parameter", type="String", start="psd",
@@ -74,14 +46,14 @@ EXTRA_VARIABLES: tuple[Var, ...] = (
         "length over which irregularities fade in after the run-in (faired ramp, T-13)"),
     Var("irregularity_scale", "parameter", "1", 1.0,
         "factor on all irregularities (0: smooth track)"),
-    Var("y_irr_L", "output", "m", description="irregularity part of y_rail_L at each wheelset "
-        "station (T-14)", size=_W, depends_on=("s_station",)),
-    Var("y_irr_R", "output", "m", description="irregularity part of y_rail_R at each wheelset "
-        "station (T-14)", size=_W, depends_on=("s_station",)),
-    Var("v_irr_L", "output", "m/s", description="irregularity part of v_rail_L (T-15)",
-        size=_W, depends_on=("s_station",)),
-    Var("v_irr_R", "output", "m/s", description="irregularity part of v_rail_R (T-15)",
+    Var("y_irr_L", "output", "m", description="unstrained lateral position of the left rail "
+        "at each wheelset station (T-14)", size=_W, depends_on=("s_station",)),
+    Var("y_irr_R", "output", "m", description="unstrained lateral position of the right rail "
+        "at each wheelset station (T-14)", size=_W, depends_on=("s_station",)),
+    Var("v_irr_L", "output", "m/s", description="rate of y_irr_L as the wheelsets run over "
+        "it (T-15)", size=_W, depends_on=("s_station",)),
+    Var("v_irr_R", "output", "m/s", description="rate of y_irr_R (T-15)",
         size=_W, depends_on=("s_station",)),
 )
 
-VARIABLES: tuple[Var, ...] = tuple(_adapt(v) for v in TRACK_VARIABLES) + EXTRA_VARIABLES
+VARIABLES: tuple[Var, ...] = TRACK_VARIABLES + EXTRA_VARIABLES

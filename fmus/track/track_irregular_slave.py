@@ -1,11 +1,12 @@
 """TrackIrregular.fmu slave: Track.fmu plus lateral alignment and gauge irregularities.
 
-Everything of the smooth track (layout geometry, flexible rails, parameters,
-errors, state) is inherited from :class:`~.track_slave.TrackSlave`; this class
-adds the irregularity of model.md §1.3 on top of the rail outputs:
+Everything of the smooth track (layout geometry, rail properties, parameters,
+errors) is inherited from :class:`~.track_slave.TrackSlave`; this class adds the
+unstrained rail positions of model.md §1.3 under each wheelset, which the
+contact FMU adds to its elastic rail displacements:
 
-    y_rail = y_flex + y_irr(s_ws)                                   (T-14)
-    v_rail = ẏ_flex + (d y_irr/ds)(s_ws) · ṡ                        (T-15)
+    y_rail = y_el + y_irr(s_ws)                                     (T-14)
+    v_rail = ẏ_el + (d y_irr/ds)(s_ws) · ṡ                          (T-15)
 
 ``ṡ`` (the wheelsets' along-track speed) is the backward difference of the
 station positions between the two most recent ``do_step`` calls,
@@ -93,8 +94,7 @@ class TrackIrregularSlave(TrackSlave):
         super().update_outputs()
         v = self.v
         s = v["s_station"][:N_WHEELSETS]
-        # a pure function of s: reuse it while only the forces change (the master's
-        # loop iterations on F_rail -> v_rail re-read the outputs many times a step)
+        # a pure function of s: reuse it while s does not change
         cached = getattr(self, "_irr_cache", None)
         if cached is None or not np.array_equal(cached[0], s):
             cached = (s.copy(), self.irregularity(s))
@@ -102,10 +102,6 @@ class TrackIrregularSlave(TrackSlave):
         y_l, y_r, d_l, d_r = cached[1]
         v["y_irr_L"][...], v["y_irr_R"][...] = y_l, y_r
         v["v_irr_L"][...], v["v_irr_R"][...] = d_l * self.s_dot, d_r * self.s_dot
-        v["y_rail_L"][...] += y_l
-        v["y_rail_R"][...] += y_r
-        v["v_rail_L"][...] += v["v_irr_L"]
-        v["v_rail_R"][...] += v["v_irr_R"]
 
     def model_state(self) -> dict[str, Any]:
         return {**super().model_state(), "s_prev": self.s_prev, "t_prev": self.t_prev,

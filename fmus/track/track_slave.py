@@ -1,4 +1,10 @@
-"""Track.fmu slave: maps FMI variables to the pure track model (model.md §1)."""
+"""Track.fmu slave: maps FMI variables to the pure track model (model.md §1).
+
+No state: the outputs are the layout's geometry at the stations (T-6) and the
+rails' lateral stiffness and damping under each wheel. The massless rails
+themselves are integrated by the contact FMU, where their force is computed
+(model.md §1.2, §4.1).
+"""
 
 from __future__ import annotations
 
@@ -6,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
+from ..common.rails import RailParameterError, check_rail
 from ..common.slave_base import FmuInputError, ModelSlave
 from .track_geometry import TrackLayout, TrackParameterError, radius_from_degrees
 from .track_interface import N_STATIONS, N_WHEELSETS, VARIABLES
-from .track_rails import RailParameterError, check_rail, rail_step, rail_velocity
 
 
 def layout_from_values(v: dict[str, np.ndarray]) -> TrackLayout:
@@ -39,10 +45,10 @@ def layout_from_values(v: dict[str, np.ndarray]) -> TrackLayout:
 
 
 class TrackSlave(ModelSlave):
-    """Track geometry at the stations plus 2*N_WHEELSETS massless rails."""
+    """Track geometry at the stations and the rail properties under the wheels."""
 
     VARIABLES = VARIABLES
-    description = "railcosim track: faired spirals, curve, flexible rails"
+    description = "railcosim track: faired spirals, curve, rail stiffness and damping"
 
     def configure(self) -> None:
         v = self.v
@@ -57,34 +63,26 @@ class TrackSlave(ModelSlave):
             check_rail(float(v["k_rail"]), float(v["c_rail"]))
         except (TrackParameterError, RailParameterError) as exc:
             raise FmuInputError(str(exc)) from exc
-        self.k = np.full(2 * N_WHEELSETS, float(v["k_rail"]))
+        self.k = np.full(2 * N_WHEELSETS, float(v["k_rail"]))  # [L1..L4, R1..R4]
         self.c = np.full(2 * N_WHEELSETS, float(v["c_rail"]))
-        self.y_rail = np.zeros(2 * N_WHEELSETS)  # [L1..L4, R1..R4]
         self._geometry_key: bytes | None = None  # s_station of the geometry outputs
 
-    def _force(self) -> np.ndarray:
-        return np.concatenate([self.v["F_rail_L"], self.v["F_rail_R"]])
-
     def step(self, t: float, h: float) -> None:
-        self.y_rail = rail_step(self.y_rail, self._force(), self.k, self.c, h)
+        """No state to advance: the outputs are functions of the inputs."""
 
     def update_outputs(self) -> None:
         v = self.v
         key = v["s_station"].tobytes()
-        if key != self._geometry_key:  # the rail-force inputs change more often
+        if key != self._geometry_key:
             for name, arr in self.layout.geometry(v["s_station"]).items():
                 v[name][...] = arr
             self._geometry_key = key
         w = N_WHEELSETS
-        vel = rail_velocity(self.y_rail, self._force(), self.k, self.c)
-        v["y_rail_L"][...], v["y_rail_R"][...] = self.y_rail[:w], self.y_rail[w:]
-        v["v_rail_L"][...], v["v_rail_R"][...] = vel[:w], vel[w:]
         v["k_rail_L"][...], v["k_rail_R"][...] = self.k[:w], self.k[w:]
         v["c_rail_L"][...], v["c_rail_R"][...] = self.c[:w], self.c[w:]
 
     def model_state(self) -> dict[str, Any]:
-        return {"y_rail": self.y_rail.copy()}
+        return {}
 
     def restore_model_state(self, state: dict[str, Any]) -> None:
-        self.y_rail = state["y_rail"].copy()
         self._geometry_key = None

@@ -67,6 +67,16 @@ VARIABLES: tuple[Var, ...] = (
     Var("dFy_dy_ws", "input", "N/m", 0.0,
         "optional: d(Fy_ws)/d(y_ws) of the contact (flange/rail stiffness, usually < 0) "
         "(V-19); 0: held", size=_W),
+    Var("y_ws_eval", "input", "m", 0.0, "optional: the wheelset lateral displacement at "
+        "which the contact inputs were evaluated (the linearisation point of V-19); "
+        "unconnected (omega_ws_eval = 0): the step's start state", size=_W),
+    Var("vy_ws_eval", "input", "m/s", 0.0, "optional: the lateral velocity at which the "
+        "contact inputs were evaluated (V-19)", size=_W),
+    Var("dpsi_ws_eval", "input", "rad/s", 0.0, "optional: the yaw rate at which the "
+        "contact inputs were evaluated (V-19)", size=_W),
+    Var("omega_ws_eval", "input", "rad/s", 0.0, "optional: the spin at which the contact "
+        "inputs were evaluated (V-19); 0 (no running wheelset has it): not connected",
+        size=_W),
     # ---------------------------------------------------------------- outputs
     Var("s_station", "output", "m",
         description="along-track position of each station (wheelsets 1..4, truck 1, "

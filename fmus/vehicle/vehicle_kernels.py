@@ -184,7 +184,7 @@ def track_terms(u, V, m):
 
 @njit
 def affine_terms(x, u, V, T_drive, spin_estimate, m):
-    """The affine form of the step (V-24) for the held inputs ``u`` taken at state ``x``.
+    """The affine form of the step (V-24) for the held inputs ``u`` expanded about ``x``.
 
     ``with_contact_terms`` (V-19: the held contact inputs corrected by their optional
     derivatives about the step's start state; an all-zero ``dTspin_domega`` replaced by
@@ -332,16 +332,18 @@ def advance(A_T, b, W, w0, B, c_o, T_o, x, hh, n, bounds):
 
 
 @njit
-def step(x, h, h_sub, u, V, T_drive, spin_estimate, m):
+def step(x, x_ref, h, h_sub, u, V, T_drive, spin_estimate, m):
     """The state after one communication step ``h`` from ``x`` with the inputs ``u``
     (layout :data:`INPUT_ROWS`) held: :func:`affine_terms`, :func:`substep_count` and
-    :func:`advance` (V-22 ... V-25).
+    :func:`advance` (V-22 ... V-25). ``x_ref``: the state about which the held contact
+    inputs are expanded (V-19; ``x`` itself unless the contact gives the state it
+    evaluated them at).
 
     Returns ``(y, n, k)``: the new state, the number of sub-steps and the first
     sub-step out of bounds (-1: none; then ``y`` is the state after it).
     """
     _, W, B, _, _, _, _, _, _, _, bounds, pv = m
-    A_T, b, w0, lim = affine_terms(x, u, V, T_drive, spin_estimate, m)
+    A_T, b, w0, lim = affine_terms(x_ref, u, V, T_drive, spin_estimate, m)
     n = substep_count(h, h_sub, lim)
     y, k = advance(A_T, b, W, w0, B, pv[_CO], pv[_TO], x, h / n, n, bounds)
     return y, n, k

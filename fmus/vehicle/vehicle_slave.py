@@ -131,7 +131,7 @@ class VehicleSlave(ModelSlave):
         if self._kernel is not None:
             # compile (or load from numba's cache) now, in initialisation, not in the
             # first step: one throw-away step of the initial state
-            kernels.step(self.x.copy(), h_sub, h_sub, self._u_flat, speed,
+            kernels.step(self.x.copy(), self.x, h_sub, h_sub, self._u_flat, speed,
                          float(self.v["axle_torque"]), self.spin_damping_estimate,
                          self._kernel)
         self.log(f"{self.instance_name}: vehicle step: "
@@ -145,7 +145,8 @@ class VehicleSlave(ModelSlave):
         """The held inputs of a step, as views of the variables and of the state (used
         within the call only: the model copies what it keeps, and neither the inputs
         nor ``self.x`` change in place while it runs)."""
-        v, x = self.v, self.x
+        v = self.v
+        x_ref = self._linearisation_point()
         return VehicleInputs(
             V=self.speed, T_drive=float(v["axle_torque"]),
             Fy=v["Fy_ws"], Mz=v["Mz_ws"], Tspin=v["Tspin_ws"],
@@ -153,8 +154,24 @@ class VehicleSlave(ModelSlave):
             phi_se=v["phi_se"], dphi_se_ds=v["dphi_se_ds"],
             dFy_dvy=v["dFy_dvy_ws"], dMz_ddpsi=v["dMz_ddpsi_ws"],
             dTspin_domega=self._spin_jacobian(), dFy_dy=v["dFy_dy_ws"],
-            vy_ref=x[15:19], dpsi_ref=x[19:23], omega_ref=x[SL_OMEGA], y_ref=x[SL_YW],
+            vy_ref=x_ref[15:19], dpsi_ref=x_ref[19:23], omega_ref=x_ref[SL_OMEGA],
+            y_ref=x_ref[SL_YW],
         )
+
+    def _linearisation_point(self) -> np.ndarray:
+        """The state about which the held contact inputs are expanded (V-19): the
+        wheelset state they were evaluated at where the contact gives it (the
+        ``*_eval`` inputs; unconnected, ``omega_ws_eval`` keeps its start 0, which no
+        running wheelset has), else the step's start state."""
+        v = self.v
+        given = v["omega_ws_eval"] > 0.0
+        if not given.any():
+            return self.x
+        x_ref = self.x.copy()
+        for rows, name in ((SL_YW, "y_ws_eval"), (slice(15, 19), "vy_ws_eval"),
+                           (slice(19, 23), "dpsi_ws_eval"), (SL_OMEGA, "omega_ws_eval")):
+            x_ref[rows] = np.where(given, v[name], x_ref[rows])
+        return x_ref
 
     def _track_frame(self, u: VehicleInputs | None = None) -> FrameTerms:
         """Terms of the track geometry inputs, computed once per distinct geometry
@@ -180,7 +197,8 @@ class VehicleSlave(ModelSlave):
     def step(self, t: float, h: float) -> None:
         try:
             if self._kernel is not None:
-                x, n, k = kernels.step(self.x, h, self.h_sub, self._u_flat, self.speed,
+                x, n, k = kernels.step(self.x, self._linearisation_point(), h, self.h_sub,
+                                       self._u_flat, self.speed,
                                        float(self.v["axle_torque"]),
                                        self.spin_damping_estimate, self._kernel)
                 if k >= 0:  # (V-23) out of bounds after sub-step k: the numpy path's error

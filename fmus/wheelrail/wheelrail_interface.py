@@ -9,8 +9,7 @@ _W = N_WHEELSETS
 FT = 0.3048
 
 INPUTS = ("V", "y_ws", "vy_ws", "psi_ws", "dpsi_ws", "omega_ws", "Q_L", "Q_R",
-          "y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R", "k_rail_L", "k_rail_R",
-          "c_rail_L", "c_rail_R", "kappa_ws", "phi_se_ws",
+          "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R", "kappa_ws", "phi_se_ws",
           "y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R")
 _DEP = tuple(i for i in INPUTS if i != "phi_se_ws")
 _V0 = 45.0 * FT
@@ -65,10 +64,6 @@ VARIABLES: tuple[Var, ...] = (
         size=_W),
     Var("Q_R", "input", "N", _Q0, "track-normal load of the right wheel on its rail (> 0)",
         size=_W),
-    Var("y_rail_L", "input", "m", 0.0, "lateral displacement of the left rail", size=_W),
-    Var("y_rail_R", "input", "m", 0.0, "lateral displacement of the right rail", size=_W),
-    Var("v_rail_L", "input", "m/s", 0.0, "lateral velocity of the left rail", size=_W),
-    Var("v_rail_R", "input", "m/s", 0.0, "lateral velocity of the right rail", size=_W),
     Var("k_rail_L", "input", "N/m", 1.0e7 * 4.4482216152605 / FT,
         "lateral stiffness of the left rail", size=_W),
     Var("k_rail_R", "input", "N/m", 1.0e7 * 4.4482216152605 / FT,
@@ -80,10 +75,10 @@ VARIABLES: tuple[Var, ...] = (
     Var("kappa_ws", "input", "1/m", 0.0, "track curvature at each wheelset", size=_W),
     Var("phi_se_ws", "input", "rad", 0.0,
         "superelevation at each wheelset (not used: loads are track-normal)", size=_W),
-    Var("y_irr_L", "input", "m", 0.0, "unstrained (irregularity) part of y_rail_L; 0 on "
-        "smooth track (C-29, T-16)", size=_W),
-    Var("y_irr_R", "input", "m", 0.0, "unstrained (irregularity) part of y_rail_R (C-29)",
-        size=_W),
+    Var("y_irr_L", "input", "m", 0.0, "unstrained (irregularity) position of the left rail; "
+        "0 on smooth track (T-14, C-29)", size=_W),
+    Var("y_irr_R", "input", "m", 0.0, "unstrained (irregularity) position of the right rail "
+        "(T-14, C-29)", size=_W),
     Var("v_irr_L", "input", "m/s", 0.0, "rate of y_irr_L (C-29)", size=_W),
     Var("v_irr_R", "input", "m/s", 0.0, "rate of y_irr_R (C-29)", size=_W),
     # ---------------------------------------------------------------- outputs
@@ -117,6 +112,21 @@ VARIABLES: tuple[Var, ...] = (
     *_patch_outputs(),
     _out("W_L", "J/m", "contact work of the left wheel (sum of its patches)"),
     _out("W_R", "J/m", "contact work of the right wheel (sum of its patches)"),
+    # the wheelset state the contact outputs belong to (the Vehicle's linearisation point
+    # of V-19 under any master), then the massless rails (this FMU's state, model.md §1.2)
+    *(Var(f"{name}_eval", "output", unit, 0.0, f"{name} at which these outputs were "
+          "evaluated (the input, echoed: V-19's linearisation point for the Vehicle)",
+          size=_W, depends_on=(name,))
+      for name, unit in (("y_ws", "m"), ("vy_ws", "m/s"), ("dpsi_ws", "rad/s"),
+                         ("omega_ws", "rad/s"))),
+    Var("y_rail_L", "output", "m", 0.0, "lateral displacement of the left rail under each "
+        "wheelset: elastic part (state, T-8) plus y_irr_L (T-14)", size=_W,
+        depends_on=("y_irr_L",)),
+    Var("y_rail_R", "output", "m", 0.0, "lateral displacement of the right rail under each "
+        "wheelset (T-8, T-14)", size=_W, depends_on=("y_irr_R",)),
+    _out("v_rail_L", "m/s", "lateral velocity of the left rail: the massless rail's velocity "
+         "solved with the contact force (T-17) plus v_irr_L"),
+    _out("v_rail_R", "m/s", "lateral velocity of the right rail (T-17)"),
     _out("mode", "", "contact mode: 0 single-point both wheels, 1 two-point at the left "
          "wheel, 2 two-point at the right wheel", type_="Integer"),
     _out("derail", "", "0 ok, 1 L/V above Nadal's limit at a flange contact, 2 excursion "

@@ -1,10 +1,15 @@
 """WheelRail.fmu slave: maps FMI variables to :func:`evaluate_contact` (model.md §2).
 
-No continuous state. Discrete state: the committed contact mode of each
-wheelset (hysteresis of the two-point logic) and the out-of-range flags used to
-log a warning once per excursion. ``step(t, h)`` commits the modes evaluated
-from the inputs currently set; outputs at any instant are evaluated from the
-current inputs and the committed modes (direct feedthrough).
+Continuous state: the elastic lateral displacements of the eight massless rails
+(model.md §1.2), integrated over each step with the force of the step's start
+held (T-8). At every evaluation the rail velocities solve ``c v + k y = F(v)``
+together with the contact (T-17, :func:`~.wheelrail_rails.solve_rail_velocity`),
+so the rail-velocity loop closes inside this FMU (model.md §4.1). Discrete
+state: the committed contact mode of each wheelset (hysteresis of the two-point
+logic) and the out-of-range flags used to log a warning once per excursion.
+``step(t, h)`` commits the modes evaluated from the inputs currently set and
+advances the rails; outputs at any instant are evaluated from the current
+inputs, the rail state and the committed modes (direct feedthrough).
 """
 
 from __future__ import annotations
@@ -26,25 +31,35 @@ from .wheelrail_normal import (
     Kinematics,
     evaluate_contact,
 )
+from .wheelrail_rails import RailSolution, rail_step, rail_velocity, solve_rail_velocity
 from .wheelrail_table import DATA_DIR, Materials, RuntimeTable, TableError, load_table
+
+#: the outputs that are the rails' state and velocity, not a contact result
+RAIL_OUTPUTS = ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R")
+#: the inputs echoed as the linearisation point of the contact outputs (V-19)
+EVAL_ECHO = ("y_ws", "vy_ws", "dpsi_ws", "omega_ws")
 
 
 class WheelRailSlave(ModelSlave):
-    """Contact forces of N_WHEELSETS wheelsets from a profile geometry table."""
+    """Contact forces of N_WHEELSETS wheelsets from a profile geometry table, with the
+    2*N_WHEELSETS massless rails under the wheels."""
 
     VARIABLES = VARIABLES
-    description = "railcosim wheel/rail contact: geometry table, Kalker, two-point logic"
-    _REAL_OUTPUTS = tuple(var.name for var in VARIABLES
-                          if var.causality == "output" and var.type == "Real")
+    description = ("railcosim wheel/rail contact: geometry table, Kalker, two-point logic, "
+                   "massless flexible rails")
+    _REAL_OUTPUTS = tuple(var.name for var in VARIABLES if var.causality == "output"
+                          and var.type == "Real" and var.name not in RAIL_OUTPUTS
+                          and not var.name.endswith("_eval"))
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        # the Real outputs are one contiguous block of the flat array (table order)
+        # the contact's Real outputs are one contiguous block of the flat array
         slices = [self._flat_slice[n] for n in self._REAL_OUTPUTS]
         if any(a.stop != b.start for a, b in zip(slices[:-1], slices[1:], strict=True)):
-            raise RuntimeError("WheelRail: the Real outputs are not contiguous in the table")
+            raise RuntimeError("WheelRail: the contact outputs are not contiguous in the table")
         self._real_out_block = slice(slices[0].start, slices[-1].stop)
-        # flat positions of the kinematics rows, in Kinematics field order (KIN_FIELDS)
+        # flat positions of the kinematics rows, in Kinematics field order (KIN_FIELDS);
+        # the rail rows are this FMU's own outputs, written before each evaluation
         fmu_name = {"y": "y_ws", "vy": "vy_ws", "psi": "psi_ws", "dpsi": "dpsi_ws",
                     "omega": "omega_ws", "kappa": "kappa_ws"}
         idx = np.empty((len(KIN_FIELDS), N_WHEELSETS), dtype=np.int64)
@@ -53,6 +68,12 @@ class WheelRailSlave(ModelSlave):
             idx[k] = np.arange(sl.start, sl.stop) if sl.stop - sl.start > 1 else sl.start
         self._kin_idx = idx
         self._compiled: CompiledContact | None = None
+        n = 2 * N_WHEELSETS
+        self.y_el = np.zeros(n)  # elastic rail displacements [L1..L4, R1..R4] (T-7)
+        self.v_guess = np.zeros(n)  # first guess of the next rail-velocity solve (T-17)
+        self.slope_guess = np.zeros(n)  # its Newton slopes dF/dv
+        self.rail_iterations = 0  # Newton-secant corrections made (statistics only)
+        self._rail_warned = False
 
     def configure(self) -> None:
         v = self.v
@@ -87,13 +108,18 @@ class WheelRailSlave(ModelSlave):
         if jit.enabled():
             self._compiled = CompiledContact(self.table, self.params, N_WHEELSETS)
             self._out_rows = self._compiled.output_rows(self._REAL_OUTPUTS)
+            self._f_rail_rows = self._compiled.output_rows(("F_rail_L", "F_rail_R"))
         self.log(f"{self.instance_name}: contact evaluation: "
                  + ("compiled kernel (numba)" if self._compiled is not None else
                     "numpy (numba not importable or RAILCOSIM_JIT=0)"))
         self.modes = np.zeros(N_WHEELSETS, dtype=np.int64)
         self.oor = np.zeros(N_WHEELSETS, dtype=bool)
+        self.y_el[...] = 0.0  # the rails start unstrained (MODEL.md §9, centred start)
+        self.v_guess[...] = 0.0
+        self.slope_guess[...] = 0.0
         self._last = None
 
+    # ------------------------------------------------------------------ evaluation
     def _kinematics_array(self) -> np.ndarray:
         """The inputs as the ``(KIN_FIELDS, wheelset)`` array (the scalar V broadcast)."""
         return self._flat["Real"][self._kin_idx]
@@ -102,32 +128,75 @@ class WheelRailSlave(ModelSlave):
         arr = self._kinematics_array()
         return Kinematics(**{f: arr[k] for k, f in enumerate(KIN_FIELDS)})
 
-    def _evaluate(self):
-        try:
-            return evaluate_contact(self.table, self.params, self._kinematics(), self.modes)
-        except ContactInputError as exc:
-            raise FmuInputError(str(exc)) from exc
+    def _rail_properties(self) -> tuple[np.ndarray, np.ndarray]:
+        """Stiffness and damping of the eight rails (inputs), checked > 0 (T-7)."""
+        v = self.v
+        k = np.concatenate((v["k_rail_L"], v["k_rail_R"]))
+        c = np.concatenate((v["c_rail_L"], v["c_rail_R"]))
+        if not (float(k.min()) > 0.0 and float(c.min()) > 0.0):
+            for name, arr in (("k_rail", k), ("c_rail", c)):
+                bad = np.flatnonzero(~(arr > 0.0))
+                if bad.size:
+                    j = int(bad[0])
+                    side, ws = "LR"[j // N_WHEELSETS], j % N_WHEELSETS + 1
+                    raise FmuInputError(
+                        f"{name}_{side}[{ws}] = {float(arr[j])!r}; allowed > 0 (a massless "
+                        "rail needs stiffness and damping, model.md T-7)")
+        return k, c
 
-    def _evaluate_compiled(self) -> CompiledContact:
-        """The compiled evaluation (same results as :meth:`_evaluate`) into its buffers."""
-        cc = self._compiled
+    def _contact(self, v_el: np.ndarray) -> tuple[Any, np.ndarray]:
+        """The contact with the elastic rail velocities ``v_el`` (the rail positions
+        already written); returns the result and the force of each wheel on its rail."""
+        v, w = self.v, N_WHEELSETS
+        v["v_rail_L"][...] = v_el[:w] + v["v_irr_L"]
+        v["v_rail_R"][...] = v_el[w:] + v["v_irr_R"]
         try:
-            cc.evaluate_array(self._kinematics_array(), self.modes)
+            if self._compiled is not None:
+                cc = self._compiled
+                cc.evaluate_array(self._kinematics_array(), self.modes)
+                return cc, cc.out[self._f_rail_rows].ravel()
+            res = evaluate_contact(self.table, self.params, self._kinematics(), self.modes)
         except ContactInputError as exc:
             raise FmuInputError(str(exc)) from exc
-        return cc
+        return res, np.concatenate((res.F_rail_L, res.F_rail_R))
+
+    def _solve(self) -> tuple[Any, np.ndarray, RailSolution]:
+        """Contact and rails at the current inputs and rail state (T-17): the result, the
+        rail forces and the rail-velocity solution."""
+        v, w = self.v, N_WHEELSETS
+        v["y_rail_L"][...] = self.y_el[:w] + v["y_irr_L"]
+        v["y_rail_R"][...] = self.y_el[w:] + v["y_irr_R"]
+        k, c = self._rail_properties()
+        last: list[Any] = [None, None]
+
+        def force(v_el: np.ndarray) -> np.ndarray:
+            last[0], last[1] = self._contact(v_el)
+            return last[1]
+
+        sol = solve_rail_velocity(force, self.y_el, k, c, self.v_guess, self.slope_guess)
+        self.rail_iterations += sol.iterations
+        if not sol.converged and not self._rail_warned:
+            self._rail_warned = True
+            self.log(f"{self.instance_name}: rail velocities not converged to 1e-9 m/s in "
+                     f"{sol.iterations} iterations (a contact state changing between "
+                     "iterates); the last iterate is used", Fmi2Status.warning)
+        return last[0], last[1].copy(), sol
 
     def step(self, t: float, h: float) -> None:
         if self._last is not None and not self._outputs_dirty:
-            modes, oor = self._last  # outputs already evaluated for these inputs
-        elif self._compiled is not None:
-            cc = self._evaluate_compiled()
-            modes, oor = cc.modes, cc.oor
+            modes, oor, f_rail, sol = self._last  # evaluated already for these inputs
         else:
-            res = self._evaluate()
-            modes, oor = res.modes, res.out_of_range
+            res, f_rail, sol = self._solve()
+            modes = res.modes
+            oor = res.oor if self._compiled is not None else res.out_of_range
+        k, c = self._rail_properties()
         self.modes = modes.copy()
         self.oor = oor.copy()
+        # (T-8) the rails over the step with the force of its start held; the next
+        # solve starts from the held force's velocity at the step's end
+        self.y_el = rail_step(self.y_el, f_rail, k, c, h)
+        self.v_guess = rail_velocity(self.y_el, f_rail, k, c)
+        self.slope_guess = sol.slope.copy()
         self._last = None
 
     def _real_outputs(self, res: Any) -> list[np.ndarray]:
@@ -146,19 +215,20 @@ class WheelRailSlave(ModelSlave):
         return [rows[name] for name in self._REAL_OUTPUTS]
 
     def update_outputs(self) -> None:
-        # the Real outputs are one contiguous block of the flat array: one assignment
+        res, f_rail, sol = self._solve()  # also writes the rail outputs
+        # the contact outputs are one contiguous block of the flat array: one assignment
         if self._compiled is not None:
-            res = self._evaluate_compiled()
             self._flat["Real"][self._real_out_block] = res.out[self._out_rows].ravel()
             oor = res.oor
         else:
-            res = self._evaluate()
             self._flat["Real"][self._real_out_block] = np.concatenate(self._real_outputs(res))
             oor = res.out_of_range
         v = self.v
+        for name in EVAL_ECHO:
+            v[f"{name}_eval"][...] = v[name]
         v["mode"][...] = res.modes
         v["derail"][...] = res.derail
-        self._last = (res.modes.copy(), oor.copy())
+        self._last = (res.modes.copy(), oor.copy(), f_rail, sol)
         new = oor & ~self.oor
         if np.any(new):
             lo, hi = self.table.y_range
@@ -168,10 +238,15 @@ class WheelRailSlave(ModelSlave):
                      "contact); evaluated at the table edge, derail = 2", Fmi2Status.warning)
             self.oor = self.oor | new
 
+    # ------------------------------------------------------------------ state
     def model_state(self) -> dict[str, Any]:
-        return {"modes": self.modes.copy(), "oor": self.oor.copy()}
+        return {"modes": self.modes.copy(), "oor": self.oor.copy(), "y_el": self.y_el.copy(),
+                "v_guess": self.v_guess.copy(), "slope_guess": self.slope_guess.copy()}
 
     def restore_model_state(self, state: dict[str, Any]) -> None:
         self.modes = np.array(state["modes"], dtype=np.int64)
         self.oor = np.array(state["oor"], dtype=bool)
+        self.y_el = np.array(state["y_el"], dtype=float)
+        self.v_guess = np.array(state["v_guess"], dtype=float)
+        self.slope_guess = np.array(state["slope_guess"], dtype=float)
         self._last = None

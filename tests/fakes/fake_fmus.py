@@ -1,9 +1,10 @@
 """Build the fake FMUs of ``fake_slaves.py`` with the project's build steps.
 
 ``build_fakes(dest)`` stages ``fmus/common`` and ``fake_slaves.py`` as the package
-``railcosim_fakes_fmu``, packs ``FakeVehicle.fmu`` and ``FakeWheelRail.fmu`` with
-pythonfmu (entry script with the project's pythonfmu 0.7 workaround) and writes
-their modelDescription from the variable tables (units, dependencies).
+``railcosim_fakes_fmu``, packs ``FakeVehicle.fmu``, ``FakeWheelRail.fmu`` and
+``FakeLoopVehicle.fmu`` with pythonfmu (entry script with the project's pythonfmu 0.7
+workaround) and writes their modelDescription from the variable tables (units,
+dependencies).
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ SPECS = (
             "fake vehicle with closed-form lateral motion"),
     FmuSpec("FakeWheelRail", "fakes", "fake_slaves", "FakeWheelRailSlave",
             "fake contact with a mode switch at the flange clearance"),
+    FmuSpec("FakeLoopVehicle", "fakes", "fake_slaves", "FakeLoopVehicleSlave",
+            "fake vehicle whose wheel loads depend on the contact forces"),
 )
 
 
@@ -41,7 +44,7 @@ def _stage(stage: Path) -> Path:
 
 
 def build_fakes(dest: Path) -> dict[str, Path]:
-    """Build both fake FMUs into ``dest``; returns identifier -> path."""
+    """Build the fake FMUs into ``dest``; returns identifier -> path."""
     dest = Path(dest)
     stage = dest / "stage"
     pkg = _stage(stage)

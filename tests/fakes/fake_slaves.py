@@ -62,10 +62,9 @@ WHEELRAIL_VARS = (
     Var("c_t", "parameter", "N.m.s/rad", 0.0, "spin creep damping: Tspin -= c_t omega"),
     *(Var(n, "input", u, 0.0, n, size=W) for n, u in (
         ("y_ws", "m"), ("vy_ws", "m/s"), ("psi_ws", "rad"), ("dpsi_ws", "rad/s"),
-        ("omega_ws", "rad/s"), ("Q_L", "N"), ("Q_R", "N"), ("y_rail_L", "m"),
-        ("y_rail_R", "m"), ("v_rail_L", "m/s"), ("v_rail_R", "m/s"), ("k_rail_L", "N/m"),
-        ("k_rail_R", "N/m"), ("c_rail_L", "N.s/m"), ("c_rail_R", "N.s/m"),
-        ("kappa_ws", "1/m"), ("phi_se_ws", "rad"))),
+        ("omega_ws", "rad/s"), ("Q_L", "N"), ("Q_R", "N"), ("v_rail_L", "m/s"),
+        ("v_rail_R", "m/s"), ("k_rail_L", "N/m"), ("k_rail_R", "N/m"), ("c_rail_L", "N.s/m"),
+        ("c_rail_R", "N.s/m"), ("kappa_ws", "1/m"), ("phi_se_ws", "rad"))),
     Var("V", "input", "m/s", 0.0, "speed"),
 )
 _WR_INPUTS = tuple(v.name for v in WHEELRAIL_VARS if v.causality == "input")
@@ -132,6 +131,20 @@ class FakeVehicleSlave(ModelSlave):
 
     def restore_model_state(self, state: dict) -> None:
         self.t, self.p = state["t"], state["p"]
+
+
+#: A vehicle whose wheel loads depend on the contact forces at the same instant (as an
+#: FMU that declares no output dependencies does, FMI 2.0's "all inputs"): with the
+#: default wiring it closes the algebraic loop vehicle.Q -> wheelrail -> vehicle.Fy.
+LOOP_VEHICLE_VARS = tuple(
+    Var(v.name, v.causality, v.unit, v.start, v.description, size=v.size,
+        depends_on=("Fy_ws",)) if v.name in ("Q_L", "Q_R") else v for v in VEHICLE_VARS)
+
+
+class FakeLoopVehicleSlave(FakeVehicleSlave):
+    """:class:`FakeVehicleSlave` declaring its wheel loads to depend on ``Fy_ws``."""
+
+    VARIABLES = LOOP_VEHICLE_VARS
 
 
 class FakeWheelRailSlave(ModelSlave):

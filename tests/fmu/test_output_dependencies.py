@@ -20,8 +20,7 @@ from railcosim.orchestrator.fmu_instance import FmuInstance
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.46e8, 1.46e5
 
 INPUTS = {
-    "Track": {"s_station": np.array([30.0, 27.9, 17.0, 14.9, 29.0, 16.0, 22.5]),
-              "F_rail_L": np.full(4, 2e3), "F_rail_R": np.full(4, -5e3)},
+    "Track": {"s_station": np.array([80.0, 77.9, 67.0, 64.9, 79.0, 66.0, 72.5])},  # spiral
     "Vehicle": {"Fy_ws": np.array([2e3, -1e3, 5e2, 3e2]), "Mz_ws": np.full(4, 3e2),
                 "Tspin_ws": np.full(4, -50.0), "kappa": np.full(7, 1 / 175.26),
                 "dkappa_ds": np.full(7, 1e-4), "phi_se": np.full(7, 0.05),
@@ -32,8 +31,8 @@ INPUTS = {
                       vy_ws=np.full(4, 5e-3), psi_ws=np.array([0.001, 0.002, 0.004, 0.006]),
                       dpsi_ws=np.full(4, 1e-3), omega_ws=np.full(4, V / R0),
                       Q_L=np.full(4, Q), Q_R=np.full(4, 1.1 * Q),
-                      y_rail_L=np.full(4, 1e-4), y_rail_R=np.zeros(4),
-                      v_rail_L=np.zeros(4), v_rail_R=np.zeros(4), k_rail_L=np.full(4, K),
+                      y_irr_L=np.full(4, 1e-4), v_irr_R=np.full(4, 1e-3),
+                      k_rail_L=np.full(4, K),
                       k_rail_R=np.full(4, K), c_rail_L=np.full(4, C),
                       c_rail_R=np.full(4, C), kappa_ws=np.full(4, 1 / 175.26),
                       phi_se_ws=np.full(4, 0.1)),

@@ -9,7 +9,6 @@ import pytest
 
 from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.track.track_geometry import TrackLayout, radius_from_degrees
-from railcosim.fmus.track.track_rails import rail_step
 from railcosim.orchestrator.errors import CoSimulationError
 from railcosim.orchestrator.fmu_instance import FmuInstance
 from railcosim.orchestrator.libcosim_runner import LibcosimSystem
@@ -39,29 +38,21 @@ def test_outputs_equal_the_pure_model(track):
     expected = layout.geometry(STATIONS)
     for key, value in expected.items():
         np.testing.assert_array_equal(track.get(key), value)
-    # rails: 10 steps of held force reproduce the exact rail solution
-    force_l = np.array([1e4, 2e4, -5e3, 0.0])
-    track.set("F_rail_L", force_l)
-    y = np.zeros(4)
-    for n in range(10):
-        track.do_step(n * 1e-3, 1e-3)
-        y = rail_step(y, force_l, np.full(4, 1.459e8), np.full(4, 1.459e5), 1e-3)
-    np.testing.assert_array_equal(track.get("y_rail_L"), y)
-    np.testing.assert_array_equal(track.get("y_rail_R"), np.zeros(4))
-    np.testing.assert_array_equal(track.get("v_rail_L"), (force_l - 1.459e8 * y) / 1.459e5)
-    np.testing.assert_array_equal(track.get("k_rail_R"), np.full(4, 1.459e8))
+    # the rail properties under every wheel (the rails' dynamics are WheelRail's)
+    for name, value in (("k_rail_L", 1.459e8), ("k_rail_R", 1.459e8), ("c_rail_L", 1.459e5),
+                        ("c_rail_R", 1.459e5)):
+        np.testing.assert_array_equal(track.get(name), np.full(4, value))
+    assert not {"F_rail_L", "y_rail_L", "v_rail_L"} & set(track.rows)
 
 
 def _drive(inst: FmuInstance, t0: float, n: int) -> list[np.ndarray]:
     out = []
     for k in range(n):
         t = t0 + k * 5e-4
-        inst.set("s_station", STATIONS + 13.0 * t)
-        inst.set("F_rail_L", 1e4 * math.sin(50 * t) * np.ones(4))
-        inst.set("F_rail_R", -2e4 * math.cos(30 * t) * np.ones(4))
+        inst.set("s_station", STATIONS + 13.0 * t + 1e-3 * math.sin(50 * t))
         inst.do_step(t, 5e-4)
         out.append(np.concatenate([inst.get(k) for k in
-                                   ("y_rail_L", "y_rail_R", "v_rail_L", "kappa", "phi_se")]))
+                                   ("kappa", "dkappa_ds", "phi_se", "k_rail_L", "c_rail_R")]))
     return out
 
 
@@ -84,24 +75,22 @@ def test_state_round_trip_is_bit_identical(track):
 
 
 def test_nan_input_gives_an_error_and_the_host_survives(fmu_path):
-    for name, bad, match in (("F_rail_R", [math.nan, 0, 0, 0], r"F_rail_R\[1\] = nan"),
-                             ("s_station", [math.inf] + [0.0] * 6, r"s_station\[1\] = inf")):
-        inst = FmuInstance(fmu_path("Track"), "nan")
-        inst.setup(PARAMS)
-        inst.set("F_rail_R", [1e4, 0, 0, 0])
-        with pytest.raises(CoSimulationError, match=match + " is not finite"):
-            inst.set(name, bad)
-        # the bad value was not stored, and the FMU refuses to step on (fmi2Discard)
-        inst.failed = False  # pretend a master that ignores the logged error
-        np.testing.assert_array_equal(inst.get("F_rail_R"), [1e4, 0, 0, 0])
-        with pytest.raises(CoSimulationError, match=r"discard.*refusing to step"):
-            inst.do_step(0.0, 1e-3)
-        inst.close()
+    inst = FmuInstance(fmu_path("Track"), "nan")
+    inst.setup(PARAMS)
+    inst.set("s_station", STATIONS)
+    with pytest.raises(CoSimulationError, match=r"s_station\[1\] = inf is not finite"):
+        inst.set("s_station", [math.inf] + [0.0] * 6)
+    # the bad value was not stored, and the FMU refuses to step on (fmi2Discard)
+    inst.failed = False  # pretend a master that ignores the logged error
+    np.testing.assert_array_equal(inst.get("s_station"), STATIONS)
+    with pytest.raises(CoSimulationError, match=r"discard.*refusing to step"):
+        inst.do_step(0.0, 1e-3)
+    inst.close()
     # the process is alive and a new instance works
     with FmuInstance(fmu_path("Track"), "after") as inst:
         inst.setup(PARAMS)
         inst.do_step(0.0, 1e-3)
-        assert np.all(inst.get("y_rail_R") == 0.0)
+        assert np.all(np.isfinite(inst.get("kappa")))
 
 
 @pytest.mark.parametrize("params, match", [
@@ -121,20 +110,15 @@ def test_bad_parameters_give_an_error_naming_them(fmu_path, params, match):
 
 
 def test_libcosim_gives_the_same_outputs_as_fmpy(fmu_path):
-    force = np.array([1e4, -2e4, 3e4, 5e3])
     h, n = 1e-3, 25
     system = LibcosimSystem({"track": (fmu_path("Track"), PARAMS)}, step=h)
     system.set("track", "s_station", STATIONS)
-    system.set("track", "F_rail_L", force)
-    system.set("track", "F_rail_R", -force)
     system.step(n)
     with FmuInstance(fmu_path("Track"), "track_fmpy") as inst:
         inst.setup(PARAMS)
         inst.set("s_station", STATIONS)
-        inst.set("F_rail_L", force)
-        inst.set("F_rail_R", -force)
         for k in range(n):
             inst.do_step(k * h, h)
-        for name in ("y_rail_L", "y_rail_R", "v_rail_L", "kappa", "dkappa_ds", "phi_se"):
+        for name in ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds", "k_rail_L", "c_rail_R"):
             np.testing.assert_allclose(system.get("track", name), inst.get(name),
                                        rtol=1e-12, atol=0)

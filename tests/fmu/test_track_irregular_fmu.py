@@ -10,7 +10,6 @@ import pytest
 
 from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.track.track_irregularity import RunIn, csv_irregularity, psd_irregularity
-from railcosim.fmus.track.track_rails import rail_step, rail_velocity
 from railcosim.orchestrator.errors import CoSimulationError
 from railcosim.orchestrator.fmu_instance import FmuInstance, rows_of
 from railcosim.orchestrator.interface_check import check_interface, role_interface
@@ -25,23 +24,20 @@ H = 5e-4
 SPEED = 13.0
 
 
-def schedule(k: int) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+def schedule(k: int) -> tuple[float, np.ndarray]:
     t = k * H
-    return (t, STATIONS + SPEED * t, 1e4 * math.sin(50 * t) * np.ones(4),
-            -2e4 * math.cos(30 * t) * np.ones(4))
+    return t, STATIONS + SPEED * t
 
 
-OUT = ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R", "y_irr_L", "kappa")
-RAILS = ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R", "kappa", "phi_se")
+OUT = ("y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R", "kappa")
+GEOMETRY = ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds", "k_rail_L", "c_rail_R")
 
 
 def drive(inst: FmuInstance, k0: int, n: int, names: tuple[str, ...] = OUT) -> list[np.ndarray]:
     out = []
     for k in range(k0, k0 + n):
-        t, s, f_l, f_r = schedule(k)
+        t, s = schedule(k)
         inst.set("s_station", s)
-        inst.set("F_rail_L", f_l)
-        inst.set("F_rail_R", f_r)
         inst.do_step(t, H)
         out.append(np.concatenate([np.atleast_1d(inst.get(name)) for name in names]))
     return out
@@ -80,32 +76,20 @@ def test_every_track_variable_is_provided_alike(fmu_path):
 
 def test_outputs_equal_the_pure_model(track):
     irr = psd_irregularity(3, 7, run_in=RunIn(5.0, 5.0))
-    y = np.zeros(8)
     s_prev = t_prev = None
     s_dot = np.zeros(4)
     for k in range(40):
-        t, s, f_l, f_r = schedule(k)
+        t, s = schedule(k)
         track.set("s_station", s)
-        track.set("F_rail_L", f_l)
-        track.set("F_rail_R", f_r)
         track.do_step(t, H)
         if s_prev is not None:
             s_dot = (s[:4] - s_prev) / (t - t_prev)
         s_prev, t_prev = s[:4], t
-        force = np.concatenate([f_l, f_r])
-        y = rail_step(y, force, np.full(8, K), np.full(8, C), H)
-        vel = rail_velocity(y, force, np.full(8, K), np.full(8, C))
         y_l, y_r, d_l, d_r = irr(s[:4])
         np.testing.assert_array_equal(track.get("y_irr_L"), y_l)
         np.testing.assert_array_equal(track.get("y_irr_R"), y_r)
         np.testing.assert_array_equal(track.get("v_irr_L"), d_l * s_dot)
         np.testing.assert_array_equal(track.get("v_irr_R"), d_r * s_dot)
-        np.testing.assert_allclose(track.get("y_rail_L"), y[:4] + y_l, rtol=1e-14, atol=0)
-        np.testing.assert_allclose(track.get("y_rail_R"), y[4:] + y_r, rtol=1e-14, atol=0)
-        np.testing.assert_allclose(track.get("v_rail_L"), vel[:4] + d_l * s_dot,
-                                   rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(track.get("v_rail_R"), vel[4:] + d_r * s_dot,
-                                   rtol=1e-12, atol=1e-15)
     # the irregularity is really there (class 3: about 12 mm RMS), the speed estimate right
     assert np.max(np.abs(track.get("y_irr_L"))) > 1e-4
     np.testing.assert_allclose(s_dot, SPEED, rtol=1e-9)
@@ -119,7 +103,7 @@ def test_scale_zero_is_the_smooth_track(fmu_path):
                                                            "tangent_length", "k_rail", "c_rail")}
         smooth.setup(params)
         flat.setup(params | {"irregularity_scale": 0.0})
-        a, b = drive(smooth, 0, 30, RAILS), drive(flat, 0, 30, RAILS)
+        a, b = drive(smooth, 0, 30, GEOMETRY), drive(flat, 0, 30, GEOMETRY)
         for x, y in zip(a, b, strict=True):
             np.testing.assert_array_equal(x, y)
     finally:
@@ -220,21 +204,20 @@ def test_a_bad_csv_file_names_file_and_line(fmu_path, tmp_path):
 
 def test_libcosim_gives_the_same_outputs_as_fmpy(fmu_path):
     n = 25
-    names = OUT + ("y_irr_R", "v_irr_L")
+    names = OUT + ("phi_se",)
     system = LibcosimSystem({"track": (fmu_path("TrackIrregular"), PARAMS)}, step=H)
     with FmuInstance(fmu_path("TrackIrregular"), "track_fmpy") as inst:
         inst.setup(PARAMS)
         for k in range(n):
-            t, s, f_l, f_r = schedule(k)
-            for name, value in (("s_station", s), ("F_rail_L", f_l), ("F_rail_R", f_r)):
-                system.set("track", name, value)
-                inst.set(name, value)
+            t, s = schedule(k)
+            system.set("track", "s_station", s)
+            inst.set("s_station", s)
             system.step(1)
             inst.do_step(t, H)
         for name in names:
             np.testing.assert_allclose(system.get("track", name), inst.get(name),
                                        rtol=1e-12, atol=0)
-        assert np.any(inst.get("v_rail_L") != 0.0)
+        assert np.any(inst.get("v_irr_L") != 0.0)
 
 
 def test_loads_after_a_freed_track_fmu_in_the_same_process(fmu_path):

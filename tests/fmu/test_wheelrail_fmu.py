@@ -17,7 +17,7 @@ from railcosim.orchestrator.libcosim_runner import LibcosimSystem
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5
 OUTPUTS = ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "N_L1", "N_L2", "LV_L",
-           "W_L", "mode", "derail")
+           "W_L", "y_rail_L", "v_rail_R", "mode", "derail")
 
 
 def inputs(t: float) -> dict[str, np.ndarray]:
@@ -26,8 +26,7 @@ def inputs(t: float) -> dict[str, np.ndarray]:
     return dict(V=V, y_ws=y, vy_ws=np.full(4, 8e-3 * math.cos(40 * t)),
                 psi_ws=np.array([0.0, 0.002, 0.004, 0.006]), dpsi_ws=np.zeros(4),
                 omega_ws=np.full(4, V / R0), Q_L=np.full(4, Q), Q_R=np.full(4, Q),
-                y_rail_L=np.array([0, 0, 0, 2e-4]), y_rail_R=np.zeros(4),
-                v_rail_L=np.zeros(4), v_rail_R=np.zeros(4), k_rail_L=np.full(4, K),
+                y_irr_L=np.array([0, 0, 0, 2e-4]), k_rail_L=np.full(4, K),
                 k_rail_R=np.full(4, K), c_rail_L=np.full(4, C), c_rail_R=np.full(4, C),
                 kappa_ws=np.full(4, 1 / 175.26), phi_se_ws=np.full(4, 0.1))
 
@@ -65,11 +64,19 @@ def test_outputs_equal_the_pure_model(wr):
     for name, val in u.items():
         wr.set(name, val)
     rt = RuntimeTable.from_table(builtin_table("new_aar"))
+    # the rails start unstrained (y_rail = y_irr); their velocities solve T-17
+    y_rail_L, v_rail_L, v_rail_R = wr.get("y_rail_L"), wr.get("v_rail_L"), wr.get("v_rail_R")
+    np.testing.assert_array_equal(y_rail_L, u["y_irr_L"])
+    np.testing.assert_array_equal(wr.get("y_rail_R"), np.zeros(4))
+    for v_rail, f_rail in ((v_rail_L, wr.get("F_rail_L")), (v_rail_R, wr.get("F_rail_R"))):
+        assert np.max(np.abs(C * v_rail - f_rail)) <= 1e-9 * C  # c v + k y_el = F, y_el = 0
+    assert np.max(np.abs(v_rail_L)) > 1e-3  # the rails do move: the solve is not trivial
     kin = Kinematics(V=np.full(4, V), y=u["y_ws"], vy=u["vy_ws"], psi=u["psi_ws"],
                      dpsi=u["dpsi_ws"], omega=u["omega_ws"], Q_L=u["Q_L"], Q_R=u["Q_R"],
-                     y_rail_L=u["y_rail_L"], y_rail_R=u["y_rail_R"], v_rail_L=u["v_rail_L"],
-                     v_rail_R=u["v_rail_R"], k_rail_L=u["k_rail_L"], k_rail_R=u["k_rail_R"],
-                     c_rail_L=u["c_rail_L"], c_rail_R=u["c_rail_R"], kappa=u["kappa_ws"])
+                     y_rail_L=y_rail_L, y_rail_R=np.zeros(4), v_rail_L=v_rail_L,
+                     v_rail_R=v_rail_R, k_rail_L=u["k_rail_L"], k_rail_R=u["k_rail_R"],
+                     c_rail_L=u["c_rail_L"], c_rail_R=u["c_rail_R"], kappa=u["kappa_ws"],
+                     y_irr_L=u["y_irr_L"])
     res = evaluate_contact(rt, ContactParams(mu=0.3), kin, np.zeros(4, int))
     for name in ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "Y_L", "Y_R", "LV_L",
                  "LV_R", "nadal_L", "nadal_R", "delta_L", "delta_R", "r_L", "r_R"):
@@ -90,12 +97,32 @@ def test_outputs_equal_the_pure_model(wr):
     assert res.modes.tolist() == [0, 0, 0, 1]
 
 
+def test_the_rails_follow_the_held_force_between_steps(wr):
+    # T-8: over a step the elastic rail displacement relaxes exactly under the force of
+    # the step's start; T-17 holds at every output instant
+    h = 5e-4
+    y_el = np.zeros(8)
+    for k in range(40):
+        for name, val in inputs(k * h).items():
+            wr.set(name, val)
+        y_irr = np.concatenate((inputs(k * h)["y_irr_L"], np.zeros(4)))
+        y_rail = np.concatenate((wr.get("y_rail_L"), wr.get("y_rail_R")))
+        np.testing.assert_allclose(y_rail - y_irr, y_el, rtol=1e-13, atol=1e-18)
+        force = np.concatenate((wr.get("F_rail_L"), wr.get("F_rail_R")))
+        v_rail = np.concatenate((wr.get("v_rail_L"), wr.get("v_rail_R")))
+        assert np.max(np.abs(C * v_rail + K * y_el - force)) <= 1e-9 * C
+        wr.do_step(k * h, h)
+        y_el = force / K + (y_el - force / K) * math.exp(-K * h / C)
+    assert np.max(np.abs(y_el)) > 1e-5  # the rails are loaded (about 0.1 mm at the flange)
+
+
 def test_state_round_trip_is_bit_identical(wr):
     _drive(wr, 0.0, 20)
     state = wr.get_state()
     first = _drive(wr, 0.01, 80)
     modes = {int(m) for row in first for m in row[-8:-4]}
     assert modes == {0, 1}  # the run switches modes: the discrete state matters
+    assert len({float(row[-16]) for row in first}) > 1  # and the rails move (y_rail_L[1])
     wr.set_state(state, 0.01)
     again = _drive(wr, 0.01, 80)
     for a, b in zip(first, again, strict=True):

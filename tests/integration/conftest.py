@@ -18,10 +18,15 @@ SWITCH_TIMES = tuple(i * DELAY + Y_FC / Y_RATE for i in range(4))
 
 
 @pytest.fixture(scope="session")
-def fake_fmus(tmp_path_factory: pytest.TempPathFactory, fmu_path) -> dict[str, Path]:
+def fake_builds(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """identifier -> path of every fake FMU (fake_slaves.py), built once."""
+    return build_fakes(tmp_path_factory.mktemp("fake_fmus"))
+
+
+@pytest.fixture(scope="session")
+def fake_fmus(fake_builds, fmu_path) -> dict[str, Path]:
     """role -> FMU path: FakeVehicle, FakeWheelRail and the project's Track."""
-    built = build_fakes(tmp_path_factory.mktemp("fake_fmus"))
-    return {"vehicle": built["FakeVehicle"], "wheelrail": built["FakeWheelRail"],
+    return {"vehicle": fake_builds["FakeVehicle"], "wheelrail": fake_builds["FakeWheelRail"],
             "track": fmu_path("Track")}
 
 

@@ -19,8 +19,11 @@ def test_curve_entry_on_irregular_track_completes_and_feeds_the_contact(fmu_path
     assert sc.fmu_paths["track"].name == "TrackIrregular.fmu"
     res = run_scenario(sc)
     assert res.complete, res.error
-    # the rails carry the irregularity, and the contact receives its elastic split
-    y_rail = np.asarray(res.columns["track.y_rail_R[1]"])
-    assert np.max(np.abs(y_rail)) > 1e-4
+    # the rails carry the irregularity: WheelRail's rail position is its elastic
+    # displacement plus the track's unstrained position (T-14)
+    y_rail = np.asarray(res.columns["wheelrail.y_rail_R[1]"])
+    y_irr = np.asarray(res.columns["track.y_irr_R[1]"])
+    assert np.max(np.abs(y_irr)) > 1e-4
+    assert 0.0 < np.max(np.abs(y_rail - y_irr)) < 1e-3  # the elastic part: loaded rails
     names = {c.input for c in build_system(sc).connections}
     assert {"y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R"} <= names

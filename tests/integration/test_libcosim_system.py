@@ -1,14 +1,13 @@
 """The three FMUs in libcosim (its own C++ master) against railcosim's master.
 
-Same algorithm (fixed step, Jacobi transfer, no rollback, no loop solving, and
-libcosim's step sizes ``(t+h)/1e9 - t/1e9``): the time histories are equal bit for
-bit, in this process and from a fresh interpreter holding only libcosimpy and
-numpy. With railcosim's exact ``h`` they differ by rounding (measured 6e-8 of a
-signal's range over 0.1 s, amplified by the unsolved rail-velocity loop).
-Against the rollback run the figures of merit agree within 2% (measured within
-0.9%) although libcosim cannot solve the rail-velocity loop: the rail velocity
-oscillates from step to step, the forces it biases average out
-(docs/interfaces.md, "Other masters: libcosim").
+Same algorithm (fixed step, Jacobi transfer, no rollback, and libcosim's step
+sizes ``(t+h)/1e9 - t/1e9``): the time histories are equal bit for bit, in this
+process and from a fresh interpreter holding only libcosimpy and numpy. With
+railcosim's exact ``h`` they differ by rounding. No algebraic loop crosses an FMU
+boundary (the massless rails are WheelRail's state, model.md §4.1), so the Jacobi
+scheme carries the forces without a step-frequency oscillation, and against the
+rollback run the figures of merit agree within 1 % (docs/interfaces.md, "Other
+masters: libcosim").
 """
 
 from __future__ import annotations
@@ -102,15 +101,19 @@ def test_with_exact_step_sizes_the_difference_is_rounding(scenario, short):
     assert err > 0
 
 
-def test_the_jacobi_runs_show_the_unsolved_rail_velocity_loop(short):
-    """Step-to-step sign alternation of v_rail: ~0.1 m/s, against ~1e-4 m/s solved."""
+def test_the_jacobi_runs_do_not_oscillate_at_the_step_frequency(short):
+    """No algebraic loop crosses an FMU boundary (model.md §4.1), so the fixed-step
+    Jacobi scheme carries the contact forces smoothly: their step-to-step change is
+    a smooth signal, not a sign alternation (the first cut's rail-velocity loop, torn
+    by the Jacobi transfer, alternated with a period of 4 steps and 0.1 m/s)."""
     cols, _spec, ours = short
-    k = cols.index(("track", "v_rail_R", 0))
-    dv = np.diff(ours["values"][20:, k])
-    assert np.sqrt(np.mean(dv ** 2)) > 1e-2
-    # a period-4 oscillation (++--): the loop acts two transfers late (F_rail -> v_rail
-    # -> contact, each a step in the Jacobi scheme)
-    assert np.mean(np.sign(dv[2:]) != np.sign(dv[:-2])) > 0.9
+    for row in ("Fy_ws", "Tspin_ws"):
+        k = cols.index(("wheelrail", row, 0))
+        x = ours["values"][20:, k]
+        d1, d2 = np.diff(x), np.diff(x, 2)
+        # second differences of a smooth signal are far below its first differences
+        assert np.sqrt(np.mean(d2 ** 2)) < 0.2 * np.sqrt(np.mean(d1 ** 2)), row
+        assert np.mean(np.sign(d1[2:]) != np.sign(d1[:-2])) < 0.2, row
 
 
 @pytest.mark.slow
@@ -140,4 +143,4 @@ def test_full_run_same_algorithm_and_figures_of_merit(scenario):
     for k, (a_, b_, r) in rel.items():
         print(f"{k:36s} libcosim {a_:12.5g}  rollback {b_:12.5g}  {100 * r:+7.2f} %")
     worst = max(rel, key=lambda k: abs(rel[k][2]))
-    assert abs(rel[worst][2]) <= 0.02, f"{worst}: {rel[worst]}"
+    assert abs(rel[worst][2]) <= 0.01, f"{worst}: {rel[worst]}"

@@ -49,7 +49,7 @@ def test_without_units_it_is_rejected_naming_each_variable(tmp_path):
     assert f"track ({fmu}): variable 's_station': unit None, required 'm'" in problems
     assert len(problems) == len(role_interface("track"))  # every Real row lacks its unit
     with pytest.raises(InterfaceError, match=r"does not provide the track interface "
-                       r"\(15 problem\(s\)\)"):
+                       r"\(9 problem\(s\)\)"):
         check_interface("track", str(fmu), rows, role_interface("track"))
 
 
@@ -61,7 +61,8 @@ def test_in_the_wrong_role_the_missing_rows_are_named(minimal):
 
 
 def test_the_master_runs_it_with_the_project_vehicle_and_contact(minimal, fmu_path):
-    """On the straight rigid track nothing moves laterally and the rails stay put."""
+    """On the straight track nothing moves laterally; the rails (WheelRail's) only spread
+    symmetrically under the tread's normal-force components."""
     sc = load_scenario(REPO / "scenarios/paper/conventional_new_aar.toml")
     base = build_system(sc.with_updates(fmu_paths={"wheelrail": fmu_path("WheelRail"),
                                                    "vehicle": fmu_path("Vehicle")}))
@@ -76,4 +77,7 @@ def test_the_master_runs_it_with_the_project_vehicle_and_contact(minimal, fmu_pa
         y = np.asarray(m.value("vehicle", "y_ws"))
         assert m.stats.accepted > 0 and m.stats.mode_changes == []
         assert np.all(np.abs(y) < 1e-6)
-        assert np.all(m.value("track", "v_rail_R") == 0.0)
+        wr = m.instances["wheelrail"]
+        y_l, y_r = np.asarray(wr.get("y_rail_L")), np.asarray(wr.get("y_rail_R"))
+        np.testing.assert_allclose(y_l, -y_r, rtol=1e-6, atol=1e-12)
+        assert np.all(np.abs(y_r) < 1e-4)

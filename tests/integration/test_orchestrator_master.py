@@ -190,7 +190,7 @@ def test_interface_check_names_every_problem(fake_fmus):
     with pytest.raises(InterfaceError) as info:
         m.setup()
     msg = str(info.value)
-    for name in ("'mode'", "'Fy_ws'", "'F_rail_L'", "'kappa_ws'", "'v_rail_L'"):
+    for name in ("'mode'", "'Fy_ws'", "'k_rail_L'", "'kappa_ws'", "'Q_L'"):
         assert name in msg
     assert "wheelrail" in msg
     assert "causality 'output', required 'input'" in msg  # y_ws is an output of a vehicle
@@ -219,56 +219,20 @@ def test_fmu_error_mid_run_raises_with_instance_function_and_time(fake_fmus):
     assert rec.columns()["t_s"][-1] == pytest.approx(stats.t_reached_s)
 
 
-def _rail_loop_run(fake_fmus, loops, predict=True, t_end=0.03, delay=0.05):
-    from railcosim.orchestrator.master import LoopParams
-
-    rec = Recorder()
-    params = {**PARAMS, "wheelrail": {"c_creep": 7.0e5},  # 5x the stiff rail's damping
-              "vehicle": {"delay": delay}}
-    system = default_system(paths=fake_fmus, parameters=params)
-    with Master(system, observers=[rec],
-                loops=LoopParams(enabled=loops, predict=predict)) as m:
+def test_a_wiring_with_an_algebraic_loop_is_refused_before_anything_runs(fake_builds,
+                                                                          fake_fmus):
+    # a vehicle whose wheel loads depend on the contact forces at the same instant
+    paths = {**fake_fmus, "vehicle": fake_builds["FakeLoopVehicle"]}
+    m = Master(default_system(paths=paths, parameters=PARAMS))
+    with pytest.raises(InterfaceError) as info:
         m.setup()
-        m.run(t_end)
-        stats = m.stats
-    return rec.columns(), stats
-
-
-def test_wheelrail_track_loop_is_solved_at_every_point(fake_fmus):
-    cols, stats = _rail_loop_run(fake_fmus, loops=True)
-    seen = cols["wheelrail.v_rail_seen_R[1]"]
-    track = cols["track.v_rail_R[1]"]
-    np.testing.assert_allclose(seen, track, rtol=1e-6, atol=1e-8)
-    assert stats.loop_failures == 0 and stats.loop_solves > stats.accepted
-    assert stats.loop_iterations <= 4 * stats.loop_solves
-    # with the loop only broken, the iteration gain of -5 makes the force alternate
-    cols0, _ = _rail_loop_run(fake_fmus, loops=False)
-    f_solved = np.abs(np.diff(cols["wheelrail.F_rail_R[1]"])).max()
-    f_broken = np.abs(np.diff(cols0["wheelrail.F_rail_R[1]"])).max()
-    assert f_broken > 100 * f_solved
-
-
-def test_loop_predictor_saves_iterations_and_agrees(fake_fmus):
-    # one wheelset moving: after the rail transient (5.8 ms) the solution is smooth
-    cols, stats = _rail_loop_run(fake_fmus, loops=True, predict=True, t_end=0.075, delay=1.0)
-    cols_np, stats_np = _rail_loop_run(fake_fmus, loops=True, predict=False, t_end=0.075,
-                                       delay=1.0)
-    assert stats_np.loop_iterations >= stats_np.accepted
-    assert stats.loop_iterations < stats_np.loop_iterations
-    np.testing.assert_allclose(cols["wheelrail.F_rail_R[1]"], cols_np["wheelrail.F_rail_R[1]"],
-                               rtol=1e-6, atol=1.0)
-
-
-def test_loop_solution_is_restored_bit_for_bit(fake_fmus):
-    from railcosim.orchestrator.master import LoopParams
-
-    checker = RestoreChecker()
-    params = {**PARAMS, "wheelrail": {"c_creep": 7.0e5}}
-    system = default_system(paths=fake_fmus, parameters=params)
-    with Master(system, observers=[checker], loops=LoopParams()) as m:
-        m.setup()
-        stats = m.run(0.1)
-    assert checker.checked == stats.rejected > 0
+    msg = str(info.value)
+    assert msg.startswith("1 algebraic loop(s) across FMU boundaries")
+    for conn in ("vehicle.Q_L -> wheelrail.Q_L", "vehicle.Q_R -> wheelrail.Q_R",
+                 "wheelrail.Fy_ws -> vehicle.Fy_ws"):
+        assert conn in msg
+    assert "wheelrail.Mz_ws" not in msg  # only the connections on the loop
+    assert m.instances == {} and m.stats.accepted == 0  # nothing was initialised or run
 
 
 DERIVATIVES = ("dFy_dvy_ws", "dFy_dy_ws", "dMz_ddpsi_ws", "dTspin_domega_ws")
@@ -312,7 +276,6 @@ def test_the_built_fmus_pass_their_role_checks_and_take_the_scenario(fmu_path):
     assert system.components["vehicle"].parameters["s0"] == pytest.approx(100 * 0.3048)
     with Master(system) as m:
         m.setup()  # raises InterfaceError naming every mismatch
-        assert m._loop is not None
         # every contact derivative reaches the Vehicle: from WheelRail or estimated
         given = {c.input for c in system.connections if c.target == "vehicle"}
         estimated = {r[2] for r in m._jac.rows} if m._jac is not None else set()

@@ -55,11 +55,10 @@ def test_reference_on_tangent_track_nothing_moves(built):
     assert np.all(np.isfinite(omega))
 
 
-#: On tangent track the co-simulation's lateral positions wander only by what the
-#: rail-velocity loop leaves unsolved: they scale with its tolerance (measured over
-#: 0.3 s: 1.4e-8 m at the default 1e-6 m/s, 9e-13 m at 1e-9 m/s, 3e-17 m at zero).
-#: Curving moves the wheelsets by millimetres.
-AT_REST_DEFAULT_M = 5.0e-8
+#: On tangent track the centred vehicle is a symmetric equilibrium: the left and right
+#: rails spread equally, and the rail-velocity solve inside WheelRail (T-17) keeps the
+#: symmetry to rounding. Curving moves the wheelsets by millimetres.
+AT_REST_M = 1.0e-12
 
 
 class _LateralPeak:
@@ -75,19 +74,17 @@ class _LateralPeak:
 
 def test_cosim_on_tangent_track_nothing_moves(built):
     sc = _tangent("0.3 s")
-    res = run_scenario(sc, fmu_dir=built["Track"].parent)
+    peak = _LateralPeak()
+    res = run_scenario(sc, fmu_dir=built["Track"].parent, observers=[peak])
     assert res.complete
     for name in LATERAL:
-        assert np.max(np.abs(res.columns[name])) < AT_REST_DEFAULT_M, name
-    # with the loop solved exactly the vehicle stays centred to rounding
-    from railcosim.orchestrator.master import LoopParams, Master
-
-    peak = _LateralPeak()
-    with Master(build_system(sc, built["Track"].parent), loops=LoopParams(atol=0.0, rtol=0.0),
-                observers=[peak]) as m:
-        m.setup()
-        m.run(sc.t_end_s)
-    assert peak.peak < 1e-12
+        assert np.max(np.abs(res.columns[name])) < AT_REST_M, name
+    assert peak.peak < AT_REST_M  # at every accepted step, not only the recorded ones
+    # the rails do spread (so the symmetry is not trivial), equally on both sides
+    y_l = res.columns["wheelrail.y_rail_L[1]"]
+    assert np.max(np.abs(y_l)) > 1e-6
+    np.testing.assert_allclose(y_l, -res.columns["wheelrail.y_rail_R[1]"], rtol=1e-9,
+                               atol=1e-15)
 
 
 def test_cli_runs_the_reference_engine(built, tmp_path):

@@ -23,7 +23,9 @@ def test_interfaces_come_from_the_connections():
     wr = {(r.name, r.causality): r for r in role_interface("wheelrail")}
     assert ("mode", "output") in wr and wr[("mode", "output")].type == "Integer"
     assert wr[("kappa_ws", "input")].unit == "1/m" and wr[("kappa_ws", "input")].size == 4
-    assert wr[("F_rail_L", "output")].unit == "N"
+    assert wr[("Fy_ws", "output")].unit == "N"
+    assert wr[("k_rail_L", "input")].unit == "N/m"
+    assert not {n for n, _ in wr} & {"y_rail_L", "v_rail_L", "F_rail_L"}  # WheelRail's own
     tr = {(r.name, r.causality): r for r in role_interface("track")}
     assert tr[("kappa", "output")].size == 7  # feeds the vehicle's 7 stations
     assert tr[("s_station", "input")].unit == "m"

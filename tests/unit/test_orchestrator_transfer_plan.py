@@ -1,17 +1,20 @@
-"""Transfer order from connections and declared direct feedthrough (no FMU needed)."""
+"""Transfer order from connections and declared direct feedthrough (no FMU needed);
+the algebraic-loop check of a wiring."""
 
 from __future__ import annotations
 
+import pytest
+
 from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS, Connection
-from railcosim.orchestrator.master import transfer_plan
+from railcosim.orchestrator.errors import InterfaceError
+from railcosim.orchestrator.master import algebraic_loops, transfer_plan
 
 ROLES = ("vehicle", "track", "wheelrail")
 WR_INPUTS = {c.input for c in DEFAULT_CONNECTIONS if c.target == "wheelrail"}
 DEPS = {
     "vehicle": {},  # state outputs only
     "track": {"kappa": {"s_station"}, "dkappa_ds": {"s_station"}, "phi_se": {"s_station"},
-              "dphi_se_ds": {"s_station"}, "v_rail_L": {"F_rail_L"},
-              "v_rail_R": {"F_rail_R"}},
+              "dphi_se_ds": {"s_station"}},
     "wheelrail": {c.output: set(WR_INPUTS) for c in DEFAULT_CONNECTIONS
                   if c.source == "wheelrail"},
 }
@@ -33,9 +36,8 @@ def test_default_plan_order():
     first_wr_get = index(plan, "get", "wheelrail", "Fy_ws")
     for row in WR_INPUTS:
         assert index(plan, "set", "wheelrail", row) < first_wr_get
-    # its outputs go to vehicle and track at the end (loop via v_rail broken there)
+    # its outputs go to the vehicle at the end
     assert index(plan, "set", "vehicle", "Fy_ws") > first_wr_get
-    assert index(plan, "set", "track", "F_rail_R") > first_wr_get
     # every connection is copied exactly once
     copied = [c for kd, _, rows in plan if kd == "copy" for c in rows]
     assert sorted(map(repr, copied)) == sorted(map(repr, DEFAULT_CONNECTIONS))
@@ -45,9 +47,9 @@ def test_plan_is_small():
     plan = transfer_plan(DEFAULT_CONNECTIONS, DEPS, ROLES)
     gets = [p[1] for p in plan if p[0] == "get"]
     sets = [p[1] for p in plan if p[0] == "set"]
-    # each FMU is read once: the track's state rows wait for its geometry rows
+    # each FMU is read once, each set once: stations, contact inputs, contact forces
     assert gets == ["vehicle", "track", "wheelrail"]
-    assert sets == ["track", "wheelrail", "vehicle", "track"]  # stations ... rail forces
+    assert sets == ["track", "wheelrail", "vehicle"]
 
 
 def test_reads_merge_within_their_slack_with_vehicle_feedthrough():
@@ -60,10 +62,48 @@ def test_reads_merge_within_their_slack_with_vehicle_feedthrough():
     assert index(plan, "set", "vehicle", "kappa") < index(plan, "get", "vehicle", "Q_L")
 
 
-def test_vehicle_feedthrough_loop_is_broken_at_the_contact_outputs():
+def test_the_default_wiring_has_no_algebraic_loop():
+    geom = {"kappa", "dkappa_ds", "phi_se", "dphi_se_ds"}
+    deps = {**DEPS, "vehicle": {"Q_L": geom, "Q_R": geom}}  # as the built FMUs declare
+    assert algebraic_loops(DEFAULT_CONNECTIONS, deps) == []
+
+
+#: the cut of the first design: massless rails in Track, the rail force fed back to it
+LOOPED = DEFAULT_CONNECTIONS + (
+    Connection("wheelrail", "F_rail_L", "track", "F_rail_L"),
+    Connection("track", "v_rail_L", "wheelrail", "v_rail_L"),
+)
+LOOPED_DEPS = {**DEPS, "track": {**DEPS["track"], "v_rail_L": {"F_rail_L"}},
+               "wheelrail": {**DEPS["wheelrail"],
+                             "F_rail_L": set(WR_INPUTS) | {"v_rail_L"},
+                             "Fy_ws": set(WR_INPUTS) | {"v_rail_L"}}}
+
+
+def test_a_looped_wiring_is_found_and_named():
+    loops = algebraic_loops(LOOPED, LOOPED_DEPS)
+    assert len(loops) == 1
+    names = {f"{c.source}.{c.output}->{c.target}.{c.input}" for c in loops[0]}
+    assert names == {"wheelrail.F_rail_L->track.F_rail_L", "track.v_rail_L->wheelrail.v_rail_L"}
+    with pytest.raises(InterfaceError, match=r"1 algebraic loop\(s\).*\n  - "
+                       r"(wheelrail.F_rail_L -> track.F_rail_L; track.v_rail_L -> "
+                       r"wheelrail.v_rail_L|track.v_rail_L -> wheelrail.v_rail_L; "
+                       r"wheelrail.F_rail_L -> track.F_rail_L)"):
+        transfer_plan(LOOPED, LOOPED_DEPS, ROLES)
+
+
+def test_a_vehicle_feedthrough_of_the_contact_forces_closes_a_loop():
+    # a Vehicle whose wheel loads depended on the contact forces at the same instant
     deps = {**DEPS, "vehicle": {"Q_L": {"Fy_ws"}, "Q_R": {"Fy_ws"}}}
-    plan = transfer_plan(DEFAULT_CONNECTIONS, deps, ROLES)
-    assert index(plan, "get", "vehicle", "Q_L") < index(plan, "get", "wheelrail", "Fy_ws")
+    loops = algebraic_loops(DEFAULT_CONNECTIONS, deps)
+    assert len(loops) == 1
+    rows = {(c.source, c.output) for c in loops[0]}
+    assert ("wheelrail", "Fy_ws") in rows and ("vehicle", "Q_L") in rows
+
+
+def test_a_self_loop_is_a_loop():
+    conns = (Connection("track", "y", "track", "u"),)
+    assert algebraic_loops(conns, {"track": {"y": {"u"}}}) == [list(conns)]
+    assert algebraic_loops(conns, {"track": {}}) == []
 
 
 def test_non_loop_dependency_is_respected():

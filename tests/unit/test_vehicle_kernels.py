@@ -127,7 +127,7 @@ def test_every_regime_pair_equals_the_numpy_sub_steps(design):
                 x = _state_in_regimes(p, aff, rng, (r0, r1), inside=0.3)
                 assert aff.regime(x) == (r0, r1)
                 _at(u, x)
-                y, n, k = K.step(x, 5e-4, 1e-4, _u(u), V, u.T_drive, 0.0, m)
+                y, n, k = K.step(x, x, 5e-4, 1e-4, _u(u), V, u.T_drive, 0.0, m)
                 got.append(y)
                 ref.append(rk4_advance_prepared(x, 0.0, 5e-4, 1e-4, frame_terms(u, p), p))
                 assert k == -1

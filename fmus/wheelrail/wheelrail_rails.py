@@ -1,0 +1,101 @@
+"""Laterally flexible rails: one massless spring-damper per wheel (model.md §1.2).
+
+The elastic lateral displacement ``y_e`` of each rail under each wheel obeys
+``c ẏ_e + k y_e = F`` (T-7), ``F`` the lateral force of the wheel on the rail
+(+y). The rail's total position adds the unstrained (irregularity) part,
+``y_rail = y_e + y_irr`` (T-14). WheelRail.fmu holds the eight ``y_e`` as its
+continuous state: ``F`` depends on the rail velocity through the lateral
+creepage (C-18), so the rail velocity solves ``c v + k y_e = F(v)`` (T-17) where
+``F`` is computed, and no algebraic loop crosses an FMU boundary (model.md §4.1).
+
+Over a communication step the force is held and T-7 is integrated exactly (T-8);
+no step-size limit arises from the rail time constant ``c/k``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def rail_step(y: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray,
+              h: float) -> np.ndarray:
+    """Elastic rail displacement after ``h`` [s] with the force held (T-8).
+
+    ``y(t+h) = F/k + (y(t) - F/k) exp(-k h / c)``; arrays broadcast per wheel.
+    """
+    y_static = force / k
+    return y_static + (y - y_static) * np.exp(-k * h / c)
+
+
+def rail_velocity(y: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Elastic rail lateral velocity [m/s] at the current force (T-7): ``(F - k y)/c``."""
+    return (force - k * y) / c
+
+
+@dataclass(frozen=True)
+class RailSolution:
+    """The rail velocities of :func:`solve_rail_velocity` and how they were found.
+
+    v : elastic rail velocity of each rail [m/s]
+    slope : secant slope ``dF/dv`` of each rail's force [N.s/m] (<= 0), the next
+        solve's first Newton slope
+    iterations : Newton-secant corrections made (0: the first guess passed the test)
+    residual : largest ``|c v + k y - F(v)| / c`` at the returned ``v`` [m/s]
+    """
+
+    v: np.ndarray
+    slope: np.ndarray
+    iterations: int
+    residual: float
+
+    @property
+    def converged(self) -> bool:
+        return bool(np.isfinite(self.residual))
+
+
+def solve_rail_velocity(force: Callable[[np.ndarray], np.ndarray], y: np.ndarray,
+                        k: np.ndarray, c: np.ndarray, v0: np.ndarray, slope0: np.ndarray,
+                        *, atol: float = 1.0e-9, max_iterations: int = 30) -> RailSolution:
+    """Solve ``g(v) = c v + k y - F(v) = 0`` for every rail (T-17).
+
+    ``force(v)`` evaluates the contact with the elastic rail velocities ``v`` and
+    returns the lateral force of each wheel on its rail [N]; its last call is at
+    the returned ``v``, so a caller that keeps the rest of that evaluation has the
+    contact at the solution. Each rail's force depends on its own velocity only
+    (each wheel's normal forces follow from its own load, C-26 … C-29), so the
+    Jacobian is diagonal: one Newton-secant iteration per rail, started from
+    ``v0`` with the slopes ``slope0`` (``dF/dv``; 0 gives a fixed-point first step).
+
+    ``dF/dv <= 0`` (a rail moving with the wheel lowers the creepage), so
+    ``g'(v) = c - dF/dv >= c > 0``: the root is unique, and ``|g|/c <= atol`` bounds
+    the velocity error by ``atol`` [m/s] (1e-9 m/s: a creep-force error of about
+    1e-3 N on the stiff rail). A wheel in two-point contact has ``F`` independent
+    of ``v`` (C-29): one correction is exact. Slopes measured positive (a change
+    of contact state between two iterates) are taken as 0.
+
+    Returns a :class:`RailSolution`; ``residual`` is ``inf`` when
+    ``max_iterations`` corrections did not reach ``atol``.
+    """
+    v = np.array(v0, dtype=float)
+    slope = np.minimum(np.array(slope0, dtype=float), 0.0)
+    F = force(v)
+    g = c * v + k * y - F
+    err = np.abs(g) / c
+    iterations = 0
+    while float(np.max(err)) > atol:
+        if iterations == max_iterations:
+            return RailSolution(v, slope, iterations, float("inf"))
+        todo = err > atol
+        v_new = np.where(todo, v - g / (c - slope), v)
+        F_new = force(v_new)
+        dv = v_new - v
+        moved = dv != 0.0
+        slope = np.where(moved, np.minimum((F_new - F) / np.where(moved, dv, 1.0), 0.0), slope)
+        v, F = v_new, F_new
+        g = c * v + k * y - F
+        err = np.abs(g) / c
+        iterations += 1
+    return RailSolution(v, slope, iterations, float(np.max(err)) if err.size else 0.0)
