@@ -25,8 +25,8 @@ cut, made it alternate from step to step).
 built FMUs, e.g. ``git worktree add DIR <commit>`` and ``make build`` there)
 side by side with this tree's, alternately, ``--repeat`` times each, and prints
 the median wall time per simulated second of both and their ratio, and the FMI
-calls per communication step of both (counted in a separate run of each, every
-``fmi2*`` function of fmpy's ``FMU2Slave`` wrapped by a counter).
+calls per communication step of both (counted in a separate run of each, at
+fmpy's ``_call``, through which it makes every FMI call).
 
     .venv/bin/python benchmarks/bench_engines.py [--t-end 2] [--engines a,b,bj,c,d]
     .venv/bin/python benchmarks/bench_engines.py --engines a --baseline ../base --repeat 3
@@ -223,21 +223,17 @@ def _profile_groups(prof) -> dict:
             "top": [[round(t, 3), name] for t, name in top[:8]]}
 
 
-#: run in a child before the engine: wraps every fmi2* function of each FMU2Slave in a
-#: counter, runs ``SCRIPT --child a --t-end T`` of any checkout, prints the counts
+#: run in a child: counts every FMI function fmpy calls (its ``_call``), runs
+#: ``SCRIPT --child a --t-end T`` of any checkout, prints the counts
 _COUNTING_CHILD = """
 import collections, json, runpy, sys
-import fmpy.fmi2 as f2
+import fmpy.fmi1 as f1
 counts = collections.Counter()
-init = f2.FMU2Slave.__init__
-def counting_init(self, *a, **k):
-    init(self, *a, **k)
-    for name in [n for n in vars(self) if n.startswith("fmi2") and callable(vars(self)[n])]:
-        def wrapped(*args, _fn=vars(self)[name], _name=name):
-            counts[_name] += 1
-            return _fn(*args)
-        setattr(self, name, wrapped)
-f2.FMU2Slave.__init__ = counting_init
+call = f1._FMU._call
+def counting_call(self, fname, *args):
+    counts[fname] += 1
+    return call(self, fname, *args)
+f1._FMU._call = counting_call
 script, t_end = sys.argv[1], sys.argv[2]
 sys.argv = [script, "--child", "a", "--t-end", t_end]
 try:

@@ -79,6 +79,14 @@ class VehicleSlave(ModelSlave):
             [np.arange(rows[n].start, rows[n].stop) for n, _ in kernels.OUTPUT_ROWS])
         self._kernel_out = np.empty(kernels.N_OUTPUTS)
         self._kernel: tuple[np.ndarray, ...] | None = None  # KernelModel.arrays()
+        # (V-19) the linearisation-point inputs and the states they stand for
+        eval_rows = (("y_ws_eval", SL_YW), ("vy_ws_eval", slice(15, 19)),
+                     ("dpsi_ws_eval", slice(19, 23)), ("omega_ws_eval", SL_OMEGA))
+        self._eval_input_pos = np.concatenate(
+            [np.arange(rows[n].start, rows[n].stop) for n, _ in eval_rows])
+        self._eval_state_pos = np.concatenate(
+            [np.arange(34)[sl] for _, sl in eval_rows])
+        self._eval_omega_pos = self._eval_input_pos[12:16]
 
     def setup_experiment(self, start_time: float, stop_time: Any = None,
                          tolerance: Any = None) -> None:
@@ -163,14 +171,16 @@ class VehicleSlave(ModelSlave):
         wheelset state they were evaluated at where the contact gives it (the
         ``*_eval`` inputs; unconnected, ``omega_ws_eval`` keeps its start 0, which no
         running wheelset has), else the step's start state."""
-        v = self.v
-        given = v["omega_ws_eval"] > 0.0
+        flat = self._flat["Real"]
+        given = flat[self._eval_omega_pos] > 0.0
         if not given.any():
             return self.x
         x_ref = self.x.copy()
-        for rows, name in ((SL_YW, "y_ws_eval"), (slice(15, 19), "vy_ws_eval"),
-                           (slice(19, 23), "dpsi_ws_eval"), (SL_OMEGA, "omega_ws_eval")):
-            x_ref[rows] = np.where(given, v[name], x_ref[rows])
+        if given.all():
+            x_ref[self._eval_state_pos] = flat[self._eval_input_pos]
+        else:
+            use = np.tile(given, 4)
+            x_ref[self._eval_state_pos[use]] = flat[self._eval_input_pos[use]]
         return x_ref
 
     def _track_frame(self, u: VehicleInputs | None = None) -> FrameTerms:

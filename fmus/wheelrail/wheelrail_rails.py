@@ -71,8 +71,8 @@ def solve_rail_velocity(force: Callable[[np.ndarray], np.ndarray], y: np.ndarray
 
     ``dF/dv <= 0`` (a rail moving with the wheel lowers the creepage), so
     ``g'(v) = c - dF/dv >= c > 0``: the root is unique, and ``|g|/c <= atol`` bounds
-    the velocity error by ``atol`` [m/s] (1e-9 m/s: a creep-force error of about
-    1e-3 N on the stiff rail). A wheel in two-point contact has ``F`` independent
+    the velocity error by ``atol`` [m/s] (1e-7 m/s: a creep-force error below 0.1 N
+    on the stiff rail). A wheel in two-point contact has ``F`` independent
     of ``v`` (C-29): one correction is exact. Slopes measured positive (a change
     of contact state between two iterates) are taken as 0.
 
@@ -80,22 +80,23 @@ def solve_rail_velocity(force: Callable[[np.ndarray], np.ndarray], y: np.ndarray
     ``max_iterations`` corrections did not reach ``atol``.
     """
     v = np.array(v0, dtype=float)
-    slope = np.minimum(np.array(slope0, dtype=float), 0.0)
+    slope = np.minimum(slope0, 0.0)
     F = force(v)
     g = c * v + k * y - F
     err = np.abs(g) / c
+    worst = float(err.max())
     iterations = 0
-    while float(np.max(err)) > atol:
+    while worst > atol:
         if iterations == max_iterations:
             return RailSolution(v, slope, iterations, float("inf"))
-        todo = err > atol
-        v_new = np.where(todo, v - g / (c - slope), v)
-        F_new = force(v_new)
-        dv = v_new - v
+        dv = -g / (c - slope)
+        dv[err <= atol] = 0.0  # the converged rails stay where they are
+        F_new = force(v + dv)
         moved = dv != 0.0
-        slope = np.where(moved, np.minimum((F_new - F) / np.where(moved, dv, 1.0), 0.0), slope)
-        v, F = v_new, F_new
+        slope[moved] = np.minimum((F_new[moved] - F[moved]) / dv[moved], 0.0)
+        v, F = v + dv, F_new
         g = c * v + k * y - F
         err = np.abs(g) / c
+        worst = float(err.max())
         iterations += 1
-    return RailSolution(v, slope, iterations, float(np.max(err)) if err.size else 0.0)
+    return RailSolution(v, slope, iterations, worst)

@@ -36,6 +36,9 @@ from .wheelrail_table import DATA_DIR, Materials, RuntimeTable, TableError, load
 
 #: the outputs that are the rails' state and velocity, not a contact result
 RAIL_OUTPUTS = ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R")
+#: tolerance of the rail-velocity solve [m/s] (T-17): a creep-force error below 0.1 N,
+#: the reference solver's (model.md §1.2)
+RAIL_ATOL = 1.0e-7
 #: the inputs echoed as the linearisation point of the contact outputs (V-19)
 EVAL_ECHO = ("y_ws", "vy_ws", "dpsi_ws", "omega_ws")
 
@@ -72,6 +75,8 @@ class WheelRailSlave(ModelSlave):
         self.y_el = np.zeros(n)  # elastic rail displacements [L1..L4, R1..R4] (T-7)
         self.v_guess = np.zeros(n)  # first guess of the next rail-velocity solve (T-17)
         self.slope_guess = np.zeros(n)  # its Newton slopes dF/dv
+        self.v_hist = np.zeros((2, n))  # the last two solutions at the start of a step ...
+        self.t_hist = np.full(2, np.nan)  # ... and their times (nan: none yet)
         self.rail_iterations = 0  # Newton-secant corrections made (statistics only)
         self._rail_warned = False
 
@@ -117,6 +122,8 @@ class WheelRailSlave(ModelSlave):
         self.y_el[...] = 0.0  # the rails start unstrained (MODEL.md §9, centred start)
         self.v_guess[...] = 0.0
         self.slope_guess[...] = 0.0
+        self.v_hist[...] = 0.0
+        self.t_hist[...] = np.nan
         self._last = None
 
     # ------------------------------------------------------------------ evaluation
@@ -173,11 +180,12 @@ class WheelRailSlave(ModelSlave):
             last[0], last[1] = self._contact(v_el)
             return last[1]
 
-        sol = solve_rail_velocity(force, self.y_el, k, c, self.v_guess, self.slope_guess)
+        sol = solve_rail_velocity(force, self.y_el, k, c, self.v_guess, self.slope_guess,
+                                  atol=RAIL_ATOL)
         self.rail_iterations += sol.iterations
         if not sol.converged and not self._rail_warned:
             self._rail_warned = True
-            self.log(f"{self.instance_name}: rail velocities not converged to 1e-9 m/s in "
+            self.log(f"{self.instance_name}: rail velocities not converged to {RAIL_ATOL:g} m/s in "
                      f"{sol.iterations} iterations (a contact state changing between "
                      "iterates); the last iterate is used", Fmi2Status.warning)
         return last[0], last[1].copy(), sol
@@ -192,10 +200,17 @@ class WheelRailSlave(ModelSlave):
         k, c = self._rail_properties()
         self.modes = modes.copy()
         self.oor = oor.copy()
-        # (T-8) the rails over the step with the force of its start held; the next
-        # solve starts from the held force's velocity at the step's end
+        # (T-8) the rails over the step with the force of its start held
         self.y_el = rail_step(self.y_el, f_rail, k, c, h)
-        self.v_guess = rail_velocity(self.y_el, f_rail, k, c)
+        # the next solve (at t + h) starts from the last two solutions extrapolated in
+        # time, or, before there are two, from the held force's velocity at t + h
+        self.v_hist[0], self.v_hist[1] = self.v_hist[1], sol.v
+        self.t_hist[0], self.t_hist[1] = self.t_hist[1], t
+        t0, t1 = self.t_hist
+        if t1 > t0:  # False while either is nan
+            self.v_guess = sol.v + (sol.v - self.v_hist[0]) * (h / (t1 - t0))
+        else:
+            self.v_guess = rail_velocity(self.y_el, f_rail, k, c)
         self.slope_guess = sol.slope.copy()
         self._last = None
 
@@ -241,7 +256,8 @@ class WheelRailSlave(ModelSlave):
     # ------------------------------------------------------------------ state
     def model_state(self) -> dict[str, Any]:
         return {"modes": self.modes.copy(), "oor": self.oor.copy(), "y_el": self.y_el.copy(),
-                "v_guess": self.v_guess.copy(), "slope_guess": self.slope_guess.copy()}
+                "v_guess": self.v_guess.copy(), "slope_guess": self.slope_guess.copy(),
+                "v_hist": self.v_hist.copy(), "t_hist": self.t_hist.copy()}
 
     def restore_model_state(self, state: dict[str, Any]) -> None:
         self.modes = np.array(state["modes"], dtype=np.int64)
@@ -249,4 +265,6 @@ class WheelRailSlave(ModelSlave):
         self.y_el = np.array(state["y_el"], dtype=float)
         self.v_guess = np.array(state["v_guess"], dtype=float)
         self.slope_guess = np.array(state["slope_guess"], dtype=float)
+        self.v_hist = np.array(state["v_hist"], dtype=float)
+        self.t_hist = np.array(state["t_hist"], dtype=float)
         self._last = None

@@ -69,7 +69,7 @@ def test_outputs_equal_the_pure_model(wr):
     np.testing.assert_array_equal(y_rail_L, u["y_irr_L"])
     np.testing.assert_array_equal(wr.get("y_rail_R"), np.zeros(4))
     for v_rail, f_rail in ((v_rail_L, wr.get("F_rail_L")), (v_rail_R, wr.get("F_rail_R"))):
-        assert np.max(np.abs(C * v_rail - f_rail)) <= 1e-9 * C  # c v + k y_el = F, y_el = 0
+        assert np.max(np.abs(C * v_rail - f_rail)) <= 1e-7 * C  # T-17 with y_el = 0
     assert np.max(np.abs(v_rail_L)) > 1e-3  # the rails do move: the solve is not trivial
     kin = Kinematics(V=np.full(4, V), y=u["y_ws"], vy=u["vy_ws"], psi=u["psi_ws"],
                      dpsi=u["dpsi_ws"], omega=u["omega_ws"], Q_L=u["Q_L"], Q_R=u["Q_R"],
@@ -110,7 +110,7 @@ def test_the_rails_follow_the_held_force_between_steps(wr):
         np.testing.assert_allclose(y_rail - y_irr, y_el, rtol=1e-13, atol=1e-18)
         force = np.concatenate((wr.get("F_rail_L"), wr.get("F_rail_R")))
         v_rail = np.concatenate((wr.get("v_rail_L"), wr.get("v_rail_R")))
-        assert np.max(np.abs(C * v_rail + K * y_el - force)) <= 1e-9 * C
+        assert np.max(np.abs(C * v_rail + K * y_el - force)) <= 1e-7 * C  # RAIL_ATOL
         wr.do_step(k * h, h)
         y_el = force / K + (y_el - force / K) * math.exp(-K * h / C)
     assert np.max(np.abs(y_el)) > 1e-5  # the rails are loaded (about 0.1 mm at the flange)
