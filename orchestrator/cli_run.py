@@ -25,6 +25,7 @@ PAPER_DEMO = {"lateral_force_steady": 4520.0, "lateral_force_peak": 5270.0,
 class Engine(enum.StrEnum):
     cosim = "cosim"
     reference = "reference"
+    libcosim = "libcosim"
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
@@ -123,7 +124,8 @@ def run(
     out: Path = typer.Option(..., "--out", "-o", help="output folder"),
     set_: list[str] = typer.Option(None, "--set", help="override: section.key=value "
                                    "(TOML value; quantities as strings with units)"),
-    engine: Engine = typer.Option(None, "--engine", help="cosim (default) | reference"),
+    engine: Engine = typer.Option(None, "--engine", help="cosim (default) | reference | "
+                                 "libcosim (libcosim's fixed-step master, from the SSP)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
 ) -> None:

@@ -30,6 +30,11 @@ def instances_created() -> int:
     return _CREATED[0]
 
 
+def count_instances(n: int) -> None:
+    """Count ``n`` FMU instances another host (libcosim in this process) created."""
+    _CREATED[0] += n
+
+
 @dataclass(frozen=True)
 class Row:
     """A variable-table row as seen in a modelDescription."""

@@ -20,13 +20,14 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .errors import CoSimulationError
+from .fmu_instance import Row, rows_of
 from .master import Master
 from .step_policies import (
     FixedPolicy,
@@ -83,10 +84,23 @@ def record_columns(master: Master) -> list[tuple[str, str, int]]:
     return cols
 
 
-def column_name(col: tuple[str, str, int], master: Master) -> str:
+def row_tables(source: Master | SystemDescription) -> dict[str, Mapping[str, Row]]:
+    """The variable-table rows of each role: a set-up master's instances', or read
+    from the modelDescriptions of a system's FMUs (nothing instantiated)."""
+    if isinstance(source, SystemDescription):
+        from fmpy import read_model_description
+
+        return {role: rows_of(read_model_description(str(c.path), validate=False))
+                for role, c in source.components.items()}
+    return {role: inst.rows for role, inst in source.instances.items()}
+
+
+def column_name(col: tuple[str, str, int], source: Master | SystemDescription
+                | Mapping[str, Mapping[str, Row]]) -> str:
+    """The recorder's column name of ``(role, row, element)``, e.g. ``wheelrail.Y_L[1]``."""
+    tables = source if isinstance(source, Mapping) else row_tables(source)
     role, row, i = col
-    return f"{role}.{row}[{i + 1}]" if master.instances[role].rows[row].vector \
-        else f"{role}.{row}"
+    return f"{role}.{row}[{i + 1}]" if tables[role][row].vector else f"{role}.{row}"
 
 
 def libcosim_spec(master: Master, t_end_s: float, columns: Sequence[tuple[str, str, int]],
@@ -166,6 +180,9 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
                  workdir: Path | None = None, timeout: float = 600.0) -> dict[str, Any]:
     """Run the driver in this process (``python=None``) or in another interpreter."""
     if python is None:
+        from .fmu_instance import count_instances
+
+        count_instances(len(spec.get("fmus", ())) or 3)  # pythonfmu FMUs in this process
         sys.path.insert(0, str(DRIVER.parent))
         try:
             from . import libcosim_driver
@@ -190,41 +207,65 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
         return out
 
 
-def output_columns(master: Master) -> list[tuple[str, str, int]]:
+def output_columns(source: Master | SystemDescription) -> list[tuple[str, str, int]]:
     """``(role, row, element)`` of every Real and Integer output of every FMU."""
-    return [(role, r.name, i) for role, inst in master.instances.items()
-            for r in inst.output_rows() if r.type in ("Real", "Integer")
-            for i in range(len(r.vrs))]
+    return [(role, r.name, i) for role, rows in row_tables(source).items()
+            for r in rows.values() if r.causality == "output"
+            and r.type in ("Real", "Integer") for i in range(len(r.vrs))]
 
 
-def as_result(scenario: Any, master: Master, out: dict[str, Any],
-              columns: Sequence[tuple[str, str, int]]) -> Any:
+def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, Any],
+              columns: Sequence[tuple[str, str, int]], *, decimation: int = 1,
+              peak_rows: Sequence[tuple[str, str]] = ()) -> Any:
     """A :class:`~railcosim.orchestrator.results.Result` (with its summary) from a
     libcosim or Jacobi record of :func:`output_columns`, so the figures of merit are
-    computed exactly as for railcosim's own runs."""
+    computed exactly as for railcosim's own runs; ``source``: the master that was set
+    up, or the system run (its FMUs' modelDescriptions name the columns).
+
+    With a record of every step, the contact-mode changes and the peaks of
+    ``peak_rows`` come from every step (as railcosim's :class:`Recorder` keeps them)
+    and the columns keep every ``decimation``-th step, each mode change and the end.
+    """
     from .results import Result, summarize
     from .statistics import ModeChange, Statistics
 
+    system = source if isinstance(source, SystemDescription) else source.system
+    tables = row_tables(source)
     t = np.asarray(out["t"], dtype=float)
     vals = np.asarray(out["values"], dtype=float)
-    cols: dict[str, np.ndarray] = {"t_s": t}
+    full: dict[str, np.ndarray] = {}
     for k, c in enumerate(columns):
-        cols[column_name(c, master)] = vals[:, k]
-    h = float(t[1] - t[0]) if t.size > 1 else 0.0
+        col = vals[:, k]
+        full[column_name(c, tables)] = (col.astype(np.int64)
+                                        if tables[c[0]][c[1]].type == "Integer" else col)
+    h = float(out.get("step_s") or (t[1] - t[0] if t.size > 1 else 0.0))
     stats = Statistics(accepted=int(out["steps"]), min_step_s=h, max_step_s=h, t_start_s=0.0,
                        t_reached_s=float(t[-1]) if t.size else 0.0,
                        wall_time_s=float(out["wall_time_s"]))
-    role, row = master.system.mode_role, master.system.mode_row
+    keep = np.zeros(t.size, dtype=bool)
+    keep[decimation - 1::decimation] = True
+    keep[-1:] = True
+    role, row = system.mode_role, system.mode_row
     for i in range(4):
-        m = cols.get(f"{role}.{row}[{i + 1}]")
+        m = full.get(f"{role}.{row}[{i + 1}]")
         if m is None:
             continue
-        for k in np.flatnonzero(np.diff(m) != 0) + 1:
+        changed = np.flatnonzero(np.diff(m) != 0) + 1
+        keep[changed] = True
+        for k in changed:
             stats.mode_changes.append(ModeChange(float(t[k]), float(t[k] - h), i + 1,
                                                  int(m[k - 1]), int(m[k])))
     stats.mode_changes.sort(key=lambda c: c.t_s)
+    peaks: dict[str, tuple[float, float]] = {}
+    for prole, prow in peak_rows:
+        for name, y in full.items():
+            if name.startswith(f"{prole}.{prow}[") and y.size:
+                k = int(np.argmax(np.abs(y)))
+                peaks[name] = (float(abs(y[k])), float(t[k]))
+    cols: dict[str, np.ndarray] = {"t_s": t[keep], "h_s": np.full(int(keep.sum()), h)}
+    cols.update({name: y[keep] for name, y in full.items()})
     error = str(out.get("error") or "") or None
-    result = Result(scenario=scenario, columns=cols, stats=stats, peaks={},
+    result = Result(scenario=scenario, columns=cols, stats=stats, peaks=peaks,
                     complete=error is None, error=error)
     result.summary = summarize(result)
     return result

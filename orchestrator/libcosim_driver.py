@@ -17,11 +17,18 @@ names value references, never variable names, so the driver needs no XML parsing
 ``connections``
     ``[source_role, source_vr, target_role, target_vr, type]`` per scalar;
 ``record``
-    ``[role, type, vr]`` per recorded scalar.
+    ``[role, type, vr]`` per recorded scalar;
+``ssp`` (instead of ``fmus`` and ``connections``)
+    the path of an SSP package (``railcosim export-ssp``): libcosim builds the
+    execution from it alone (``CosimExecution.from_ssp_file``: FMUs, parameter
+    sets, connections) and initialises it itself.
 
-libcosim initialises by transferring the outputs the FMUs report in
-Initialization Mode (ours report start values there: zero wheel loads, which
-the contact FMU refuses). So the connections are made after the first step: step
+With ``ssp``, libcosim's own initialisation runs: in Initialization Mode it
+sets the inputs and reads the outputs of every FMU once per FMU in the system
+(three Jacobi sweeps), which propagates the initial values along the
+dependency chain (Vehicle -> Track -> WheelRail). With ``fmus``, the connections
+are made after the first step instead, so that the first transfer is the one
+railcosim's master computed (the consistent point at ``t = 0``): step
 1 runs on the ``initial`` input values (the consistent point transferred by
 railcosim's master), the transfer at the end of step 1 is done here with the
 override manipulator (values read from the last-value observer), and from step 2
@@ -50,10 +57,15 @@ def run(spec: dict) -> dict:
     from libcosimpy.CosimSlave import CosimLocalSlave
 
     log_output_level(CosimLogLevel.ERROR)
-    ex = CosimExecution.from_step_size(step_size=int(spec["step_ns"]))
     index: dict[str, int] = {}
     keep = []
-    for f in spec["fmus"]:
+    from_ssp = "ssp" in spec
+    if from_ssp:
+        ex = CosimExecution.from_ssp_file(str(spec["ssp"]), step_size=int(spec["step_ns"]))
+        index = {s.name.decode(): s.index for s in ex.slave_infos()}
+    else:
+        ex = CosimExecution.from_step_size(step_size=int(spec["step_ns"]))
+    for f in spec.get("fmus", []):
         slave = CosimLocalSlave(fmu_path=f["path"], instance_name=f["role"])
         keep.append(slave)
         idx = ex.add_local_slave(local_slave=slave)
@@ -89,7 +101,7 @@ def run(spec: dict) -> dict:
         return row
 
     conns = [(index[s], int(svr), index[t], int(tvr), typ)
-             for s, svr, t, tvr, typ in spec["connections"]]
+             for s, svr, t, tvr, typ in spec.get("connections", [])]
     n_steps, every = int(spec["n_steps"]), int(spec.get("record_every", 1))
     h = int(spec["step_ns"]) * 1e-9
     times, rows = [], []
@@ -101,7 +113,9 @@ def run(spec: dict) -> dict:
             if not ex.step(step_count=1):
                 raise RuntimeError(f"libcosim: step {k} (t = {(k - 1) * h:.6f} s) failed")
             steps = k
-            if k == 1:
+            if from_ssp:
+                pass  # libcosim's own connections from the start
+            elif k == 1:
                 # the transfer after step 1, then libcosim's own connections
                 targets: dict[int, tuple[list[int], list[float]]] = {}
                 for s, svr, t, tvr, typ in conns:

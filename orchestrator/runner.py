@@ -137,8 +137,13 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
             raise RailcosimError("engine 'reference' runs the built-in model; "
                                  "an SSP system runs with engine 'cosim'")
         return run_reference_scenario(scenario, fmu_dir=fmu_dir)
+    if scenario.engine == "libcosim":
+        from .libcosim_engine import run_libcosim_scenario
+
+        return run_libcosim_scenario(scenario, system=system, fmu_dir=fmu_dir)
     if scenario.engine != "cosim":
-        raise RailcosimError(f"engine {scenario.engine!r}; allowed: 'cosim', 'reference'")
+        raise RailcosimError(f"engine {scenario.engine!r}; allowed: 'cosim', 'reference', "
+                             "'libcosim'")
     system = system if system is not None else build_system(scenario, fmu_dir)
     policy = policy or make_scenario_policy(scenario)
     locator = SwitchLocator(SwitchLocatorParams(scenario.switch_tolerance_s,

@@ -52,7 +52,7 @@ def ureg():
 
 TRUCKS = ("conventional", "self_steered", "forced_steered")
 PROFILES = ("new_aar", "heumann")
-ENGINES = ("cosim", "reference")
+ENGINES = ("cosim", "reference", "libcosim")
 POLICIES = ("paper", "fixed", "step_doubling")
 HANDS = ("left", "right")
 LAYOUTS = ("curve", "tangent")

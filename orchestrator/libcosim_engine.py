@@ -1,0 +1,89 @@
+"""Engine ``libcosim``: a scenario run under libcosim's own master, from its SSP package.
+
+``railcosim run SCENARIO --engine libcosim`` exports the scenario's system as an
+SSP package (:func:`~railcosim.orchestrator.ssp.export_ssp`; an ``.ssp`` given to
+``run`` is used as it is), lets libcosim build the execution from that package
+alone (``CosimExecution.from_ssp_file``: FMUs, parameter sets, connections),
+initialise it and step it at a fixed step with its Jacobi algorithm
+(:mod:`~railcosim.orchestrator.libcosim_driver`), records every output of every
+FMU at every step, and turns the record into the same
+:class:`~railcosim.orchestrator.results.Result` and summary as railcosim's own
+master (:func:`~railcosim.orchestrator.libcosim_cosim.as_result`).
+docs/orchestrator.md, "Engines", and docs/interfaces.md, "Other masters".
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from .errors import CoSimulationError
+from .results import Result
+from .scenario import Scenario
+from .step_policies import to_ns
+from .system import SystemDescription
+
+#: libcosim's communication step unless the scenario's policy is ``fixed`` [s]
+DEFAULT_STEP_S = 0.5e-3
+
+
+def libcosim_step_s(scenario: Scenario) -> float:
+    """The fixed step libcosim runs ``scenario`` with: the ``fixed`` policy's ``step``,
+    else :data:`DEFAULT_STEP_S` (libcosim has no variable-step algorithm)."""
+    if scenario.policy == "fixed":
+        return float(scenario.policy_params["step"])
+    return DEFAULT_STEP_S
+
+
+def ssp_spec(ssp: Path, system: SystemDescription, scenario: Scenario,
+             columns: list[tuple[str, str, int]]) -> dict[str, Any]:
+    """The driver's spec for the package ``ssp`` (value references of ``columns``
+    from the modelDescriptions of ``system``, the same FMUs)."""
+    from .libcosim_cosim import row_tables
+
+    tables = row_tables(system)
+    step_ns = to_ns(libcosim_step_s(scenario))
+    record = [[role, tables[role][row].type, tables[role][row].vrs[i]]
+              for role, row, i in columns]
+    return {"ssp": str(Path(ssp).resolve()), "step_ns": step_ns,
+            "n_steps": int(round(to_ns(scenario.t_end_s) / step_ns)),
+            "record_every": 1, "record": record}
+
+
+def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | None = None,
+                          fmu_dir: Path | None = None,
+                          python: str | Path | None = None) -> Result:
+    """Run ``scenario`` under libcosim (module docstring).
+
+    ``system``: the system of the ``.ssp`` the scenario came from (``scenario.source``,
+    :func:`~railcosim.orchestrator.ssp.load_ssp_run`); that package is run as it is.
+    ``python``: run the driver in that interpreter (it needs only libcosimpy and
+    numpy) instead of in this process.
+    """
+    from .libcosim_cosim import as_result, output_columns, run_libcosim
+    from .runner import PEAK_ROWS, build_system
+    from .ssp import export_ssp
+
+    tmp = Path(tempfile.mkdtemp(prefix="railcosim_libcosim_"))
+    try:
+        if system is not None:
+            source = Path(scenario.source) if scenario.source is not None else None
+            if source is None or source.suffix.lower() != ".ssp" or not source.is_file():
+                raise CoSimulationError("engine 'libcosim' runs an SSP package; the given "
+                                        "system has none (scenario.source is not an .ssp)")
+            ssp = source
+        else:
+            system = build_system(scenario, fmu_dir)
+            ssp = export_ssp(scenario, tmp / f"{scenario.name}.ssp", fmu_dir=fmu_dir)
+        columns = output_columns(system)
+        spec = ssp_spec(ssp, system, scenario, columns)
+        out = run_libcosim(spec, python=python, workdir=tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if len(out["t"]) == 0:
+        raise CoSimulationError(f"libcosim: no step completed: {out['error'] or 'no record'}")
+    out["step_s"] = libcosim_step_s(scenario)
+    return as_result(scenario, system, out, columns, decimation=max(1, scenario.decimation),
+                     peak_rows=PEAK_ROWS)
