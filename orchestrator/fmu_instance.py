@@ -8,6 +8,7 @@ the FMI function, the time and the step, with the FMU's own log messages.
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from collections.abc import Callable, Mapping
@@ -89,6 +90,8 @@ class FmuInstance:
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName=instance_name)
         self._callbacks = self._make_callbacks()
+        # this host reports the FMUs' error messages from their log: no stderr copy
+        os.environ.setdefault("RAILCOSIM_FMU_STDERR", "0")
         _CREATED[0] += 1
         self._fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
         self.time = 0.0

@@ -39,7 +39,9 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import pickle
+import sys
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -322,11 +324,19 @@ class ModelSlave(Fmi2Slave):
 
     # ------------------------------------------------------------------ FMI calls
     def _fail(self, message: str) -> None:
-        """Log an error naming what went wrong and mark the instance failed."""
+        """Log an error naming what went wrong and mark the instance failed.
+
+        The first error is also written to the host process's stderr, unless
+        ``RAILCOSIM_FMU_STDERR=0`` (railcosim's master, which reports the log itself):
+        a host may drop FMU log messages (fmpy 0.3.32's container FMU does), and a
+        failed instance must not fail silently.
+        """
         text = f"{self.instance_name}: {message}"
         self.log(text, Fmi2Status.error)
         if self._failed is None:
             self._failed = message
+            if os.environ.get("RAILCOSIM_FMU_STDERR", "1") != "0":
+                print(f"FMU error: {text}", file=sys.stderr, flush=True)
 
     def _guarded(self, what: str, fn: Any, *args: Any) -> bool:
         """Run ``fn``; on any exception log it, mark failed, return False."""
