@@ -8,7 +8,7 @@ FMU with ``fmpy.container_fmu`` (a compiled host shipped with fmpy that steps th
 nested FMUs at a fixed internal step). The container exposes
 
 - every parameter the scenario sets, as ``<role>.<name>`` (``track.spiral_length``,
-  ``vehicle.V0`` ...; vector parameters element by element) with the scenario's
+  ``vehicle.speed`` ...; vector parameters element by element) with the scenario's
   value as its start value;
 - every output of every nested FMU, as ``<role>.<name>`` (``wheelrail.Y_L[1]``,
   ``wheelrail.mode[1]``, ``vehicle.y_ws[1]`` ...);

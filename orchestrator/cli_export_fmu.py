@@ -1,0 +1,52 @@
+"""``railcosim export-fmu``: a scenario's whole system as one FMU (container_export.py)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from .cli import app
+
+
+@app.command("export-fmu")
+def export_fmu_cmd(
+    scenario: Path = typer.Argument(..., help="scenario TOML file"),
+    out: Path = typer.Option(..., "--out", "-o", help="the .fmu file to write"),
+    set_: list[str] = typer.Option(None, "--set", help="override: section.key=value"),
+    validate: bool = typer.Option(True, "--validate/--no-validate",
+                                  help="run fmpy's validator on the written FMU"),
+) -> None:
+    """Pack the scenario's three FMUs and their connections into one FMI 2.0
+    co-simulation FMU (fmpy's container, fixed step 0.5 ms).
+
+    Run it with `fmpy simulate system.fmu`; its parameters are the scenario's
+    values under `<role>.<name>`, its outputs every FMU output as `<role>.<name>`."""
+    from .container_export import STEP_S, export_container, exposed_names
+    from .errors import RailcosimError
+    from .scenario import load_scenario
+
+    overrides = {}
+    for item in set_ or []:
+        if "=" not in item:
+            typer.echo(f"railcosim: --set {item!r}: expected key=value", err=True)
+            raise typer.Exit(2)
+        k, v = item.split("=", 1)
+        overrides[k.strip()] = v.strip()
+    try:
+        sc = load_scenario(scenario, overrides)
+        path = export_container(sc, out)
+    except RailcosimError as exc:
+        typer.echo(f"railcosim: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    params, outputs = exposed_names(path, "parameter"), exposed_names(path, "output")
+    typer.echo(f"wrote {path}: {len(params)} parameters, {len(outputs)} outputs; "
+               f"fixed step {STEP_S:g} s, stop time {sc.t_end_s:g} s")
+    if validate:
+        from fmpy.validation import validate_fmu
+
+        problems = validate_fmu(str(path))
+        if problems:
+            typer.echo("fmpy validate:\n  " + "\n  ".join(problems), err=True)
+            raise typer.Exit(1)
+        typer.echo(f"{path.name}: valid (fmpy validate); run it with `fmpy simulate {path}`")
