@@ -18,6 +18,7 @@ their FMU boundary, a generic master cannot solve it and misses them by far
 from __future__ import annotations
 
 import csv
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -59,7 +60,9 @@ def _fmpy_simulate(fmu: Path, stop: float, outputs: list[str], csv_path: Path,
            "--output-variables", *outputs]
     for k, v in (start_values or {}).items():
         cmd += ["--start-values", k, repr(v)]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    # a user's shell: not the variable railcosim's FmuInstance set in this process
+    env = {k: v for k, v in os.environ.items() if k != "RAILCOSIM_FMU_STDERR"}
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=env)
 
 
 def _read_csv(path: Path) -> dict[str, np.ndarray]:
