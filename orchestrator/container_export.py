@@ -7,9 +7,9 @@ element; an optional connection only where both FMUs have the rows) into one
 FMU with ``fmpy.container_fmu`` (a compiled host shipped with fmpy that steps the
 nested FMUs at a fixed internal step). The container exposes
 
-- every parameter the scenario sets, as ``<role>.<name>`` (``track.spiral_length``,
-  ``vehicle.speed`` ...; vector parameters element by element) with the scenario's
-  value as its start value;
+- every parameter of every nested FMU, as ``<role>.<name>`` (``track.spiral_length``,
+  ``vehicle.speed`` ...; vector parameters element by element), its start value the
+  scenario's value where the scenario sets it, else the FMU's own start value;
 - every output of every nested FMU, as ``<role>.<name>`` (``wheelrail.Y_L[1]``,
   ``wheelrail.mode[1]``, ``vehicle.y_ws[1]`` ...);
 
@@ -144,6 +144,7 @@ def container_configuration(scenario: Scenario, system: SystemDescription,
 
     problems = []
     for role in roles:
+        scenario_values: dict[str, Any] = {}
         for name, value in system.components[role].parameters.items():
             scalars = _scalars(variables[role], name)
             if not scalars or any(v.causality != "parameter" for v in scalars):
@@ -156,8 +157,11 @@ def container_configuration(scenario: Scenario, system: SystemDescription,
                 problems.append(f"{role}.{name}: {len(values)} values for "
                                 f"{len(scalars)} elements")
                 continue
-            for nested, v in zip(scalars, values, strict=True):
-                expose(role, nested, _start_text(v, nested.type))
+            scenario_values.update({v.name: _start_text(x, v.type)
+                                    for v, x in zip(scalars, values, strict=True)})
+        for nested in variables[role].values():  # every parameter, in the FMU's order
+            if nested.causality == "parameter":
+                expose(role, nested, scenario_values.get(nested.name, nested.start))
     if problems:
         raise ContainerExportError("export-fmu: " + "; ".join(problems))
     for role in roles:

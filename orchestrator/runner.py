@@ -135,7 +135,7 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
     if scenario.engine == "reference":
         if system is not None:
             raise RailcosimError("engine 'reference' runs the built-in model; "
-                                 "an SSP system runs with engine 'cosim'")
+                                 "an SSP system runs with engine 'cosim' or 'libcosim'")
         return run_reference_scenario(scenario, fmu_dir=fmu_dir)
     if scenario.engine == "libcosim":
         from .libcosim_engine import run_libcosim_scenario
