@@ -70,3 +70,17 @@ def test_libcosim_engine_runs_an_ssp_package_as_it_is(fake_scenario_file, tmp_pa
     assert summary["complete"] and summary["steps"]["accepted"] == round(0.1 / H)
     assert summary["wheelsets"][0]["first_two_point_time_s"] == pytest.approx(
         SWITCH_TIMES[0], abs=2 * H)
+
+
+def test_an_fmu_failing_mid_run_gives_incomplete_results_and_its_message(
+        fake_scenario_file, tmp_path):
+    out = tmp_path / "out"
+    res = CliRunner().invoke(app, ["run", str(fake_scenario_file(t_end=0.3, fail_time=0.1)),
+                                   "--engine", "libcosim", "--out", str(out), "-q",
+                                   "--no-plots"], catch_exceptions=False)
+    assert res.exit_code == 1, res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False
+    assert "libcosim: step" in summary["error"] and "failed" in summary["error"]
+    df = pd.read_parquet(out / "timeseries.parquet")
+    assert 0.09 < df["t_s"].iloc[-1] <= 0.1 + 1e-9
