@@ -52,6 +52,24 @@ def ssp_spec(ssp: Path, system: SystemDescription, scenario: Scenario,
             "record_every": 1, "record": record}
 
 
+def preload_models(system: SystemDescription) -> None:
+    """Import each FMU's model package from railcosim's persistent unpacked folder.
+
+    libcosim unpacks the FMUs into folders of its own, beside which numba's cache
+    of the compiled kernels is empty: each run would compile them again (measured
+    about 35 s for the three FMUs). pythonfmu imports an FMU's model by its module
+    name, unique per build, and reuses a module this process has imported already;
+    one instance of each FMU created and freed here (``FmuInstance`` unpacks into
+    ``build/fmus/.<FMU>.<GUID>/``, where the cache is kept) makes libcosim's
+    instances run that module and its cached machine code.
+    """
+    from .fmu_instance import FmuInstance
+
+    for role, comp in system.components.items():
+        with FmuInstance(Path(comp.path), f"{role}_preload"):
+            pass
+
+
 def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | None = None,
                           fmu_dir: Path | None = None,
                           python: str | Path | None = None) -> Result:
@@ -79,6 +97,8 @@ def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | Non
             ssp = export_ssp(scenario, tmp / f"{scenario.name}.ssp", fmu_dir=fmu_dir)
         columns = output_columns(system)
         spec = ssp_spec(ssp, system, scenario, columns)
+        if python is None:
+            preload_models(system)
         out = run_libcosim(spec, python=python, workdir=tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
