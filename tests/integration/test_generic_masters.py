@@ -142,6 +142,25 @@ def test_container_exposes_the_scenario_and_validates(container):
     assert by_name["vehicle.truck_design"].start == sc.truck
     de = md.defaultExperiment
     assert float(de.stepSize) == H and float(de.stopTime) == pytest.approx(0.5)
+    # the demo's 32 connection rows, the contact derivatives among them, Vehicle's first
+    import json
+    import zipfile
+
+    from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS
+
+    with zipfile.ZipFile(fmu) as zf:
+        conf = json.loads(zf.read("resources/container.json"))
+    made = [c for c in DEFAULT_CONNECTIONS if not c.input.startswith(("y_irr", "v_irr"))]
+    assert len(conf["connections"]) == len(made) == 32
+    names = [c["name"] for c in conf["components"]]
+    assert names == ["vehicle", "track", "wheelrail"]
+    src = [c["srcComponent"] for c in conf["connections"]]
+    assert src == sorted(src)
+    vehicle_md = read_model_description(str(sc.fmu_paths["vehicle"]))
+    dvy = [v.valueReference for v in vehicle_md.modelVariables
+           if v.name.startswith("dFy_dvy_ws[")]
+    assert any(c["dstComponent"] == 0 and c["dstValueReferences"] == dvy
+               for c in conf["connections"])
 
 
 @pytest.mark.xfail(strict=False, reason=LOOP_ACROSS_FMUS)
