@@ -84,3 +84,32 @@ def test_an_fmu_failing_mid_run_gives_incomplete_results_and_its_message(
     assert "libcosim: step" in summary["error"] and "failed" in summary["error"]
     df = pd.read_parquet(out / "timeseries.parquet")
     assert 0.09 < df["t_s"].iloc[-1] <= 0.1 + 1e-9
+
+
+def test_the_demo_under_libcosim_writes_a_summary_that_validates(fmu_path, tmp_path):
+    from pathlib import Path
+
+    from railcosim.orchestrator.results import write_results
+    from railcosim.orchestrator.runner import run_scenario
+    from railcosim.orchestrator.scenario import load_scenario
+
+    repo = Path(__file__).resolve().parents[2]
+    sc = load_scenario(repo / "scenarios/paper/conventional_new_aar.toml",
+                       {"run.t_end": '"0.05 s"', "run.engine": '"libcosim"'})
+    sc = sc.with_updates(fmu_paths={"track": fmu_path("Track"),
+                                    "wheelrail": fmu_path("WheelRail"),
+                                    "vehicle": fmu_path("Vehicle")})
+    result = run_scenario(sc)
+    assert result.complete, result.error
+    write_results(result, tmp_path / "out", plots=False)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert validate_summary(summary) == []
+    assert summary["steps"]["accepted"] == round(0.05 / H)
+    df = pd.read_parquet(tmp_path / "out" / "timeseries.parquet")
+    for side in "LR":
+        for i in range(1, 5):
+            assert np.all(np.isfinite(df[f"wheelrail.Y_{side}[{i}]"]))
+    # the peak over every step, the columns every 4th (the demo's decimation)
+    lo = summary["leading_outer_wheel"]
+    assert sc.decimation > 1 and len(df) < summary["steps"]["accepted"]
+    assert lo["lateral_force_peak_N"] >= float(np.max(np.abs(df["wheelrail.Y_R[1]"])))
