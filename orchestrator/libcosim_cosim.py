@@ -5,14 +5,10 @@ with the inputs transferred after the previous step, then every connected output
 is read and copied (:mod:`~railcosim.orchestrator.libcosim_driver`). railcosim's
 master runs the same scheme with ``transfer="jacobi"`` and the switch locator off
 (:func:`jacobi_master`); both start from the consistent point railcosim's
-ordered transfer gives at ``t = 0`` (rail-velocity loop solved), which
-:func:`libcosim_spec` hands to libcosim as initial input values.
-
-The Jacobi scheme cannot solve the algebraic loop WheelRail ``F_rail`` -> Track
-``v_rail`` -> WheelRail: it acts one step late with a gain of about -5 per step
-(master.py, :class:`LoopParams`), so both masters oscillate in the rail velocity
-from step to step and the wheelsets drift; their histories agree with each other,
-not with the rollback run (docs/interfaces.md, "Other masters: libcosim").
+ordered transfer gives at ``t = 0``, which :func:`libcosim_spec` hands to libcosim
+as initial input values. Their histories agree with each other bit for bit, and,
+since no algebraic loop crosses an FMU boundary (model.md §4.1), with the rollback
+run to the accuracy of the step (docs/interfaces.md, "Other masters: libcosim").
 """
 
 from __future__ import annotations

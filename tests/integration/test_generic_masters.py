@@ -5,14 +5,13 @@
 - the whole system as one FMU (``railcosim export-fmu``: fmpy's container FMU,
   fixed 0.5 ms) run the way a user runs it, ``fmpy simulate``.
 
-The reference is railcosim's own master (mode-change rollback, the
-rail-velocity loop solved at every transfer). The targets are those of the
-project's plan: the leading outer wheel's lateral force within 1 % (libcosim)
-and 2 % (container) of the reference at the end and at its peak. While Track and
-WheelRail still close the algebraic loop F_rail -> v_rail -> creepage across
-their FMU boundary, a generic master cannot solve it and misses them by far
-(docs/interfaces.md, "Other masters"); those comparisons are marked xfail
-(not strict) until the loop moves inside one FMU.
+The reference is railcosim's own master (mode-change rollback). The targets are
+those of the project's plan: the leading outer wheel's lateral force within 1 %
+(libcosim) and 2 % (container) of the reference at the end and at its peak. They
+hold because no algebraic loop crosses an FMU boundary (the massless rails are
+WheelRail's state, model.md §4.1): with the first cut's rail-velocity loop
+between Track and WheelRail both generic masters missed them by far
+(+4 % at the libcosim peak, 19.4 kN against 1.5 kN in the container at 0.5 s).
 """
 
 from __future__ import annotations
@@ -35,8 +34,6 @@ pytestmark = pytest.mark.slow
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios/paper/conventional_new_aar.toml"
 H = 0.5e-3
-LOOP_ACROSS_FMUS = ("the rail-velocity loop WheelRail F_rail -> Track v_rail -> WheelRail "
-                    "crosses an FMU boundary: a Jacobi master cannot solve it")
 
 
 def _scenario(fmu_path, **overrides: str):
@@ -88,7 +85,6 @@ def test_libcosim_runs_the_demo_from_its_ssp_package(first_2s):
     assert all(np.all(np.isfinite(v)) for v in lc.columns.values())
 
 
-@pytest.mark.xfail(strict=False, reason=LOOP_ACROSS_FMUS)
 def test_libcosim_matches_railcosims_master_on_the_first_2s(first_2s):
     sc, ref, lc = first_2s
     t_r, y_r = _lead(sc, ref.columns)
@@ -101,11 +97,21 @@ def test_libcosim_matches_railcosims_master_on_the_first_2s(first_2s):
           f"{peak_r:.1f} N; mean over 1.75-2 s {end_l:.1f} N vs {end_r:.1f} N")
     assert peak_l == pytest.approx(peak_r, rel=0.01)
     assert end_l == pytest.approx(end_r, rel=0.01)
+    # the wheelsets' lateral histories: the Jacobi scheme's one-step lag of the forces
+    # (first order in h, V-19 expands them about the state they were evaluated at)
+    for ws in range(1, 5):
+        name = f"vehicle.y_ws[{ws}]"
+        y_ref = np.interp(lc.columns["t_s"], ref.columns["t_s"], ref.columns[name])
+        span = float(np.ptp(ref.columns[name])) or 1.0
+        assert np.max(np.abs(lc.columns[name] - y_ref)) <= 2.5e-3 * span, name
+    # flange contact: the mode is committed at step ends from the inputs of the step's
+    # start and recorded one step late; wheelset 2 grazes the flange at 7 mm/s, where
+    # 3 ms are 21 um (0.25 % of its 8.2 mm excursion)
     for ws_l, ws_r in zip(lc.summary["wheelsets"], ref.summary["wheelsets"], strict=True):
         a, b = ws_l["first_two_point_time_s"], ws_r["first_two_point_time_s"]
         assert (a is None) == (b is None)
-        if a is not None:  # libcosim records feedthrough outputs one step late
-            assert abs(a - b) <= 2 * H + 1e-9
+        if a is not None:
+            assert abs(a - b) <= 6 * H + 1e-9
 
 
 # ------------------------------------------------------------------ container
@@ -151,7 +157,7 @@ def test_container_exposes_the_scenario_and_validates(container):
     with zipfile.ZipFile(fmu) as zf:
         conf = json.loads(zf.read("resources/container.json"))
     made = [c for c in DEFAULT_CONNECTIONS if not c.input.startswith(("y_irr", "v_irr"))]
-    assert len(conf["connections"]) == len(made) == 32
+    assert len(conf["connections"]) == len(made) == 30  # the optional ones included
     names = [c["name"] for c in conf["components"]]
     assert names == ["vehicle", "track", "wheelrail"]
     src = [c["srcComponent"] for c in conf["connections"]]
@@ -163,7 +169,6 @@ def test_container_exposes_the_scenario_and_validates(container):
                for c in conf["connections"])
 
 
-@pytest.mark.xfail(strict=False, reason=LOOP_ACROSS_FMUS)
 def test_container_force_matches_railcosims_master_over_half_a_second(container, tmp_path):
     sc, fmu = container
     proc = _fmpy_simulate(fmu, 0.5, LEAD_OUTPUTS, tmp_path / "out.csv")
