@@ -1,4 +1,4 @@
-"""``railcosim contact-table``: contact-geometry table of a wheel/rail profile pair (issue 3)."""
+"""``railcosim contact-table``: contact-geometry table of a wheel/rail profile pair."""
 
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ def contact_table(
                               "or built-in name (new_aar, heumann)"),
     rail: str = typer.Option(..., help="rail profile: file (.prr or text) or built-in "
                              "(worn_rail)"),
-    output: Path = typer.Option(..., "-o", "--output", help="CSV table to write"),
+    output: Path = typer.Option(..., "-o", "--output", help="CSV table to write (its "
+                                "metadata goes to the same name with .json)"),
     gauge_mm: float = typer.Option(56.5 * IN_MM, help="track gauge [mm]"),
     gauge_depth_mm: float = typer.Option(0.625 * IN_MM,
                                          help="depth below the rail top where the gauge "
@@ -26,8 +27,9 @@ def contact_table(
                                           help="wheel back-to-back distance [mm]"),
     radius_mm: float = typer.Option(None, help="wheel radius at the wheel-profile origin "
                                     "[mm]; default: centred rolling radius 14 in"),
-    flange_back_mm: float = typer.Option(None, help="flange back to wheel-profile origin "
-                                         "[mm]; default: from the profile"),
+    flange_back_mm: float = typer.Option(None, help="flange back face to wheel-profile "
+                                         "origin [mm]; required for a wheel read from a file "
+                                         "(never inferred); built-ins know their own"),
     rail_inclination: float = typer.Option(None, help="rail cant (e.g. 0.025 for 1:40); "
                                            "built-in rail: default 1/40; file: rotates it"),
     y_max_mm: float = typer.Option(16.0, help="largest lateral shift tabulated [mm]"),
@@ -44,6 +46,7 @@ def contact_table(
         rotated,
         worn_rail,
     )
+    from railcosim.fmus.wheelrail.wheelrail_table import meta_path
 
     try:
         w = load_profile(wheel, "wheel")
@@ -69,11 +72,18 @@ def contact_table(
     png = plot_table(table, setup, plot or output.with_suffix(".png"))
     m = table.meta
     fc = m["flange_clearance_m"]["left"]
-    typer.echo(f"wrote {output} ({len(table.y)} rows) and {png}")
+    typer.echo(f"wrote {output} ({len(table.y)} rows), {meta_path(output)} and {png}")
+    typer.echo(f"placement: flange back {m['flange_back_offset_m'] * 1e3:.3f} mm from the wheel "
+               f"profile origin ({m['flange_back_source']}), back-to-back "
+               f"{m['back_to_back_m'] * 1e3:.3f} mm")
     typer.echo(f"tread conicity {m['tread_conicity']:.4f}; equivalent conicity "
                + ", ".join(f"{float(k) * 1e3:.0f} mm: {v:.4f}"
                            for k, v in m["equivalent_conicity"].items()))
-    typer.echo("flange clearance " + (f"{fc * 1e3:.3f} mm = {fc / 0.0254:.4f} in" if fc
+    jumps = m["tread_jumps_m"]["left"]
+    if jumps:
+        typer.echo("tread jumps (left wheel) at " + ", ".join(f"{j * 1e3:.4f}" for j in jumps)
+                   + f" mm (located to {m['jump_tol_m'] * 1e3:.0e} mm)")
+    typer.echo("flange clearance " + (f"{fc * 1e3:.4f} mm = {fc / 0.0254:.4f} in" if fc
                                       else "not reached")
                + ("; two-point contact at the flange" if m["onsets"]["left"]
                   else "; single-point contact everywhere"))

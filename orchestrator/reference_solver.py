@@ -88,9 +88,7 @@ def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
     path = cache / f"{pair}.csv"
     if not path.is_file():
         cache.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".csv.part")
-        builtin_table(pair).write_csv(tmp)
-        tmp.replace(path)
+        builtin_table(pair).write_csv(path)  # atomic: the metadata JSON, then the CSV
     params["table_file"] = str(path)
     return params
 

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
+#: ``../shared``; RAILCOSIM_SHARED_DIR points elsewhere (a worktree not beside it)
+SHARED = Path(os.environ.get("RAILCOSIM_SHARED_DIR", REPO.parent / "shared"))
 BUILT = REPO / "build" / "fmus"
 
 

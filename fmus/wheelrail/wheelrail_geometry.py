@@ -27,6 +27,10 @@ ONSET_EPS = 1.0e-7
 ZONE = 3.0e-3
 #: a jump of the contact to a point steeper than this is a flange (two-point) onset [rad]
 FLANGE_ANGLE = math.pi / 4
+#: every jump, window edge and 45-degree crossing is located by bisection to this [m]
+JUMP_TOL = 1.0e-10
+#: how far from a jump the edges of its two-minima window are searched [m]
+WINDOW_REACH = 5.0e-3
 
 
 @dataclass(frozen=True)
@@ -36,7 +40,9 @@ class PairSetup:
     gauge : track gauge, measured ``gauge_depth`` below the rail top
     back_to_back : distance between the flange backs of the two wheels
     r0 : wheel radius at the wheel profile origin (z = 0)
-    back_offset : flange back to wheel-profile origin; ``None``: from the profile
+    back_offset : flange back face to wheel-profile origin [m]; ``None``: the
+        constructed profile's own ``flange_back_y`` (a file profile has none and
+        must be given it: the placement is never inferred, model.md §2.2)
     """
 
     wheel: Profile
@@ -55,12 +61,28 @@ class PairSetup:
         if self.back_to_back >= self.gauge:
             raise ProfileError(f"pair setup: back_to_back = {self.back_to_back!r} m must be < "
                                f"gauge = {self.gauge!r} m")
+        if self.back_offset is not None and not (math.isfinite(self.back_offset)
+                                                 and 0 < self.back_offset < 0.2):
+            raise ProfileError(f"pair setup: back_offset = {self.back_offset!r} m (flange back "
+                               "to wheel-profile origin); allowed 0 < back_offset < 0.2 m")
+        self.flange_back_offset  # noqa: B018 - a wheel without a known flange back fails here
+
+    @property
+    def flange_back_offset(self) -> float:
+        """Distance from the flange back face to the wheel-profile origin [m]."""
+        return wheel_back_offset(self.wheel) if self.back_offset is None else self.back_offset
 
     @property
     def wheel_origin(self) -> float:
         """Lateral distance Yw from the wheelset centre to each wheel-profile origin [m]."""
-        bo = wheel_back_offset(self.wheel) if self.back_offset is None else self.back_offset
-        return 0.5 * self.back_to_back + bo
+        return 0.5 * self.back_to_back + self.flange_back_offset
+
+    def placement(self) -> dict[str, float | str]:
+        """How the wheels are placed on the axle, for the table's metadata (model.md §2.2)."""
+        return dict(back_to_back_m=self.back_to_back, flange_back_offset_m=self.flange_back_offset,
+                    flange_back_source=("given" if self.back_offset is not None
+                                        else "profile constructor (flange_back_y)"),
+                    wheel_origin_m=self.wheel_origin)
 
     def rail_origin(self) -> tuple[float, float]:
         """(Yr, z_top): lateral position of each rail-profile origin [m], rail top height."""
@@ -182,18 +204,99 @@ class _Solver:
             for f in POINT_FIELDS:
                 out[f"{name}_{f}"] = p1[f]
                 out[f"{name}2_{f}"] = p2[f] if p2 else math.nan
-            # diagnostics for the onset search: the other local minimum's gap
-            out[f"_{name}_other"] = (mins[1][0] + zc, mins[1][1]) if len(mins) > 1 else None
-            out[f"_{name}_s"] = mins[0][1]
+            out[f"_{name}_s"] = mins[0][1]  # for the jump search
         return out
 
-    def onset_gap(self, y: float, side: int, s_a: float, s_b: float) -> float:
-        """Gap difference between the minima nearest ``s_b`` and ``s_a`` (zero at onset)."""
+    def carrying_s(self, y: float, side: int) -> float:
+        """Wheel position of the load-carrying (lowest) gap minimum at shift ``y``."""
+        return self.minima(y, self.roll(y), side)[0][1]
+
+    def min_near(self, y: float, side: int, s_ref: float) -> float | None:
+        """Wheel position of the gap minimum within one zone of ``s_ref``, or ``None``."""
+        near = [m[1] for m in self.minima(y, self.roll(y), side) if abs(m[1] - s_ref) <= ZONE]
+        return min(near, key=lambda sm: abs(sm - s_ref)) if near else None
+
+    def carrying_angle(self, y: float, side: int) -> float:
+        """Contact angle of the load-carrying point at shift ``y`` [rad]."""
         phi = self.roll(y)
-        mins = self.minima(y, phi, side)
-        ga = min(mins, key=lambda m: abs(m[1] - s_a))
-        gb = min(mins, key=lambda m: abs(m[1] - s_b))
-        return gb[0] - ga[0]
+        zc = -self.minima(y, phi, 1)[0][0]
+        return self.point(y, phi, zc, side, self.minima(y, phi, side)[0][1])["contact_angle_rad"]
+
+
+def _bisect_jump(sol: _Solver, side: int, ya: float, sa: float, yb: float, sb: float
+                 ) -> tuple[float, float, float, float]:
+    """Bracket ``[ya, yb]`` of width <= ``JUMP_TOL`` where the carrying point leaves zone ``sa``.
+
+    ``sa``/``sb``: the carrying wheel positions at ``ya``/``yb``; they are tracked to
+    the bracket ends, so the two points of the jump are the returned ``sa``, ``sb``.
+    """
+    while abs(yb - ya) > JUMP_TOL:
+        ym = 0.5 * (ya + yb)
+        sm = sol.carrying_s(ym, side)
+        if abs(sm - sa) <= abs(sm - sb):
+            ya, sa = ym, sm
+        else:
+            yb, sb = ym, sm
+    return ya, sa, yb, sb
+
+
+def _window_edge(sol: _Solver, side: int, y0: float, s0: float, direction: int,
+                 step: float, reach: float) -> float | None:
+    """Shift where the gap minimum tracked from ``(y0, s0)`` stops existing (C-8).
+
+    Walks by ``step`` in ``direction`` (+1: increasing ``y``) up to ``reach``, then
+    bisects to ``JUMP_TOL``. ``None`` if the minimum still exists at ``reach``.
+    """
+    y_in, s_in = y0, s0
+    y_out = None
+    for _ in range(max(int(math.ceil(reach / step)), 1)):
+        y_try = y_in + direction * step
+        s_new = sol.min_near(y_try, side, s_in)
+        if s_new is None:
+            y_out = y_try
+            break
+        y_in, s_in = y_try, s_new
+    if y_out is None:
+        return None
+    while abs(y_out - y_in) > JUMP_TOL:
+        ym = 0.5 * (y_in + y_out)
+        s_new = sol.min_near(ym, side, s_in)
+        if s_new is None:
+            y_out = ym
+        else:
+            y_in, s_in = ym, s_new
+    return 0.5 * (y_in + y_out)
+
+
+def _angle_crossing(sol: _Solver, side: int, ya: float, yb: float, angle: float) -> float:
+    """Shift in ``[ya, yb]`` where the carrying contact angle reaches ``angle`` (bisection)."""
+    while abs(yb - ya) > JUMP_TOL:
+        ym = 0.5 * (ya + yb)
+        if sol.carrying_angle(ym, side) > angle:
+            yb = ym
+        else:
+            ya = ym
+    return 0.5 * (ya + yb)
+
+
+def _jump_rows(sol: _Solver, side: int, name: str, y_jump: float, s_tread: float,
+               s_flange: float) -> tuple[dict, dict, dict, dict]:
+    """The rows at a jump (both points touch) and ``ONSET_EPS`` past it; the two points."""
+    r_on = sol.row(y_jump)
+    phi, zc = r_on["roll_rad"], r_on["z_m"]
+    tread, flange = sorted([sol.point(y_jump, phi, zc, side, s_tread),
+                            sol.point(y_jump, phi, zc, side, s_flange)],
+                           key=lambda p: -p["wheel_contact_y_m"])
+    r_on[f"{name}_n_contacts"] = 2
+    for f in POINT_FIELDS:  # at the jump both points touch: tread-side point main
+        r_on[f"{name}_{f}"] = tread[f]
+        r_on[f"{name}2_{f}"] = flange[f]
+    r_on[f"{name}_carrying"] = 1
+    r_on[f"{name}_gap_m"] = r_on[f"{name}2_gap_m"] = 0.0
+    r_past = sol.row(y_jump + side * ONSET_EPS)
+    if r_past[f"{name}_n_contacts"] == 2:
+        r_past[f"{name}_carrying"] = 2
+    return r_on, r_past, tread, flange
 
 
 def build_table(setup: PairSetup, y_max: float = 0.012, step: float = 1.0e-4,
@@ -201,8 +304,13 @@ def build_table(setup: PairSetup, y_max: float = 0.012, step: float = 1.0e-4,
                 ) -> ContactTable:
     """Tabulate the contact geometry of ``setup`` for shifts in [-y_max, y_max] (C-5..C-9).
 
-    Rows: a uniform grid of spacing ``step`` plus, per side, the exact two-point
-    onset (both points touching) and a row ``ONSET_EPS`` beyond it (flange carries).
+    Rows: a uniform grid of spacing ``step`` plus, per side and per jump of the
+    carrying point between zones, a row at the jump (both points touching) and a
+    row ``ONSET_EPS`` beyond it. Every jump is located by bisection between grid
+    rows to ``JUMP_TOL`` whatever ``step`` (C-8), with the window of shifts in which
+    both gap minima exist; the first jump to a point steeper than ``FLANGE_ANGLE``
+    is the two-point onset. Without one, the shift where the contact angle reaches
+    ``FLANGE_ANGLE`` is located the same way.
     """
     if not (0 < step <= 0.002 and 0 < y_max <= 0.05 and y_max > 10 * step):
         raise ProfileError(f"contact table grid: y_max = {y_max!r} m, step = {step!r} m; "
@@ -213,45 +321,43 @@ def build_table(setup: PairSetup, y_max: float = 0.012, step: float = 1.0e-4,
     rows = [sol.row(float(y)) for y in grid]
     onsets: dict[str, dict | None] = {}
     jumps: dict[str, list[float]] = {}
+    windows: dict[str, list[dict]] = {}
+    angle_reached: dict[str, float | None] = {}
     extra: list[dict] = []
     for side, name in ((1, "left"), (-1, "right")):
-        onsets[name] = None
-        jumps[name] = []
+        onsets[name], jumps[name], windows[name], angle_reached[name] = None, [], [], None
         idx = range(n, 2 * n) if side == 1 else range(n, 0, -1)
         for k in idx:
-            k2 = k + side
-            sa, sb = rows[k][f"_{name}_s"], rows[k2][f"_{name}_s"]
-            if abs(sa - sb) <= ZONE or rows[k][f"_{name}_other"] is None:
-                continue
-            ya, yb = grid[k], grid[k2]
-            fa = sol.onset_gap(ya, side, sa, sb)
-            fb = sol.onset_gap(yb, side, sa, sb)
-            if fa * fb > 0:
-                continue
-            yo = brentq(lambda yy, sa=sa, sb=sb, side=side: sol.onset_gap(yy, side, sa, sb),
-                        min(ya, yb), max(ya, yb), xtol=1e-11)
-            r_on = sol.row(yo)
-            r_on[f"{name}_n_contacts"] = 2
-            # at the jump both points touch: tread-side point main, the other second
-            phi, zc = r_on["roll_rad"], r_on["z_m"]
-            pa = sol.point(yo, phi, zc, side, _nearest_s(sol, yo, side, sa))
-            pb = sol.point(yo, phi, zc, side, _nearest_s(sol, yo, side, sb))
-            tread, flange = sorted([pa, pb], key=lambda p: -p["wheel_contact_y_m"])
-            for f in POINT_FIELDS:
-                r_on[f"{name}_{f}"] = tread[f]
-                r_on[f"{name}2_{f}"] = flange[f]
-            r_on[f"{name}_carrying"] = 1
-            r_on[f"{name}2_gap_m"] = 0.0
-            r_on[f"{name}_gap_m"] = 0.0
-            r_past = sol.row(yo + side * ONSET_EPS)
-            if r_past[f"{name}_n_contacts"] == 2:
-                r_past[f"{name}_carrying"] = 2
-            extra += [r_on, r_past]
-            if flange["contact_angle_rad"] > FLANGE_ANGLE:
-                # the two-point (tread + flange) onset: the flange clearance
-                onsets[name] = dict(y_m=yo, tread=tread, flange=flange)
+            ya, sa = float(grid[k]), rows[k][f"_{name}_s"]
+            y2, s2 = float(grid[k + side]), rows[k + side][f"_{name}_s"]
+            while abs(sa - s2) > ZONE:  # one or more jumps between these rows
+                ya, sa, yb, sb = _bisect_jump(sol, side, ya, sa, y2, s2)
+                if abs(sa - sb) <= ZONE:  # fast but continuous: no jump
+                    ya, sa = yb, sb
+                    continue
+                yo = 0.5 * (ya + yb)
+                r_on, r_past, tread, flange = _jump_rows(sol, side, name, yo, sa, sb)
+                extra += [r_on, r_past]
+                lo = _window_edge(sol, side, yo, sb, -side, step, WINDOW_REACH)
+                hi = _window_edge(sol, side, yo, sa, side, step, WINDOW_REACH)
+                # ordered by y; None: the minimum still exists WINDOW_REACH away
+                win = [lo, hi] if side == 1 else [hi, lo]
+                kind = "flange" if flange["contact_angle_rad"] > FLANGE_ANGLE else "tread"
+                windows[name].append(dict(y_m=yo, kind=kind, window_m=win))
+                if kind == "flange":  # the two-point (tread + flange) onset
+                    onsets[name] = dict(y_m=yo, window_m=win)
+                    break
+                jumps[name].append(yo)  # a tread jump: rigid discontinuity, no mode change
+                ya, sa = yb, sb
+            if onsets[name]:
                 break
-            jumps[name].append(yo)  # a tread jump: rigid discontinuity, no mode change
+        if onsets[name] is None:
+            for k in idx:
+                if rows[k + side][f"{name}_contact_angle_rad"] > FLANGE_ANGLE >= \
+                        rows[k][f"{name}_contact_angle_rad"]:
+                    angle_reached[name] = _angle_crossing(sol, side, float(grid[k]),
+                                                          float(grid[k + side]), FLANGE_ANGLE)
+                    break
     allrows = sorted(rows + extra, key=lambda r: r["y_m"])
     # remove grid rows closer than ONSET_EPS to an inserted row (keep the inserted)
     keep = []
@@ -266,12 +372,10 @@ def build_table(setup: PairSetup, y_max: float = 0.012, step: float = 1.0e-4,
     meta = dict(
         wheel=setup.wheel.name, wheel_source=setup.wheel.source,
         rail=setup.rail.name, rail_source=setup.rail.source,
-        gauge_m=setup.gauge, gauge_depth_m=setup.gauge_depth,
-        back_to_back_m=setup.back_to_back, r0_m=setup.r0,
-        wheel_origin_m=sol.Yw, rail_origin_m=sol.Yr, y_max_m=float(grid[-1]), step_m=step,
-        contact_tol_m=CONTACT_TOL,
-        onsets={k: (None if v is None else dict(y_m=v["y_m"])) for k, v in onsets.items()},
-        tread_jumps_m=jumps,
+        gauge_m=setup.gauge, gauge_depth_m=setup.gauge_depth, r0_m=setup.r0,
+        **setup.placement(), rail_origin_m=sol.Yr, y_max_m=float(grid[-1]), step_m=step,
+        contact_tol_m=CONTACT_TOL, jump_tol_m=JUMP_TOL, onsets=onsets,
+        tread_jumps_m=jumps, jump_windows_m=windows, flange_angle_reached_m=angle_reached,
     )
     table.meta = meta
     meta["centred_rolling_radius_m"] = float(np.interp(0.0, data["y_m"],
@@ -281,12 +385,6 @@ def build_table(setup: PairSetup, y_max: float = 0.012, step: float = 1.0e-4,
                                    for a in amplitudes if a <= table.y[-1]}
     meta["flange_clearance_m"] = flange_clearance(table)
     return table
-
-
-def _nearest_s(sol: _Solver, y: float, side: int, s_ref: float) -> float:
-    phi = sol.roll(y)
-    mins = sol.minima(y, phi, side)
-    return min(mins, key=lambda m: abs(m[1] - s_ref))[1]
 
 
 def carrying(table: ContactTable, side: str, field: str) -> np.ndarray:
@@ -323,13 +421,23 @@ def equivalent_conicity(table: ContactTable, amplitude: float, n: int = 720) -> 
     return float(np.sum(dr * np.sin(t)) * (2 * np.pi / n) / (2 * np.pi * amplitude))
 
 
-def flange_clearance(table: ContactTable, angle: float = math.pi / 4) -> dict[str, float | None]:
-    """Flange clearance per side [m]: the two-point onset, else where delta first > ``angle``."""
+def flange_clearance(table: ContactTable, angle: float = FLANGE_ANGLE
+                     ) -> dict[str, float | None]:
+    """Flange clearance per side [m]: the two-point onset, else where delta first > ``angle``.
+
+    Both are located by bisection when the table is built (``onsets``,
+    ``flange_angle_reached_m``); a table without them falls back to its first row
+    beyond ``angle``.
+    """
     out: dict[str, float | None] = {}
     for s, sgn in (("left", 1), ("right", -1)):
         ons = table.meta.get("onsets", {}).get(s)
         if ons:
             out[s] = abs(float(ons["y_m"]))
+            continue
+        reached = (table.meta.get("flange_angle_reached_m") or {}).get(s)
+        if reached is not None and angle == FLANGE_ANGLE:
+            out[s] = abs(float(reached))
             continue
         y = table.y
         d = carrying(table, s, "contact_angle_rad")

@@ -32,28 +32,29 @@ def plot_table(table: ContactTable, setup: PairSetup, path: str | Path,
     if not shifts_mm:
         hi = table.y[-1] * 1e3
         shifts_mm = tuple(np.round(np.linspace(-0.75 * hi, 0.95 * hi, 9), 2))
-    for s in shifts_mm:
+    colours = plt.cm.viridis(np.linspace(0.0, 0.9, len(shifts_mm)))
+    for s, col in zip(shifts_mm, colours, strict=True):
         k = int(np.argmin(np.abs(y - s)))
+        label = f"y = {y[k]:.1f} mm"
         for p, mk in (("left", "o"), ("left2", "s")):
             u = d[f"{p}_rail_contact_y_m"][k]
             if np.isfinite(u):
                 z = float(setup.rail.z_at(u)) - ztop
-                a.plot((yr + u) * 1e3, z * 1e3, mk, ms=4, color="r")
-                a.annotate(f"{y[k]:.1f}", ((yr + u) * 1e3, z * 1e3), fontsize=6,
-                           xytext=(2, 2), textcoords="offset points")
+                a.plot((yr + u) * 1e3, z * 1e3, mk, ms=4, color=col, label=label)
+                label = None  # one legend entry per shift (points of one shift share it)
     a.set_xlabel("lateral position from track centre [mm]")
     a.set_ylabel("height [mm]")
     a.set_aspect("equal")
     a.set_ylim(-45, 35)
-    a.legend(fontsize=7, loc="lower right")
-    a.set_title("profiles; contact points on the rail (label: shift y [mm])", fontsize=8)
+    a.legend(fontsize=6, loc="lower right", ncol=2)
+    a.set_title("profiles; contact points on the rail (colour: wheelset shift y)", fontsize=8)
     a = ax[0, 1]
     a.plot(y, np.degrees(carrying(table, "left", "contact_angle_rad")), label="left")
     a.plot(y, np.degrees(carrying(table, "right", "contact_angle_rad")), label="right")
     two = d["left_n_contacts"] == 2
     if np.any(two):
         a.plot(y[two], np.degrees(d["left2_contact_angle_rad"][two]), "rs", ms=5,
-               label="two-point onset")
+               label="jumps: both points touch")
         a.plot(y[two], np.degrees(d["left_contact_angle_rad"][two]), "rs", ms=5)
     a.set_xlabel("wheelset shift y [mm]")
     a.set_ylabel("contact angle [deg]")
@@ -68,21 +69,26 @@ def plot_table(table: ContactTable, setup: PairSetup, path: str | Path,
     a.set_ylabel("rolling radius difference [mm]")
     a.legend(fontsize=7)
     a = ax[1, 1]
-    a.plot(y, d["roll_rad"] * 1e3, label="roll [mrad]")
-    a.plot(y, carrying(table, "left", "wheel_contact_y_m") * 1e3,
-           label="left contact on wheel [mm]")
-    a.plot(y, carrying(table, "left", "rail_contact_y_m") * 1e3,
-           label="left contact on rail [mm]")
+    a.plot(y, carrying(table, "left", "wheel_contact_y_m") * 1e3, label="left, on wheel")
+    a.plot(y, carrying(table, "left", "rail_contact_y_m") * 1e3, label="left, on rail")
     a.set_xlabel("wheelset shift y [mm]")
-    a.legend(fontsize=7)
+    a.set_ylabel("contact position in profile coordinates [mm]")
+    b = a.twinx()
+    b.plot(y, d["roll_rad"] * 1e3, "k:", lw=1.0, label="wheelset roll (right axis)")
+    b.set_ylabel("wheelset roll [mrad]")
+    lines = a.get_legend_handles_labels()
+    more = b.get_legend_handles_labels()
+    a.legend(lines[0] + more[0], lines[1] + more[1], fontsize=7)
     m = table.meta
     eq = m.get("equivalent_conicity", {})
     eqs = ", ".join(f"{float(k) * 1e3:.0f} mm: {v:.3f}" for k, v in list(eq.items())[:4])
     fc = m.get("flange_clearance_m", {}).get("left")
     fig.suptitle(f"{m.get('wheel')} / {m.get('rail')}: tread conicity {lam:.4f}; equivalent "
-                 f"conicity {eqs}; flange clearance "
+                 f"conicity {eqs};\nflange clearance "
                  + (f"{fc * 1e3:.2f} mm ({fc / 0.0254:.3f} in)" if fc else "-")
-                 + ("; two-point" if m.get("onsets", {}).get("left") else "; single-point"),
+                 + ("; two-point" if m.get("onsets", {}).get("left") else "; single-point")
+                 + (f"; flange back {m['flange_back_offset_m'] * 1e3:.2f} mm from the wheel "
+                    "profile origin" if "flange_back_offset_m" in m else ""),
                  fontsize=8)
     fig.tight_layout()
     fig.savefig(path)

@@ -652,8 +652,19 @@ def rotated(profile: Profile, inclination: float) -> Profile:
 
 
 def wheel_back_offset(profile: Profile) -> float:
-    """Distance from the flange back face to the profile origin [m] (> 0)."""
+    """Distance from the flange back face to the profile origin [m] (> 0).
+
+    Known only for the constructed profiles (their ``flange_back_y``). A profile
+    read from a file stores only its single-valued part: the near-vertical flange
+    back is trimmed (or, as in some published files, commented out), so its first
+    point is not the flange back and the position is never inferred from it.
+    """
     yb = profile.params.get("flange_back_y")
     if yb is None:
-        return -profile.y_min
+        raise ProfileError(
+            f"wheel profile {profile.name!r} ({profile.source or 'no source'}): the flange-back "
+            "position is not known (a file profile's first point is not the flange back); "
+            "give it: --flange-back-mm (contact-table) or PairSetup(back_offset=...), the "
+            "distance from the flange back face to the profile origin [m], e.g. 70 mm for "
+            "S1002 with its origin at the taping line")
     return -float(yb)

@@ -1,9 +1,11 @@
 """Contact-geometry table: container, CSV file format, run-time interpolation (model.md §2.2).
 
 Numpy + standard library only (bundled into WheelRail.fmu). The table is built
-by ``wheelrail_geometry.build_table`` (preprocessing) and stored as CSV: comment
-lines ``# meta: {json}`` (setup, onsets, conicities) then a header row and one
-row per lateral wheelset shift ``y_m``. Columns (SI; ``left`` = wheel on the
+by ``wheelrail_geometry.build_table`` (preprocessing) and stored as a plain CSV
+(a header row, then one row per lateral wheelset shift ``y_m``; readable by
+``pandas.read_csv`` and spreadsheets as it is) with its metadata (setup and
+placement, onsets, jumps, conicities) in a JSON file beside it, the CSV's name
+with ``.json`` (:func:`meta_path`). Columns (SI; ``left`` = wheel on the
 ``+y`` side; contact positions in each profile's own coordinate, field side
 positive):
 
@@ -93,25 +95,36 @@ class ContactTable:
         return self.data["y_m"]
 
     def write_csv(self, path: str | Path) -> None:
+        """Write the CSV and its metadata JSON (:func:`meta_path`); the CSV appears last.
+
+        Both go to a temporary name first and are renamed into place, the CSV after
+        the JSON, so a reader that finds the CSV finds its metadata.
+        """
         path = Path(path)
         cols = columns()
         arr = np.column_stack([self.data[c] for c in cols])
-        with path.open("w") as fh:
-            fh.write("# railcosim contact-geometry table (docs/model.md §2.2)\n")
-            fh.write("# meta: " + json.dumps(self.meta, sort_keys=True) + "\n")
+        mpath = meta_path(path)
+        tmp = mpath.with_name(mpath.name + ".part")
+        tmp.write_text(json.dumps(self.meta, sort_keys=True, indent=1) + "\n")
+        tmp.replace(mpath)
+        tmp = path.with_name(path.name + ".part")
+        with tmp.open("w") as fh:
             fh.write(",".join(cols) + "\n")
             for row in arr:
                 fh.write(",".join("nan" if not np.isfinite(v) else repr(float(v))
                                   for v in row) + "\n")
+        tmp.replace(path)
 
     @classmethod
     def read_csv(cls, path: str | Path) -> ContactTable:
+        """Read a table written by :meth:`write_csv` (also the older form with a
+        ``# meta: {json}`` comment line in the CSV)."""
         path = Path(path)
         try:
             lines = path.read_text().splitlines()
         except OSError as exc:
             raise TableError(f"{path}: cannot read contact table ({exc})") from exc
-        meta: dict = {}
+        meta: dict | None = None
         header: list[str] | None = None
         rows: list[list[float]] = []
         for no, line in enumerate(lines, start=1):
@@ -140,6 +153,8 @@ class ContactTable:
             rows.append(vals)
         if header is None or len(rows) < 4:
             raise TableError(f"{path}: need a header and >= 4 rows")
+        if meta is None:
+            meta = _read_meta(path)
         arr = np.asarray(rows)
         data = {c: arr[:, header.index(c)] for c in columns()}
         y = data["y_m"]
@@ -147,6 +162,27 @@ class ContactTable:
         if bad.size:
             raise TableError(f"{path}: y_m not strictly increasing at data row {bad[0] + 2}")
         return cls(data, meta)
+
+
+def meta_path(csv_path: str | Path) -> Path:
+    """The metadata JSON of a table CSV: same folder and stem, suffix ``.json``."""
+    return Path(csv_path).with_suffix(".json")
+
+
+def _read_meta(csv_path: Path) -> dict:
+    mpath = meta_path(csv_path)
+    try:
+        meta = json.loads(mpath.read_text())
+    except FileNotFoundError as exc:
+        raise TableError(
+            f"{csv_path}: its metadata {mpath.name} (onsets, placement; written beside the "
+            "CSV by `railcosim contact-table`) is missing; keep the two files together"
+        ) from exc
+    except (OSError, json.JSONDecodeError) as exc:
+        raise TableError(f"{mpath}: cannot read the table metadata ({exc})") from exc
+    if not isinstance(meta, dict):
+        raise TableError(f"{mpath}: table metadata must be a JSON object")
+    return meta
 
 
 # ---------------------------------------------------------------------- run time

@@ -31,3 +31,25 @@ def test_contact_table_bad_profile_is_a_clear_error(tmp_path):
                                    "-o", str(tmp_path / "t.csv")])
     assert res.exit_code == 2
     assert "w.txt, line 3: expected two numbers" in res.output
+
+
+def test_contact_table_file_wheel_needs_its_flange_back(tmp_path):
+    import json
+
+    import pandas as pd
+
+    from railcosim.fmus.wheelrail.wheelrail_profiles import new_aar_wheel, write_xy
+
+    write_xy(new_aar_wheel(), tmp_path / "w.txt")
+    args = ["contact-table", "--wheel", str(tmp_path / "w.txt"), "--rail", "worn_rail",
+            "--y-max-mm", "4", "--step-mm", "0.2", "-o", str(tmp_path / "t.csv")]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 2
+    assert "flange-back position is not known" in res.output and "--flange-back-mm" in res.output
+    assert not (tmp_path / "t.csv").exists()
+    res = CliRunner().invoke(app, args + ["--flange-back-mm", "72.1"])
+    assert res.exit_code == 0, res.output
+    assert "flange back 72.100 mm from the wheel profile origin (given)" in res.output
+    assert len(pd.read_csv(tmp_path / "t.csv")) > 40
+    meta = json.loads((tmp_path / "t.json").read_text())
+    assert meta["flange_back_offset_m"] == 0.0721 and meta["flange_back_source"] == "given"

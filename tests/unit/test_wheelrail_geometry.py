@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -21,9 +22,11 @@ from railcosim.fmus.wheelrail.wheelrail_profiles import (
     heumann_wheel,
     new_aar_wheel,
     read_simpack,
+    read_xy,
     worn_rail,
+    write_xy,
 )
-from railcosim.fmus.wheelrail.wheelrail_table import ContactTable, columns
+from railcosim.fmus.wheelrail.wheelrail_table import ContactTable, TableError, columns
 
 LAM, R_RAIL, R0 = 0.05, 0.3, 0.45
 
@@ -133,12 +136,63 @@ def test_csv_round_trip(aar, tmp_path):
         np.testing.assert_array_equal(back.data[c], aar.data[c])
 
 
-def test_s1002_uic60_benchmark_pair_is_sensible(shared_dir):
+def test_csv_is_plain_and_metadata_sits_beside_it(aar, tmp_path):
+    pd = pytest.importorskip("pandas")
+    aar.write_csv(tmp_path / "t.csv")
+    df = pd.read_csv(tmp_path / "t.csv")  # no options: plain header + numbers
+    assert list(df.columns) == columns() and len(df) == len(aar.y)
+    assert all(str(t) == "float64" for t in df.dtypes)
+    meta = json.loads((tmp_path / "t.json").read_text())
+    assert meta["flange_back_offset_m"] == pytest.approx(-new_aar_wheel().params["flange_back_y"])
+    assert meta["flange_back_source"] == "profile constructor (flange_back_y)"
+    (tmp_path / "t.json").unlink()
+    with pytest.raises(TableError, match="t.json .* is missing"):
+        ContactTable.read_csv(tmp_path / "t.csv")
+
+
+def test_file_wheel_without_flange_back_is_refused(tmp_path):
+    write_xy(new_aar_wheel(), tmp_path / "w.txt")
+    wheel = read_xy(tmp_path / "w.txt", "wheel")
+    with pytest.raises(ValueError, match="flange-back position is not known.*--flange-back-mm"):
+        PairSetup(wheel, worn_rail())
+    setup = PairSetup(wheel, worn_rail(), back_offset=0.0721)
+    assert setup.placement()["flange_back_source"] == "given"
+    assert setup.wheel_origin == pytest.approx(0.5 * 53.375 * IN + 0.0721)
+
+
+def _s1002_uic60(shared_dir, **kw):
     prof = shared_dir / "data/profiles"
-    wheel = read_simpack(prof / "MBench_S1002_v3.prw")
-    rail = read_simpack(prof / "MBench_UIC60_v3.prr")
-    setup = PairSetup(wheel, rail, gauge=1.435, gauge_depth=0.014, back_to_back=1.360,
-                      r0=0.460, back_offset=0.070)
+    return PairSetup(read_simpack(prof / "MBench_S1002_v3.prw"),
+                     read_simpack(prof / "MBench_UIC60_v3.prr"), gauge=1.435,
+                     gauge_depth=0.014, back_to_back=1.360, r0=0.460, **kw)
+
+
+def test_jumps_are_located_whatever_the_grid_step(shared_dir):
+    """S1002/UIC60: the flange minimum coexists with the flange-root one for ~6 um only.
+
+    No 0.1 or 0.5 mm row holds both; the bisection must find the same jumps from
+    either grid, to the stated tolerance, and the flange jump is the two-point onset.
+    """
+    setup = _s1002_uic60(shared_dir, back_offset=0.070)
+    fine, coarse = (build_table(setup, y_max=0.010, step=st) for st in (1e-4, 5e-4))
+    tol = fine.meta["jump_tol_m"]
+    assert tol <= 1e-8
+    for side in ("left", "right"):
+        a, b = fine.meta["tread_jumps_m"][side], coarse.meta["tread_jumps_m"][side]
+        assert len(a) == len(b) == 2
+        np.testing.assert_allclose(a, b, atol=2 * tol)
+        yo = fine.meta["onsets"][side]["y_m"]
+        assert coarse.meta["onsets"][side]["y_m"] == pytest.approx(yo, abs=2 * tol)
+        lo, hi = fine.meta["onsets"][side]["window_m"]
+        assert lo < yo < hi and hi - lo < 1e-4  # narrower than any grid step used
+        k = int(np.argmin(np.abs(fine.y - yo)))
+        assert fine.data[f"{side}_n_contacts"][k] == 2
+        assert fine.data[f"{side}2_contact_angle_rad"][k] > math.radians(45)
+    assert fine.meta["flange_clearance_m"]["left"] == pytest.approx(abs(yo), abs=2 * tol)
+
+
+def test_s1002_uic60_benchmark_pair_is_sensible(shared_dir):
+    setup = _s1002_uic60(shared_dir, back_offset=0.070)
     t = build_table(setup, y_max=0.010, step=2e-4)
     d = t.data
     k0 = int(np.argmin(np.abs(t.y)))
