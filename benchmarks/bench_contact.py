@@ -7,7 +7,8 @@ fixed point with saturation, two-point solve, resultants and indices) for the
 two built-in profile pairs, with one wheelset in two-point contact for new AAR;
 then the same evaluation through the compiled kernel (``wheelrail_kernels.py``,
 what WheelRail.fmu runs when numba is available), in the same process, with the
-ratio, and the kernel's first-call time (compilation or loading numba's cache).
+ratio, and the kernel's first-call time (compilation or loading numba's cache);
+last the compiled kernel with ``creep_law = "fastsim"`` and its ratio to the cubic law.
 """
 
 from __future__ import annotations
@@ -63,6 +64,14 @@ def main(number: int = 2000, repeat: int = 7) -> None:
               f"{min(ctimes):.1f} us (numpy/compiled = "
               f"{statistics.median(times) / statistics.median(ctimes):.0f}); first call "
               f"{first:.2f} s")
+        fs = CompiledContact(rt, ContactParams(mu=0.3, creep_law="fastsim"), 4)
+        fs.evaluate_array(arr, modes)
+        ftimes = [t / number * 1e6 for t in timeit.repeat(
+            lambda fs=fs, arr=arr, modes=modes: fs.evaluate_array(arr, modes),
+            number=number, repeat=repeat)]
+        print(f"{'':8s} compiled kernel, creep_law = fastsim: median "
+              f"{statistics.median(ftimes):.1f} us (fastsim/kalker_cubic = "
+              f"{statistics.median(ftimes) / statistics.median(ctimes):.1f})")
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ PARAMETER_MAP: tuple[tuple[str, tuple[tuple[str, tuple[str, ...]], ...], bool], 
     ("axle_torque_Nm", (("vehicle", ("axle_torque", "T_axle", "drive_torque", "T_drive")),
                         ("wheelrail", ("axle_torque", "T_axle", "drive_torque"))), True),
     ("friction", (("wheelrail", ("mu", "friction")),), True),
+    ("creep_law", (("wheelrail", ("creep_law",)),), False),
     ("start_position_m", (("vehicle", ("s_lead0", "s0", "s_start", "s_lead_0")),), False),
 )
 
@@ -93,6 +94,7 @@ def build_system(sc: Scenario, fmu_dir: Path | None = None) -> SystemDescription
                                          "wheelrail": {}}
     values = {"truck": sc.truck, "profile": sc.profile, "speed_m_s": sc.speed_m_s,
               "axle_torque_Nm": sc.axle_torque_Nm, "friction": sc.friction,
+              "creep_law": sc.creep_law,
               "start_position_m": sc.track.tangent_length_m}
     names = {role: _parameter_names(p) for role, p in paths.items() if p.is_file()}
     problems = []

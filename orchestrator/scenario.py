@@ -15,7 +15,7 @@ is allowed.
                           # degrees | radius, superelevation, contact_spacing,
                           # rail_stiffness, rail_damping
     [vehicle]             # speed ("45 ft/s" or "balance"), truck, axle_torque
-    [contact]             # profile, friction
+    [contact]             # profile, friction, creep_law ("kalker_cubic" | "fastsim")
     [run]                 # t_end, engine
     [output]              # decimation
     [step]                # policy + its params, switch_tolerance, max_rejections
@@ -52,6 +52,8 @@ def ureg():
 
 TRUCKS = ("conventional", "self_steered", "forced_steered")
 PROFILES = ("new_aar", "heumann")
+#: WheelRail's creep_law parameter (wheelrail_normal.CREEP_LAWS)
+CREEP_LAWS = ("kalker_cubic", "fastsim")
 ENGINES = ("cosim", "reference")
 POLICIES = ("paper", "fixed", "step_doubling")
 HANDS = ("left", "right")
@@ -108,6 +110,7 @@ SCHEMA: Mapping[str, Mapping[str, Key]] = MappingProxyType({
     "contact": {
         "profile": Key("choice", choices=PROFILES),
         "friction": Key("number", default=0.3, low=0.0, high=1.0),
+        "creep_law": Key("choice", default="kalker_cubic", choices=CREEP_LAWS),
     },
     "run": {
         "t_end": Key("quantity", "s", None, low=0.0, high=600.0, also=("auto",),
@@ -183,6 +186,7 @@ class Scenario:
     profile: str
     friction: float
     axle_torque_Nm: float
+    creep_law: str
     t_end_s: float
     engine: str
     decimation: int
@@ -445,6 +449,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> S
         track=track, speed_m_s=float(speed), speed_is_balance=is_balance,
         truck=values["vehicle"]["truck"], profile=values["contact"]["profile"],
         friction=values["contact"]["friction"], axle_torque_Nm=values["vehicle"]["axle_torque"],
+        creep_law=values["contact"]["creep_law"],
         t_end_s=float(t_end), engine=values["run"]["engine"],
         decimation=values["output"]["decimation"], policy=pol,
         policy_params=MappingProxyType(policy_params),

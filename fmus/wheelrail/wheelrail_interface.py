@@ -46,6 +46,9 @@ VARIABLES: tuple[Var, ...] = (
         description="path of a contact-geometry table CSV written by `railcosim "
         "contact-table` (empty: use profile_pair)"),
     Var("mu", "parameter", "1", 0.3, "wheel/rail friction coefficient (0, 1]"),
+    Var("creep_law", "parameter", type="String", start="kalker_cubic",
+        description="creep law: 'kalker_cubic' (Kalker's linear law, cubic saturation) or "
+        "'fastsim' (Kalker's simplified theory, FASTSIM)"),
     Var("young", "parameter", "Pa", 2.1e11, "Young's modulus of wheel and rail steel"),
     Var("poisson", "parameter", "1", 0.28, "Poisson's ratio [0, 0.5] (Kalker table range)"),
     Var("shear", "parameter", "Pa", 8.2e10, "shear modulus G_m in Kalker's coefficients"),

@@ -3,7 +3,8 @@
 The same equations, in the same order of operations, as the numpy implementation
 in ``wheelrail_normal.py`` (which stays the documented reference and the fallback
 without numba, ``common/jit.py``): table interpolation (C-9), creepages
-(C-17..C-19), Kalker's law with the cubic saturation (C-20..C-22), the normal-force
+(C-17..C-19), Kalker's law with the cubic saturation (C-20..C-22) or FASTSIM
+(C-21a..C-21c, ``wheelrail_fastsim.py``), the normal-force
 fixed point of single- and two-point contact (C-26..C-29, one convergence test
 over all wheels and patches, as there), the consistency procedure (C-33),
 resultants (C-30..C-32), work and Nadal (C-34, C-35) and the rate derivatives
@@ -23,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..common.jit import njit
+from .wheelrail_fastsim import patch_forces
 from .wheelrail_normal import (
     _PAST,
     DERAIL_NADAL,
@@ -67,7 +69,7 @@ _KIN = {name: k for k, name in enumerate(KIN_FIELDS)}
                       "delta_L", "r_L", "dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega",
                       "W_L", "two_point_margin", "entry_margin_L"))
 # field indices of RUN_FIELDS = (delta, r, arm, ca, cb, k11, k22, k23, k33)
-_D, _R, _ARM, _K11, _K22, _K23, _K33 = 0, 1, 2, 5, 6, 7, 8
+_D, _R, _ARM, _CA, _CB, _K11, _K22, _K23, _K33 = 0, 1, 2, 3, 4, 5, 6, 7, 8
 
 
 @dataclass(frozen=True)
@@ -144,19 +146,18 @@ def _creepages(g, cr, V, omega, edot, psi, yaw_abs):
 
 
 @njit
-def _solve(Q, F_two, g, two, cr, mu, max_iter, tol, forces, n_raw):
+def _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw):
     """Normal and creep forces (C-26..C-29): ``_solve`` of wheelrail_normal, per element.
 
-    Writes ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces ``n_raw``;
-    returns the iteration count (one convergence test over all elements).
+    ``law``: index into ``wheelrail_normal.CREEP_LAWS`` (0 Kalker + cubic saturation,
+    1 FASTSIM). Writes ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces
+    ``n_raw``; returns the iteration count (one convergence test over all elements).
     """
     n = Q.shape[1]
     N = np.empty((2, 2, n))
     new = np.empty((2, 2, n))
-    Np = np.empty((2, 2, n))
-    n23 = np.empty((2, 2, n))
-    fx = np.empty((2, 2, n))
-    scale = np.empty((2, 2, n))
+    rx = np.empty((2, 2, n))
+    rm = np.empty((2, 2, n))
     rt = np.empty((2, 2, n))
     a1 = np.empty((2, 2, n))
     a2 = np.empty((2, 2, n))
@@ -174,19 +175,31 @@ def _solve(Q, F_two, g, two, cr, mu, max_iter, tol, forces, n_raw):
                 sg = 1.0 if s == 0 else -1.0
                 for k in range(n):
                     npk = max(N[p, s, k], 1e-9)
-                    c = np.cbrt(npk)
-                    c23 = c * c
-                    fxk = -g[_K11, p, s, k] * cr[0, p, s, k] * c23
-                    ftk = (-g[_K22, p, s, k] * cr[1, p, s, k] * c23
-                           + -g[_K23, p, s, k] * cr[2, p, s, k] * npk)
-                    sc = _saturation_scale(math.hypot(fxk, ftk) / (mu * npk))
-                    rtk = ftk * sc / npk
+                    if law == 1 and p == 1 and not two[s, k]:      # unloaded: no patch
+                        rtk, rx[p, s, k], rm[p, s, k] = 0.0, 0.0, 0.0
+                    elif law == 1:                                  # FASTSIM (C-21a..c)
+                        fxf, ftf, mnf = patch_forces(
+                            g[_CA, p, s, k], g[_CB, p, s, k], g[_K11, p, s, k],
+                            g[_K22, p, s, k], g[_K23, p, s, k], npk, cr[0, p, s, k],
+                            cr[1, p, s, k], cr[2, p, s, k], mu)
+                        rtk, rx[p, s, k], rm[p, s, k] = ftf / npk, fxf / npk, mnf / npk
+                    else:                                           # Kalker + cubic (C-22)
+                        c = np.cbrt(npk)
+                        c23 = c * c
+                        fxk = -g[_K11, p, s, k] * cr[0, p, s, k] * c23
+                        ftk = (-g[_K22, p, s, k] * cr[1, p, s, k] * c23
+                               + -g[_K23, p, s, k] * cr[2, p, s, k] * npk)
+                        sc = _saturation_scale(math.hypot(fxk, ftk) / (mu * npk))
+                        rtk = ftk * sc / npk
+                        rx[p, s, k] = fxk * sc / npk
+                        rm[p, s, k] = ((g[_K23, p, s, k] * npk * cr[1, p, s, k]
+                                        - g[_K33, p, s, k] * c23 * c23 * cr[2, p, s, k])
+                                       * sc / npk)
                     d = g[_D, p, s, k]
                     cd, sgn_sd = math.cos(d), sg * math.sin(d)
                     a1[p, s, k] = cd + rtk * sgn_sd
                     a2[p, s, k] = sgn_sd - rtk * cd
-                    Np[p, s, k], n23[p, s, k], fx[p, s, k] = npk, c23, fxk
-                    scale[p, s, k], rt[p, s, k] = sc, rtk
+                    rt[p, s, k] = rtk
         change = 0.0
         for s in range(2):
             for k in range(n):
@@ -205,22 +218,17 @@ def _solve(Q, F_two, g, two, cr, mu, max_iter, tol, forces, n_raw):
     for p in range(2):
         for s in range(2):
             for k in range(n):
-                npk = Np[p, s, k]
-                rx = fx[p, s, k] * scale[p, s, k] / npk
-                rm = ((g[_K23, p, s, k] * npk * cr[1, p, s, k]
-                       - g[_K33, p, s, k] * n23[p, s, k] * n23[p, s, k] * cr[2, p, s, k])
-                      * scale[p, s, k] / npk)
                 nf = max(N[p, s, k], 0.0)
                 n_raw[p, s, k] = N[p, s, k]
                 forces[0, p, s, k] = nf
-                forces[1, p, s, k] = rx * nf
+                forces[1, p, s, k] = rx[p, s, k] * nf
                 forces[2, p, s, k] = rt[p, s, k] * nf
-                forces[3, p, s, k] = rm * nf
+                forces[3, p, s, k] = rm[p, s, k] * nf
     return it
 
 
 @njit
-def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, tol,
+def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, law, max_iter, tol,
                    kin, modes_prev, out, modes, derail, oor):
     """One contact evaluation of all wheelsets (model.md §2.5, C-26..C-36).
 
@@ -285,7 +293,7 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, 
             for f in range(nf):
                 g[f, 1, s, k] = on_flange[f, s]
     _creepages(g, cr, V, kin[_I_OMEGA], edot, kin[_I_PSI], yaw_abs)
-    iters = _solve(Q, F_two, g, two, cr, mu, max_iter, tol, forces, n_raw)
+    iters = _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw)
     any_failed = False
     failed = np.zeros((2, n), dtype=np.bool_)
     for k in range(n):
@@ -316,7 +324,7 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, max_iter, 
                     g_fb[f, 1, s, k] = g_fb[f, 0, s, k]
         _creepages(g_fb, cr_fb, V, kin[_I_OMEGA], edot, kin[_I_PSI], yaw_abs)
         no_two = np.zeros((2, n), dtype=np.bool_)
-        it2 = _solve(Q, F_two, g_fb, no_two, cr_fb, mu, max_iter, tol, f_fb, raw_fb)
+        it2 = _solve(Q, F_two, g_fb, no_two, cr_fb, mu, law, max_iter, tol, f_fb, raw_fb)
         iters = max(iters, it2)
         for s in range(2):
             for k in range(n):
@@ -438,7 +446,8 @@ class CompiledContact:
             Kinematics(**{f: kin_arr[k] for k, f in enumerate(KIN_FIELDS)}).check()
         t, p = self.table, self.params
         return int(contact_kernel(t.y, t.coef, t.on_tread, t.on_flange, t.has_onset, t.yfc,
-                                  float(p.mu), int(p.max_iter), float(p.tol), kin_arr,
+                                  float(p.mu), p.law_index, int(p.max_iter), float(p.tol),
+                                  kin_arr,
                                   np.asarray(modes_prev, dtype=np.int64), self.out,
                                   self.modes, self.derail, self.oor))
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .wheelrail_creep import creepages, saturation_scale
+from .wheelrail_fastsim import patch_forces
 from .wheelrail_indices import contact_work, nadal_limit
 from .wheelrail_table import RUN_FIELDS, RuntimeTable
 
@@ -36,11 +37,31 @@ class ContactInputError(ValueError):
 
 @dataclass(frozen=True)
 class ContactParams:
-    """Run-time contact parameters: friction coefficient and iteration control."""
+    """Run-time contact parameters: friction coefficient, creep law, iteration control.
+
+    ``creep_law``: one of :data:`CREEP_LAWS`, ``"kalker_cubic"`` (Kalker's linear law
+    with the cubic saturation, C-20..C-22) or ``"fastsim"`` (Kalker's simplified
+    theory, C-21a..C-21c).
+    """
 
     mu: float = 0.3
     max_iter: int = 30
     tol: float = 1e-9
+    creep_law: str = "kalker_cubic"
+
+    def __post_init__(self) -> None:
+        if self.creep_law not in CREEP_LAWS:
+            raise ValueError(f"creep_law = {self.creep_law!r}; allowed: "
+                             + ", ".join(CREEP_LAWS))
+
+    @property
+    def law_index(self) -> int:
+        """The creep law as the compiled kernel's integer (index into CREEP_LAWS)."""
+        return CREEP_LAWS.index(self.creep_law)
+
+
+#: the creep laws, in the compiled kernel's numbering
+CREEP_LAWS = ("kalker_cubic", "fastsim")
 
 
 @dataclass
@@ -206,14 +227,18 @@ def _solve(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParam
     kt_x, kt_phi = -geo["k22"] * cr[1], -geo["k23"] * cr[2]
     qmax = 1.0 + float(Q.max())
     it = 0
+    fastsim = params.creep_law == "fastsim"
     for it in range(1, params.max_iter + 1):  # noqa: B007
         Np = np.maximum(N, 1e-9)
-        c = np.cbrt(Np)
-        n23 = c * c
-        fx = kx * n23
-        ft = kt_x * n23 + kt_phi * Np
-        scale = saturation_scale(np.hypot(fx, ft) / (mu * Np))  # (C-22)
-        rt = ft * scale / Np
+        if fastsim:  # (C-21a..c), patch by patch
+            rx, rt, rm = _fastsim_ratios(geo, Np, cr, mu, two)
+        else:
+            c = np.cbrt(Np)
+            n23 = c * c
+            fx = kx * n23
+            ft = kt_x * n23 + kt_phi * Np
+            scale = saturation_scale(np.hypot(fx, ft) / (mu * Np))  # (C-22)
+            rt = ft * scale / Np
         a1 = cd + rt * sgn_sd             # vertical coefficient per patch
         a2 = sgn_sd - rt * cd             # lateral coefficient per patch
         det = np.where(two, a1[0] * a2[1] - a1[1] * a2[0], 1.0)  # 1: unused (single point)
@@ -224,10 +249,26 @@ def _solve(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParam
         N = new
         if change <= params.tol * qmax:
             break
-    rx = fx * scale / Np
-    rm = (geo["k23"] * Np * cr[1] - geo["k33"] * n23 * n23 * cr[2]) * scale / Np
+    if not fastsim:
+        rx = fx * scale / Np
+        rm = (geo["k23"] * Np * cr[1] - geo["k33"] * n23 * n23 * cr[2]) * scale / Np
     Np = np.maximum(N, 0.0)
     return dict(N=Np, Fx=rx * Np, Ft=rt * Np, Mn=rm * Np), N, it
+
+
+def _fastsim_ratios(geo: dict, Np: np.ndarray, cr: tuple, mu: float,
+                    two: np.ndarray) -> tuple:
+    """``Fx/N, Ft/N, Mn/N`` of every patch by FASTSIM (C-21a..C-21c); 0 for the unloaded
+    second patch of a single-point wheel."""
+    out = np.zeros((3,) + Np.shape)
+    for idx in np.ndindex(Np.shape):
+        if idx[0] == 1 and not two[idx[1:]]:
+            continue
+        f = patch_forces(float(geo["ca"][idx]), float(geo["cb"][idx]), float(geo["k11"][idx]),
+                         float(geo["k22"][idx]), float(geo["k23"][idx]), float(Np[idx]),
+                         float(cr[0][idx]), float(cr[1][idx]), float(cr[2][idx]), mu)
+        out[(slice(None),) + idx] = f
+    return out[0] / Np, out[1] / Np, out[2] / Np
 
 
 def rate_derivatives(geo: dict, N: np.ndarray, cr: tuple, two: np.ndarray, V: np.ndarray,

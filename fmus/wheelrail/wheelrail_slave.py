@@ -20,6 +20,7 @@ from ..common.slave_base import FmuInputError, ModelSlave
 from .wheelrail_interface import N_WHEELSETS, VARIABLES
 from .wheelrail_kernels import KIN_FIELDS, CompiledContact
 from .wheelrail_normal import (
+    CREEP_LAWS,
     PATCHES,
     ContactInputError,
     ContactParams,
@@ -81,7 +82,10 @@ class WheelRailSlave(ModelSlave):
             self.table = RuntimeTable.from_table(table, Materials(young, nu, shear))
         except (TableError, ValueError) as exc:
             raise FmuInputError(str(exc)) from exc
-        self.params = ContactParams(mu=mu)
+        law = str(v["creep_law"].item())
+        if law not in CREEP_LAWS:
+            raise FmuInputError(f"creep_law = {law!r}; allowed: {', '.join(CREEP_LAWS)}")
+        self.params = ContactParams(mu=mu, creep_law=law)
         # the compiled kernel (wheelrail_kernels.py) when numba is available (common/jit.py)
         self._compiled = None
         if jit.enabled():

@@ -82,12 +82,13 @@ def assert_close(x, y, what: str) -> None:
         assert err <= 1e-11 * scale, f"{what}: {x} vs {y}"
 
 
-def test_compiled_equals_numpy_in_every_branch(table):
+@pytest.mark.parametrize("law, cases", [("kalker_cubic", 400), ("fastsim", 150)])
+def test_compiled_equals_numpy_in_every_branch(table, law, cases):
     rng = np.random.default_rng(20261214)
-    params = ContactParams(mu=0.3)
+    params = ContactParams(mu=0.3, creep_law=law)
     cc = CompiledContact(table, params, N_WS)
     seen = set()
-    for case in range(400):
+    for case in range(cases):
         kin = random_kinematics(rng, table)
         prev = rng.integers(0, 3, N_WS)
         ref = evaluate_contact(table, params, kin, prev)
