@@ -149,6 +149,7 @@ def test_bad_inputs_give_an_error_and_the_host_survives(fmu_path):
     ({"profile_pair": "s1002"}, "profile_pair = 's1002'; allowed: new_aar, heumann"),
     ({"table_file": "/nonexistent/t.csv"}, "no such file"),
     ({"n_wheelsets": 6}, "n_wheelsets = 6; allowed: 4"),
+    ({"creep_law": "coulomb"}, "creep_law = 'coulomb'; allowed: kalker_cubic, fastsim"),
 ])
 def test_bad_parameters_give_an_error_naming_them(fmu_path, params, match):
     inst = FmuInstance(fmu_path("WheelRail"), "badp")
