@@ -3,7 +3,8 @@
 Runs the demo scenario (conventional truck, new AAR, 10 deg) by co-simulation with
 ``[contact] creep_law = "kalker_cubic"`` and ``"fastsim"``, alternating, twice each,
 in this process, and prints each run's wall time, the ratio of the best of each
-(a shared machine's load varies), and the leading outer wheel's force and work. Needs the built FMUs (``make build``).
+(a shared machine's load varies), and the leading outer wheel's force and work.
+Needs the built FMUs (``make build``).
 
 Run: ``.venv/bin/python benchmarks/bench_creep_law.py`` (about 4 x 1 min on a quiet machine).
 """
