@@ -9,6 +9,7 @@ the two paper pairs (new AAR / worn rail, Heumann / worn rail) and, when
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import matplotlib
@@ -33,7 +34,7 @@ from railcosim.fmus.wheelrail.wheelrail_profiles import (  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "figures"
-SHARED = ROOT.parent / "shared" / "data" / "profiles"
+SHARED = Path(os.environ.get("RAILCOSIM_SHARED_DIR", ROOT.parent / "shared")) / "data" / "profiles"
 
 
 def profiles_figure() -> Path:

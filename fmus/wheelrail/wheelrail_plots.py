@@ -46,7 +46,7 @@ def plot_table(table: ContactTable, setup: PairSetup, path: str | Path,
     a.set_ylabel("height [mm]")
     a.set_aspect("equal")
     a.set_ylim(-45, 35)
-    a.legend(fontsize=6, loc="lower right", ncol=2)
+    a.legend(fontsize=6, loc="upper left", ncol=3)
     a.set_title("profiles; contact points on the rail (colour: wheelset shift y)", fontsize=8)
     a = ax[0, 1]
     a.plot(y, np.degrees(carrying(table, "left", "contact_angle_rad")), label="left")
