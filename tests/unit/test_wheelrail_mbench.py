@@ -184,8 +184,8 @@ def main() -> None:
     profiles = Path(sys.argv[1]) if len(sys.argv) > 1 else (
         Path(__file__).resolve().parents[2].parent / "shared/data/profiles")
     res = compare(mbench_setup(profiles))
-    print("| case | y [mm] | yaw [mrad] | wheel | YCP(R) CONTACT [mm] | ours - CONTACT: rail y "
-          "[mm] | wheel y [mm] | angle [mrad] | x [mm] |")
+    print("| case | y [mm] | yaw [mrad] | wheel | CONTACT rail y (our coord.) [mm] "
+          "| ours - CONTACT: rail y [mm] | wheel y [mm] | angle [mrad] | x [mm] |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in res:
         flag = " (blended, not compared)" if (r["case"], r["side"]) in BLENDED else ""
