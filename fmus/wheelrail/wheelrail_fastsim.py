@@ -23,6 +23,11 @@ set to the bound in the direction of the trial traction (C-21c). Forces
 midpoint rule: tractions at element centres along each strip, midpoint strips
 in ``y`` (exact for the linear adhesion tractions along a strip). The spin
 enters both directions with its own flexibility ``L3`` (three-flexibility form).
+
+The compiled contact kernel calls :func:`patch_forces`. numba keys the on-disk
+cache of ``wheelrail_kernels`` on that file alone: after editing this module in
+a source tree, delete ``__pycache__/wheelrail_kernels*.nb*`` (a built FMU is
+unpacked with fresh sources and compiles anew).
 """
 
 from __future__ import annotations
