@@ -46,7 +46,7 @@ def contact_table(
         rotated,
         worn_rail,
     )
-    from railcosim.fmus.wheelrail.wheelrail_table import meta_path
+    from railcosim.fmus.wheelrail.wheelrail_table import TableError, meta_path
 
     try:
         w = load_profile(wheel, "wheel")
@@ -68,7 +68,11 @@ def contact_table(
     except (ProfileError, ValueError) as exc:
         typer.echo(f"contact-table: {exc}", err=True)
         raise typer.Exit(2) from exc
-    table.write_csv(output)
+    try:
+        table.write_csv(output)
+    except (TableError, OSError) as exc:
+        typer.echo(f"contact-table: {exc}", err=True)
+        raise typer.Exit(2) from exc
     png = plot_table(table, setup, plot or output.with_suffix(".png"))
     m = table.meta
     fc = m["flange_clearance_m"]["left"]

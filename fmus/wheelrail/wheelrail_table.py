@@ -101,9 +101,12 @@ class ContactTable:
         the JSON, so a reader that finds the CSV finds its metadata.
         """
         path = Path(path)
+        mpath = meta_path(path)
+        if mpath == path:
+            raise TableError(f"{path}: a table CSV may not end in .json (its metadata file "
+                             "takes the name with .json); use e.g. .csv")
         cols = columns()
         arr = np.column_stack([self.data[c] for c in cols])
-        mpath = meta_path(path)
         tmp = mpath.with_name(mpath.name + ".part")
         tmp.write_text(json.dumps(self.meta, sort_keys=True, indent=1) + "\n")
         tmp.replace(mpath)

@@ -53,3 +53,11 @@ def test_contact_table_file_wheel_needs_its_flange_back(tmp_path):
     assert len(pd.read_csv(tmp_path / "t.csv")) > 40
     meta = json.loads((tmp_path / "t.json").read_text())
     assert meta["flange_back_offset_m"] == 0.0721 and meta["flange_back_source"] == "given"
+
+
+def test_contact_table_output_ending_in_json_is_refused(tmp_path):
+    res = CliRunner().invoke(app, ["contact-table", "--wheel", "new_aar", "--rail", "worn_rail",
+                                   "--y-max-mm", "3", "--step-mm", "0.2",
+                                   "-o", str(tmp_path / "t.json")])
+    assert res.exit_code == 2
+    assert "may not end in .json" in res.output
