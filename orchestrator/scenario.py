@@ -52,12 +52,12 @@ def ureg():
 
 TRUCKS = ("conventional", "self_steered", "forced_steered")
 PROFILES = ("new_aar", "heumann")
-#: WheelRail's creep_law parameter (wheelrail_normal.CREEP_LAWS)
-CREEP_LAWS = ("kalker_cubic", "fastsim")
 ENGINES = ("cosim", "reference")
 POLICIES = ("paper", "fixed", "step_doubling")
 HANDS = ("left", "right")
 LAYOUTS = ("curve", "tangent")
+#: WheelRail's creep_law parameter (wheelrail_normal.CREEP_LAWS)
+CREEP_LAWS = ("kalker_cubic", "fastsim")
 ROLES = ("track", "wheelrail", "vehicle")
 
 
