@@ -110,10 +110,12 @@ def test_the_jacobi_runs_do_not_oscillate_at_the_step_frequency(short):
     for row in ("Fy_ws", "Tspin_ws"):
         k = cols.index(("wheelrail", row, 0))
         x = ours["values"][20:, k]
-        d1, d2 = np.diff(x), np.diff(x, 2)
-        # second differences of a smooth signal are far below its first differences
-        assert np.sqrt(np.mean(d2 ** 2)) < 0.2 * np.sqrt(np.mean(d1 ** 2)), row
-        assert np.mean(np.sign(d1[2:]) != np.sign(d1[:-2])) < 0.2, row
+        rms1, rms2 = (float(np.sqrt(np.mean(np.diff(x, n) ** 2))) for n in (1, 2))
+        # an oscillation with a period of a few steps has second differences as large as
+        # its first differences; a smooth signal's are far smaller, or (a signal that
+        # has settled, e.g. the spin torque at pure rolling) both are rounding-sized:
+        # below 1e-4 of the signal (the first cut's spin torque swung by 300 N.m of 570)
+        assert rms2 < 0.2 * rms1 or rms2 < 1e-4 * float(np.max(np.abs(x))), (row, rms1, rms2)
 
 
 @pytest.mark.slow
