@@ -2,7 +2,10 @@
 
 Exit codes: 0 complete run; 1 the run failed part-way (everything recorded so
 far is written, ``summary.json`` has ``complete: false``); 2 bad input
-(scenario file, ``--set``, missing FMU, interface check, engine not available).
+(scenario file, ``--set``, an output folder that cannot be written, missing FMU,
+interface check, engine not available); 130 interrupted by Ctrl-C (the first
+stops the run after the current step and writes what it has, with
+``complete: false``; a second stops at once).
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 import enum
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import typer
 
@@ -34,8 +38,11 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
 
 def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet: bool,
          plots: bool):
+    """Load, check the output folder, run under a SIGINT guard, write; see :func:`run`."""
     from .errors import RailcosimError, ScenarioError
-    from .observers import Progress
+    from .interrupt import SigintGuard
+    from .observers import Progress, ProgressLines
+    from .output_check import output_dir
     from .results import clear_results, write_results
     from .runner import run_scenario
     from .scenario import load_scenario
@@ -60,8 +67,14 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
             sc, system = load_ssp_run(scenario_path, overrides, workdir)
         else:
             sc = load_scenario(scenario_path, overrides)
+        output_dir(out, "--out")
+        clear_results(out)
     except ScenarioError as exc:
         raise _fail(str(exc)) from exc
+    except RailcosimError as exc:
+        raise _fail(str(exc)) from exc
+    except OSError as exc:
+        raise _fail(f"--out {out}: cannot write there: {exc.strerror or exc}") from exc
     if engine is not None:
         sc = sc.with_updates(engine=engine.value)
     observers = []
@@ -76,26 +89,31 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
         task = progress.add_task(sc.name, total=sc.t_end_s, rtf=0.0)
         observers.append(Progress(sc.t_end_s, lambda t, _e, rtf: progress.update(
             task, completed=t, rtf=rtf)))
-    try:
-        clear_results(out)
-    except OSError as exc:
-        raise _fail(f"--out {out}: cannot write there: {exc}") from exc
-    try:
-        if progress is not None:
-            with progress:
+        if sc.engine == "reference":  # the reference engine reports through on_time
+            observers.append(SimpleNamespace(on_time=lambda t: progress.update(
+                task, completed=t)))
+    elif not quiet:
+        observers.append(ProgressLines(sc.name, sc.t_end_s,
+                                       lambda line: typer.echo(line, err=True)))
+    with SigintGuard():  # a Ctrl-C while writing waits for the files to be complete
+        try:
+            if progress is not None:
+                with progress:
+                    result = run_scenario(sc, observers=observers, system=system)
+            else:
                 result = run_scenario(sc, observers=observers, system=system)
-        else:
-            result = run_scenario(sc, observers=observers, system=system)
-    except RailcosimError as exc:
-        raise _fail(str(exc)) from exc
-    try:
-        write_results(result, out, plots=plots)
-    except OSError as exc:
-        raise _fail(f"--out {out}: cannot write the results: {exc}", 1) from exc
+        except RailcosimError as exc:
+            raise _fail(str(exc)) from exc
+        try:
+            write_results(result, out, plots=plots)
+        except OSError as exc:
+            raise _fail(f"--out {out}: cannot write the results: {exc}", 1) from exc
     return result
 
 
 def _report(result, out: Path) -> None:
+    from .results import STEADY_WINDOW_S
+
     s = result.summary
     st = s["steps"]
     typer.echo(f"{s['scenario']}: {'complete' if s['complete'] else 'INCOMPLETE'}; "
@@ -106,14 +124,42 @@ def _report(result, out: Path) -> None:
     if lo["lateral_force_peak_N"] is not None:
         def fmt(v: float | None, unit: str) -> str:
             return "n/a" if v is None else f"{v:.4g} {unit}"
-        typer.echo(f"  leading outer wheel: lateral force steady "
+        span = float(s.get("t_reached_s", s["t_end_s"]))
+        short = span < STEADY_WINDOW_S
+        steady = f"mean over the {span:.3g} s run" if short else "steady"
+        typer.echo(f"  leading outer wheel: lateral force {steady} "
                    f"{fmt(lo['lateral_force_steady_N'], 'N')}, peak "
                    f"{fmt(lo['lateral_force_peak_N'], 'N')} at "
-                   f"{fmt(lo['lateral_force_peak_time_s'], 's')}; work steady "
+                   f"{fmt(lo['lateral_force_peak_time_s'], 's')}; work {steady} "
                    f"{fmt(lo['work_steady_J_per_m'], 'J/m')}, peak "
                    f"{fmt(lo['work_peak_J_per_m'], 'J/m')}")
+        if short:
+            typer.echo(f"  note: the run is shorter than the {STEADY_WINDOW_S:g} s steady "
+                       "window, so these means are not a steady state (summary.json's "
+                       "*_steady values are the same means)")
+    if result.interrupted:
+        return
     if not result.complete:
         typer.echo(f"railcosim: run failed: {result.error}", err=True)
+
+
+def _finish(result, out: Path) -> None:
+    """Exit 130 after a Ctrl-C (partial results written), 1 after a failed run."""
+    from .interrupt import EXIT_INTERRUPTED, requested
+
+    if result.interrupted:
+        raise _fail(f"{result.error}; partial results in {out}/", EXIT_INTERRUPTED)
+    if requested():
+        raise _fail(f"interrupted after the run ended; results complete in {out}/",
+                    EXIT_INTERRUPTED)
+    if not result.complete:
+        raise typer.Exit(1)
+
+
+def _second_interrupt() -> typer.Exit:
+    from .interrupt import EXIT_INTERRUPTED
+
+    return _fail("interrupted twice: stopped at once, results not written", EXIT_INTERRUPTED)
 
 
 @app.command()
@@ -128,10 +174,12 @@ def run(
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
 ) -> None:
     """Run one scenario; writes timeseries.parquet, summary.json, events.json, plots."""
-    result = _run(scenario, set_, out, engine, quiet, plots)
+    try:
+        result = _run(scenario, set_, out, engine, quiet, plots)
+    except KeyboardInterrupt:
+        raise _second_interrupt() from None
     _report(result, out)
-    if not result.complete:
-        raise typer.Exit(1)
+    _finish(result, out)
 
 
 def demo_table(summary: dict):
@@ -178,8 +226,10 @@ def demo(
     from .runner import REPO_ROOT
 
     path = DEMO_SCENARIO if DEMO_SCENARIO.is_file() else REPO_ROOT / DEMO_SCENARIO
-    result = _run(path, set_, out, None, quiet, True)
+    try:
+        result = _run(path, set_, out, None, quiet, True)
+    except KeyboardInterrupt:
+        raise _second_interrupt() from None
     Console().print(demo_table(result.summary))
     _report(result, out)
-    if not result.complete:
-        raise typer.Exit(1)
+    _finish(result, out)

@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from . import interrupt
 from .connections import Connection
 from .errors import CoSimulationError, InterfaceError
 from .fmu_instance import FmuInstance, ValueBlock
@@ -873,7 +874,7 @@ class Master:
         wall0 = _time.perf_counter()
         error: BaseException | None = None
         try:
-            while self.t_ns < t_end:
+            while self.t_ns < t_end and not interrupt.requested():  # Ctrl-C: stop here
                 h = self.policy.propose(self.t_ns, self.modes_at_t)
                 self.step(min(h, t_end - self.t_ns))
         except BaseException as exc:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .column_units import TIME_COLUMNS, fmu_columns
 from .step_policies import to_s
 
 
@@ -79,6 +80,8 @@ class Recorder(Observer):
         self.real_columns: list[str] = []
         self.int_columns: list[str] = []
         self.peaks: dict[str, tuple[float, float]] = {}  # column -> (|max|, t_s)
+        #: column -> (unit, description), from the FMUs' modelDescriptions (on_start)
+        self.column_info: dict[str, tuple[str, str]] = {}
 
     def on_start(self, master: Any) -> None:
         self._blocks: list[tuple[Any, bool]] = []
@@ -97,6 +100,9 @@ class Recorder(Observer):
                         cols.append(f"{role}.{r.name}")
         self.real_columns = ["t_s", "h_s", *real_cols]
         self.int_columns = int_cols
+        self.column_info = dict(TIME_COLUMNS)
+        for role, inst in master.instances.items():
+            self.column_info.update(fmu_columns(role, inst.md))
         self._reals = _Chunks(len(self.real_columns), np.float64, self._chunk)
         self._ints = _Chunks(len(int_cols), np.int64, self._chunk)
         self._count = 0
@@ -239,3 +245,33 @@ class Log(Observer):
 
     def on_mode_change(self, master: Any, changes: Any) -> None:
         self.events.append(("mode_change", changes))
+
+
+class ProgressLines(Observer):
+    """Calls ``write(line)`` each time the run passes another ``every`` fraction of
+    ``t_end_s`` (10 % by default): progress for a log file or a pipe, where a
+    progress bar cannot redraw. Works with the master (``on_step``) and with the
+    reference engine (``on_time``)."""
+
+    def __init__(self, name: str, t_end_s: float, write: Callable[[str], None],
+                 every: float = 0.1) -> None:
+        self.name, self.t_end_s, self.write, self.every = name, t_end_s, write, every
+        self._next = 1
+        self._wall0: float | None = None
+
+    def on_start(self, master: Any) -> None:
+        self._wall0 = _time.perf_counter()
+
+    def on_time(self, t_s: float) -> None:
+        if self._wall0 is None:
+            self._wall0 = _time.perf_counter()
+        if self.t_end_s <= 0 or t_s < self._next * self.every * self.t_end_s - 1e-12:
+            return
+        while t_s >= self._next * self.every * self.t_end_s - 1e-12:
+            self._next += 1
+        wall = _time.perf_counter() - self._wall0
+        self.write(f"{self.name}: t = {t_s:.3f} of {self.t_end_s:.3f} s "
+                   f"({100.0 * t_s / self.t_end_s:.0f} %), wall {wall:.1f} s")
+
+    def on_step(self, master: Any, t_ns: int, h_ns: int) -> None:
+        self.on_time(to_s(t_ns))

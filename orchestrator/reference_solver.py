@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -58,6 +58,7 @@ from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
 from railcosim.fmus.wheelrail.wheelrail_normal import Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
 
+from . import interrupt
 from .errors import CoSimulationError
 from .system import SystemDescription
 
@@ -257,8 +258,13 @@ def _record(t: float, X: np.ndarray, res: Any, modes: np.ndarray,
 
 
 def run_reference(system: SystemDescription, t_end: float,
-                  params: ReferenceParams = ReferenceParams()) -> ReferenceResult:
-    """Integrate the 42-state system from the centred start to ``t_end`` [s]."""
+                  params: ReferenceParams = ReferenceParams(),
+                  progress: Callable[[float], None] | None = None) -> ReferenceResult:
+    """Integrate the 42-state system from the centred start to ``t_end`` [s].
+
+    ``progress(t)`` is called after every step; a Ctrl-C (:mod:`.interrupt`) ends the
+    run after the current step, that point recorded (``t_s[-1]`` is the time reached).
+    """
     if not (math.isfinite(t_end) and t_end > 0):
         raise CoSimulationError(f"reference solver: t_end = {t_end!r} s; allowed: > 0")
     wall = time.perf_counter()
@@ -300,9 +306,14 @@ def run_reference(system: SystemDescription, t_end: float,
             X, t, modes = X_hi, hi, switched.copy()
         steps += 1
         check_state(t, X[:N_STATES])
-        if (n + 1) % params.record_every == 0 or n == n_steps - 1:
+        stop = interrupt.requested()
+        if (n + 1) % params.record_every == 0 or n == n_steps - 1 or stop:
             _, res = model.evaluate(t, X, modes)
             _record(t, X, res, modes, out)
+        if progress is not None:
+            progress(t)
+        if stop:
+            break
     cols = {k: np.asarray(v) for k, v in out.items()}
     return ReferenceResult(columns=cols, mode_changes=changes, steps=steps,
                            rhs_evaluations=model.evaluations,

@@ -581,6 +581,4 @@ def write_report(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     page = render_html(doc, out)
     p_md = _atomic_write(out / "report.md", lambda p: p.write_text(md, encoding="utf-8"))
     p_html = _atomic_write(out / "report.html", lambda p: p.write_text(page, encoding="utf-8"))
-    for p in (p_md, p_html):  # mkstemp makes 0600; a report is for reading
-        p.chmod(0o644)
     return p_md, p_html

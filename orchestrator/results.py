@@ -7,14 +7,22 @@ written last:
 
 ``timeseries.parquet``
     every recorded FMU output (columns ``role.row[i]``) and the contact modes,
-    SI, time column ``t_s`` (and ``h_s``, the step that ended at ``t_s``);
+    SI, time column ``t_s`` (and ``h_s``, the step that ended at ``t_s``); each
+    field's metadata holds ``unit`` and ``description`` (the FMU's own), and the
+    schema's ``PANDAS_ATTRS`` the same as ``{"units": ..., "descriptions": ...}``, so
+    ``pyarrow.parquet.read_schema(f).field(c).metadata`` and
+    ``pandas.read_parquet(f).attrs["units"]`` both give them;
 ``events.json``
     every contact-mode change and rejected step;
 ``*.png``
     the plots of :mod:`~railcosim.orchestrator.plots`;
 ``summary.json``
     the keys of ``summary.schema.json`` (:func:`validate_summary`), with
-    ``complete: false`` and ``error`` when the run stopped early.
+    ``complete: false``, ``error`` and ``t_reached_s`` when the run stopped early,
+    and ``timeseries_units`` (column -> unit).
+
+Every file gets the permissions the user's umask allows (as ``open`` would
+create it), not the owner-only mode of a temporary file.
 
 Definitions (SI): *steady* is the time-weighted mean over the last 0.5 s of the
 run; *peak* the largest absolute value over the run; the *drift* of a steady
@@ -87,6 +95,11 @@ class Result:
     complete: bool = True
     error: str | None = None
     summary: dict = field(default_factory=dict)
+    #: the run stopped early because of a Ctrl-C (:mod:`.interrupt`)
+    interrupted: bool = False
+    #: column -> (unit, description) (:mod:`.column_units`); written into the Parquet
+    #: schema and the summary's ``timeseries_units``
+    column_info: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
     def write(self, out_dir: Path, *, plots: bool = True) -> list[Path]:
         return write_results(self, out_dir, plots=plots)
@@ -254,6 +267,9 @@ def summarize(result: Result) -> dict:
         "real_time_factor": float(stats.real_time_factor),
         "complete": bool(result.complete),
         "error": result.error,
+        "t_reached_s": float(getattr(stats, "t_reached_s", t[-1] if t.size else 0.0)),
+        "steady_window_s": STEADY_WINDOW_S,
+        "timeseries_units": {k: result.column_info.get(k, ("", ""))[0] for k in cols},
     }
 
 
@@ -308,16 +324,27 @@ def validate_summary(summary: Mapping[str, Any]) -> list[str]:
 
 
 # ---------------------------------------------------------------------- writing
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _atomic_write(path: Path, write: Any) -> Path:
-    """Call ``write(tmp_path)`` then move the temporary file onto ``path``."""
+    """Call ``write(tmp_path)`` then move the temporary file onto ``path``, with the
+    mode a plain ``open`` would give (``0o666`` less the umask; ``mkstemp`` makes it
+    owner-only)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
+    tmp: str | None = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        os.close(fd)
         write(Path(tmp))
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
         raise
     return path
 
@@ -332,11 +359,31 @@ def write_json(path: Path, data: Any) -> Path:
     return _atomic_write(path, w)
 
 
-def write_timeseries(path: Path, columns: Mapping[str, np.ndarray]) -> Path:
+def timeseries_table(columns: Mapping[str, np.ndarray],
+                     column_info: Mapping[str, tuple[str, str]] | None = None) -> Any:
+    """The Arrow table of ``columns``, each field with ``unit`` and ``description``
+    metadata, the schema with the pandas ``attrs`` (module docstring)."""
     import pyarrow as pa
+
+    info = column_info or {}
+    fields, arrays = [], []
+    for name, values in columns.items():
+        arr = pa.array(np.asarray(values))
+        unit, description = info.get(name, ("", ""))
+        fields.append(pa.field(name, arr.type,
+                               metadata={"unit": unit, "description": description}))
+        arrays.append(arr)
+    attrs = {"units": {n: info.get(n, ("", ""))[0] for n in columns},
+             "descriptions": {n: info.get(n, ("", ""))[1] for n in columns}}
+    schema = pa.schema(fields, metadata={"PANDAS_ATTRS": json.dumps(attrs)})
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def write_timeseries(path: Path, columns: Mapping[str, np.ndarray],
+                     column_info: Mapping[str, tuple[str, str]] | None = None) -> Path:
     import pyarrow.parquet as pq
 
-    table = pa.table({k: np.asarray(v) for k, v in columns.items()})
+    table = timeseries_table(columns, column_info)
 
     def w(tmp: Path) -> None:
         pq.write_table(table, tmp, compression="zstd")
@@ -352,7 +399,8 @@ def write_results(result: Result, out_dir: Path, *, plots: bool = True) -> list[
     """Write every result file atomically, ``summary.json`` last; returns the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written = [write_timeseries(out / "timeseries.parquet", result.columns)]
+    written = [write_timeseries(out / "timeseries.parquet", result.columns,
+                                result.column_info)]
     events = {
         "mode_changes": [vars(m) for m in result.stats.mode_changes],
         "rejections": [{**vars(r), "wheelsets": list(r.wheelsets)}

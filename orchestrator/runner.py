@@ -15,6 +15,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from . import interrupt
 from .errors import CoSimulationError, InterfaceError, RailcosimError
 from .master import Master
 from .observers import Recorder
@@ -136,7 +137,7 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
         if system is not None:
             raise RailcosimError("engine 'reference' runs the built-in model; "
                                  "an SSP system runs with engine 'cosim'")
-        return run_reference_scenario(scenario, fmu_dir=fmu_dir)
+        return run_reference_scenario(scenario, fmu_dir=fmu_dir, observers=observers)
     if scenario.engine != "cosim":
         raise RailcosimError(f"engine {scenario.engine!r}; allowed: 'cosim', 'reference'")
     system = system if system is not None else build_system(scenario, fmu_dir)
@@ -146,31 +147,36 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
     recorder = Recorder(scenario.decimation, peak_rows=PEAK_ROWS)
     master = Master(system, policy=policy, locator=locator, observers=[recorder, *observers])
     error: str | None = None
-    try:
-        master.setup()
+    with interrupt.SigintGuard():
         try:
-            master.run(scenario.t_end_s)
-        except CoSimulationError as exc:
-            error = str(exc)
-        except KeyboardInterrupt:
-            error = f"interrupted at t = {master.t_ns / 1e9:.6f} s"
-    finally:
-        master.close()
+            master.setup()
+            try:
+                master.run(scenario.t_end_s)
+            except CoSimulationError as exc:
+                error = str(exc)
+            if error is None and interrupt.requested():
+                error = interrupt.interrupted_message(master.t_ns / 1e9)
+        finally:
+            master.close()
     result = Result(scenario=scenario, columns=recorder.columns(), stats=master.stats,
-                    peaks=recorder.peak_table(), complete=error is None, error=error)
+                    peaks=recorder.peak_table(), complete=error is None, error=error,
+                    interrupted=interrupt.requested(), column_info=recorder.column_info)
     result.summary = summarize(result)
     return result
 
 
 def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
-                           params: Any = None) -> Result:
+                           params: Any = None, observers: Iterable[Any] = ()) -> Result:
     """Run ``scenario`` with the in-process reference solver (model.md §4.3).
 
     The FMU parameters are those the co-simulation would set (:func:`build_system`,
     which needs the built FMUs only to read their parameter names); the dynamics are
     the pure model functions integrated as one ODE. Returns the same
-    :class:`Result` (columns named like the co-simulation's recorder).
+    :class:`Result` (columns named like the co-simulation's recorder). Observers
+    with an ``on_time(t_s)`` method are called after every step (progress lines);
+    a Ctrl-C stops the run after the current step, as in :func:`run_scenario`.
     """
+    from .column_units import system_columns
     from .reference_solver import ReferenceParams, run_reference
     from .statistics import ModeChange, Statistics
 
@@ -179,8 +185,14 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
                                                                           2.5e-4)),
                                        tolerance=min(scenario.switch_tolerance_s, 1e-6),
                                        record_every=max(1, int(scenario.decimation)))
+    timers = [o.on_time for o in observers if hasattr(o, "on_time")]
+
+    def progress(t_s: float) -> None:
+        for on_time in timers:
+            on_time(t_s)
     try:
-        ref = run_reference(system, scenario.t_end_s, params)
+        with interrupt.SigintGuard():
+            ref = run_reference(system, scenario.t_end_s, params, progress)
     except RailcosimError:
         raise
     except Exception as exc:  # a diverging integration: report, keep nothing silent
@@ -191,7 +203,12 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
     stats.mode_changes.extend(ModeChange(t_s=tc, t_left_s=tc - params.tolerance,
                                          wheelset=ws, old=old, new=new)
                               for tc, ws, old, new in ref.mode_changes)
+    t_reached = float(ref.columns["t_s"][-1])
+    stopped = interrupt.requested() and t_reached < scenario.t_end_s
     result = Result(scenario=scenario, columns=ref.columns, stats=stats, peaks={},
-                    complete=True, error=None)
+                    complete=not stopped, interrupted=stopped,
+                    error=interrupt.interrupted_message(t_reached) if stopped else None,
+                    column_info=system_columns({r: c.path for r, c in
+                                                system.components.items()}))
     result.summary = summarize(result)
     return result
