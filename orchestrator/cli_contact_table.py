@@ -1,4 +1,4 @@
-"""``railcosim contact-table``: contact-geometry table of a wheel/rail profile pair (issue 3)."""
+"""``railcosim contact-table``: contact-geometry table of a wheel/rail profile pair."""
 
 from __future__ import annotations
 
@@ -45,6 +45,16 @@ def contact_table(
         worn_rail,
     )
 
+    from .errors import RailcosimError
+    from .output_check import output_file
+
+    png_path = plot or output.with_suffix(".png")
+    try:
+        output_file(output, "--output")
+        output_file(png_path, "--plot")
+    except RailcosimError as exc:
+        typer.echo(f"contact-table: {exc}", err=True)
+        raise typer.Exit(2) from exc
     try:
         w = load_profile(wheel, "wheel")
         if rail == "worn_rail":
@@ -66,7 +76,7 @@ def contact_table(
         typer.echo(f"contact-table: {exc}", err=True)
         raise typer.Exit(2) from exc
     table.write_csv(output)
-    png = plot_table(table, setup, plot or output.with_suffix(".png"))
+    png = plot_table(table, setup, png_path)
     m = table.meta
     fc = m["flange_clearance_m"]["left"]
     typer.echo(f"wrote {output} ({len(table.y)} rows) and {png}")

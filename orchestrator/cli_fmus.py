@@ -16,12 +16,16 @@ def build(
     fmu: list[str] = typer.Argument(None, help="FMU identifiers (default: all)"),
     out: Path = typer.Option(DEFAULT_FMU_DIR, "--out", "-o", help="destination folder"),
 ) -> None:
-    """Build the FMUs (Track, WheelRail, Vehicle) into build/fmus/."""
+    """Build the FMUs (Track, TrackIrregular, WheelRail, Vehicle) into build/fmus/."""
     from railcosim.fmus.fmu_build import FmuBuildError, build_all
 
+    from .errors import RailcosimError
+    from .output_check import output_dir
+
     try:
+        output_dir(out, "--out")
         paths = build_all(out, fmu or None)
-    except FmuBuildError as exc:
+    except (FmuBuildError, RailcosimError) as exc:
         typer.echo(f"railcosim build: {exc}", err=True)
         raise typer.Exit(2) from exc
     from fmpy import read_model_description
@@ -65,7 +69,18 @@ def docs_interfaces(
     path: Path = typer.Option(Path("docs/interfaces.md"), help="document to update"),
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
+    from .errors import RailcosimError
     from .interfaces_doc import update
+    from .output_check import output_file
 
+    if not path.is_file():
+        typer.echo(f"railcosim docs-interfaces: --path {path}: no such file (the document "
+                   "whose generated tables are updated in place)", err=True)
+        raise typer.Exit(2)
+    try:
+        output_file(path, "--path")
+    except RailcosimError as exc:
+        typer.echo(f"railcosim docs-interfaces: {exc}", err=True)
+        raise typer.Exit(2) from exc
     changed = update(path)
     typer.echo(f"{path}: {'updated' if changed else 'already up to date'}")

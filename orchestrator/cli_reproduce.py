@@ -3,7 +3,9 @@
 Exit codes: 0 every run complete (missed targets are reported, not an error);
 1 at least one run failed (named in the report with its error); 2 bad input
 (a paper scenario that does not load, an ``--only`` that matches nothing,
-``--workers`` with ``--scheduler``).
+``--workers`` with ``--scheduler``, an output folder that cannot be written);
+130 interrupted by Ctrl-C (``runs.csv`` holds the runs that finished; the same
+command resumes).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import typer
 
 from .cli import app
 from .cli_sweep import _fail, check_cluster_options, print_totals, progress_display
+from .interrupt import EXIT_INTERRUPTED
 
 
 @app.command()
@@ -31,11 +34,17 @@ def reproduce(
 ) -> None:
     """Run the paper's studies and write OUT/report.md and OUT/report.html."""
     from .errors import RailcosimError
+    from .output_check import output_dir
     from .report import collect_runs, main_values, score, target_rows, write_report
     from .reproduce import paper_dir, read_meta, select
     from .reproduce import reproduce as run_all
+    from .sweep import BatchInterrupted
 
     check_cluster_options(workers, scheduler)
+    try:
+        output_dir(out, "--out")
+    except RailcosimError as exc:
+        raise _fail(str(exc)) from exc
     if report_only:
         md, page = write_report(out, meta=read_meta(out))
         typer.echo(f"report: {md}, {page}")
@@ -48,11 +57,13 @@ def reproduce(
         with progress_display(n, quiet) as on_record:
             rep = run_all(out, workers=workers, scheduler=scheduler, only=only,
                           on_record=on_record)
+    except BatchInterrupted as exc:
+        raise _fail(str(exc), EXIT_INTERRUPTED) from None
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
     except KeyboardInterrupt:
-        raise _fail(f"interrupted; finished runs are in {out / 'runs.csv'}; the same "
-                    "command resumes", 130) from None
+        raise _fail("interrupted twice: stopped at once; finished runs are in "
+                    f"{out / 'runs'}/; the same command resumes", EXIT_INTERRUPTED) from None
     typer.echo("wall time per run:")
     for r in rep.records:
         wall = r.get("wall_time_s")

@@ -21,6 +21,7 @@ def export_ssp_cmd(
 
     `railcosim run system.ssp --out DIR` runs it with railcosim's master."""
     from .errors import RailcosimError
+    from .output_check import output_file
     from .scenario import load_scenario
     from .ssp import export_ssp, validate_ssp
 
@@ -33,6 +34,7 @@ def export_ssp_cmd(
         overrides[k.strip()] = v.strip()
     try:
         sc = load_scenario(scenario, overrides)
+        output_file(out, "--out")
         path = export_ssp(sc, out, overrides=overrides)
     except RailcosimError as exc:
         typer.echo(f"railcosim: {exc}", err=True)

@@ -2,7 +2,9 @@
 
 Exit codes: 0 every run complete; 1 at least one run failed (each is a row with
 its error in ``sweep.csv``); 2 bad input (scenario, ``--vary``, ``--set``,
-``--workers`` with ``--scheduler``), reported before anything runs.
+``--workers`` with ``--scheduler``, an output folder that cannot be written),
+reported before anything runs; 130 interrupted by Ctrl-C (the table holds the
+runs that finished; the same command resumes).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pathlib import Path
 import typer
 
 from .cli import app
+from .interrupt import EXIT_INTERRUPTED
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
@@ -103,12 +106,14 @@ def sweep(
     import time
 
     from .errors import RailcosimError
-    from .sweep import build_grid, execute
+    from .output_check import output_dir
+    from .sweep import BatchInterrupted, build_grid, execute
 
     check_cluster_options(workers, scheduler)
     sets = parse_sets(set_)
     try:
         tasks = build_grid(scenario, vary, out, sets)
+        output_dir(out, "--out")
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
     t0 = time.perf_counter()
@@ -116,9 +121,11 @@ def sweep(
         with progress_display(len(tasks), quiet) as on_record:
             records = execute(tasks, out, table="sweep", workers=workers, scheduler=scheduler,
                               on_record=on_record)
+    except BatchInterrupted as exc:
+        raise _fail(str(exc), EXIT_INTERRUPTED) from None
     except KeyboardInterrupt:
-        raise _fail(f"interrupted; finished runs are in {out / 'sweep.csv'}; the same "
-                    "command resumes", 130) from None
+        raise _fail("interrupted twice: stopped at once; finished runs are in "
+                    f"{out / 'runs'}/; the same command resumes", EXIT_INTERRUPTED) from None
     print_totals(records, time.perf_counter() - t0)
     typer.echo(f"table: {out / 'sweep.parquet'}, {out / 'sweep.csv'}; runs in {out / 'runs'}/")
     if any(r["status"] != "ok" for r in records):

@@ -1,4 +1,4 @@
-"""``railcosim track-demo``: Track.fmu driven through the paper's spiral (issue 2 headline)."""
+"""``railcosim track-demo``: Track.fmu driven through the paper's spiral."""
 
 from __future__ import annotations
 

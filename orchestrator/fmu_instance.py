@@ -127,6 +127,12 @@ class FmuInstance:
             failure = exc
         if failure is None and not self._errors:
             return result
+        raise self.failure(function, failure, t=t, h=h) from failure
+
+    def failure(self, function: str, failure: BaseException | None, *, t: float | None = None,
+                h: float | None = None) -> CoSimulationError:
+        """Mark the instance failed; the error naming instance, FMI function, t, h and the
+        FMU's log (``failure``: what the call raised, None if it only logged an error)."""
         self.failed = True
         where = f"{self.name}: {function}"
         if t is not None:
@@ -135,8 +141,8 @@ class FmuInstance:
             where += f", h = {h:.3g} s"
         detail = "; ".join(self._errors) or "; ".join(m for m in self.messages[-3:] if m)
         reason = str(failure) if failure is not None else "error logged by the FMU"
-        raise CoSimulationError(f"{where} failed: {reason}"
-                                + (f" (FMU log: {detail})" if detail else "")) from failure
+        return CoSimulationError(f"{where} failed: {reason}"
+                                 + (f" (FMU log: {detail})" if detail else ""))
 
     # ------------------------------------------------------------------ lifecycle
     def setup(self, parameters: Mapping[str, Any] | None = None, start_time: float = 0.0) -> None:
@@ -285,19 +291,27 @@ class ValueBlock:
         """The slice of :attr:`values` holding row ``name`` (a view)."""
         return self.values[self.slices[name]]
 
+    def _transfer(self) -> None:
+        """The FMI call; a failed one (status above warning, or an error the FMU logged)
+        raises :class:`CoSimulationError` and marks the instance failed."""
+        inst = self.inst
+        if inst.failed:
+            raise CoSimulationError(f"{inst.name}: {self._what}: instance failed earlier; "
+                                    "not called again")
+        try:
+            self._fn(self._component, self._vr, self.n, self._val)
+        except Exception as exc:
+            raise inst.failure(self._what, exc, t=inst.time) from exc
+        if inst._errors:
+            raise inst.failure(self._what, None, t=inst.time)
+
     def get(self) -> np.ndarray:
         """Read all rows into :attr:`values` (one FMI call) and return it."""
         if self.n:
-            try:
-                self._fn(self._component, self._vr, self.n, self._val)
-            except Exception as exc:
-                raise self.inst.error(self._what, exc) from exc
+            self._transfer()
         return self.values
 
     def set(self) -> None:
         """Write :attr:`values` to the FMU (one FMI call)."""
         if self.n:
-            try:
-                self._fn(self._component, self._vr, self.n, self._val)
-            except Exception as exc:
-                raise self.inst.error(self._what, exc) from exc
+            self._transfer()

@@ -44,6 +44,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import interrupt
 from .errors import RailcosimError, ScenarioError, SweepError
 
 #: Shorthands accepted by ``--vary`` besides ``section.key`` and unique bare keys.
@@ -57,6 +58,7 @@ KEY_ALIASES = {
     "mu": "contact.friction",
 }
 RUN_RECORD = "run.json"
+POLL_S = 0.2  #: how often the client looks for finished runs (and for a Ctrl-C) [s]
 ATTEMPTS_FILE = ".attempts"
 STATUS_OK, STATUS_FAILED = "ok", "failed"
 
@@ -318,6 +320,7 @@ def execute_task(task: RunTask, run_fn: RunFn | None = None) -> dict[str, Any]:
 
     out = Path(task.out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    remove_partial_files(out)
     attempts = _bump_attempts(out)
     t0 = time.perf_counter()
     record = RunRecord(run_id=task.run_id, status=STATUS_FAILED, params=dict(task.params),
@@ -507,40 +510,71 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
     def ordered() -> list[dict]:
         return [records[t.run_id] for t in tasks if t.run_id in records]
 
-    if todo:
-        client, cluster = make_client(workers, scheduler)
+    def finished(f: Any, task: RunTask) -> None:
         try:
-            by_key = {}
-            futures = []
-            for task in todo:
-                f = client.submit(execute_task, task, run_fn, key=f"railcosim-run-{task.run_id}"
-                                  f"-{time.time_ns()}", pure=False, retries=1)
-                by_key[f.key] = task
-                futures.append(f)
-            for f in as_completed(futures):
-                task = by_key[f.key]
-                try:
-                    rec = f.result()
-                except KilledWorker as exc:
-                    rec = _failure_record(task, exc, worker_died=True)
-                except FutureCancelledError as exc:
-                    rec = _failure_record(task, exc, worker_died=False)
-                except Exception as exc:  # escaped the run: recorded, others go on
-                    rec = _failure_record(task, exc, worker_died=False)
-                if rec["status"] == STATUS_FAILED and not read_record(Path(task.out_dir)) == rec:
-                    from .results import write_json
+            rec = f.result()
+        except KilledWorker as exc:
+            rec = _failure_record(task, exc, worker_died=True)
+        except FutureCancelledError as exc:
+            rec = _failure_record(task, exc, worker_died=False)
+        except Exception as exc:  # escaped the run: recorded, others go on
+            rec = _failure_record(task, exc, worker_died=False)
+        if rec["status"] == STATUS_FAILED and not read_record(Path(task.out_dir)) == rec:
+            from .results import write_json
 
-                    write_json(Path(task.out_dir) / RUN_RECORD, rec)
-                records[task.run_id] = rec
-                write_table(ordered(), out, table)
-                if on_record:
-                    on_record(rec, len(records), total)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    write_table(ordered(), out, table)
+            write_json(Path(task.out_dir) / RUN_RECORD, rec)
+        records[task.run_id] = rec
+        write_table(ordered(), out, table)
+        if on_record:
+            on_record(rec, len(records), total)
+
+    with interrupt.SigintGuard():  # Ctrl-C: stop waiting, keep what finished (below)
+        if todo:
+            client, cluster = make_client(workers, scheduler)
+            try:
+                by_key = {}
+                futures = []
+                for task in todo:
+                    f = client.submit(execute_task, task, run_fn,
+                                      key=f"railcosim-run-{task.run_id}-{time.time_ns()}",
+                                      pure=False, retries=1)
+                    by_key[f.key] = task
+                    futures.append(f)
+                waiting = as_completed(futures)
+                while not waiting.is_empty() and not interrupt.requested():
+                    if not waiting.has_ready():
+                        time.sleep(POLL_S)
+                        continue
+                    for f in waiting.next_batch(block=False):
+                        finished(f, by_key[f.key])
+                if interrupt.requested():
+                    client.cancel([f for f in futures if not f.done()])
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+                for task in todo:  # a run stopped mid-write leaves its temporary files
+                    if task.run_id not in records:
+                        remove_partial_files(Path(task.out_dir))
+        write_table(ordered(), out, table)
+    if interrupt.requested():
+        raise BatchInterrupted(len(records), total, out / f"{table}.csv")
     return ordered()
+
+
+class BatchInterrupted(RailcosimError):
+    """A batch stopped by Ctrl-C; the table holds the runs that finished."""
+
+    def __init__(self, done: int, total: int, table: Path) -> None:
+        super().__init__(f"interrupted with {done} of {total} run(s) finished; partial "
+                         f"results in {table} (the same command resumes)")
+        self.done, self.total, self.table = done, total, table
+
+
+def remove_partial_files(out: Path) -> None:
+    """Remove the temporary ``.*.part`` files a run stopped mid-write left in ``out``."""
+    for part in Path(out).glob(".*.part"):
+        part.unlink(missing_ok=True)
 
 
 def summarize_records(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:

@@ -58,6 +58,8 @@ def fake_summary(name: str, truck: str = "conventional", profile: str = "new_aar
                   "min_step_s": 1e-5, "max_step_s": 7.5e-4},
         "wall_time_s": wall_time_s, "real_time_factor": t_end_s / wall_time_s,
         "complete": complete, "error": error,
+        "t_reached_s": t_end_s, "steady_window_s": 0.5,
+        "timeseries_units": {"t_s": "s", "wheelrail.Y_R[1]": "N"},
     }
 
 

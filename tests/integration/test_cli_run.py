@@ -24,7 +24,9 @@ def test_run_writes_results_that_validate(fake_scenario_file, tmp_path):
     out = tmp_path / "out"
     res = invoke("run", str(fake_scenario_file(t_end=0.3)), "--out", str(out))
     assert res.exit_code == 0, res.output
-    assert "leading outer wheel: lateral force steady" in res.output
+    # 0.3 s is shorter than the 0.5 s steady window: the means are not called steady
+    assert "leading outer wheel: lateral force mean over the 0.3 s run" in res.output
+    assert "not a steady state" in res.output
     summary = json.loads((out / "summary.json").read_text())
     assert validate_summary(summary) == []
     jsonschema = pytest.importorskip("jsonschema")
@@ -123,4 +125,6 @@ def test_unwritable_output_folder_exit_2(fake_scenario_file, tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("")
     res = invoke("run", str(fake_scenario_file()), "--out", str(blocker / "out"))
-    assert res.exit_code == 2 and "cannot write there" in res.output
+    assert res.exit_code == 2, res.output
+    assert res.output.strip() == (f"railcosim: --out {blocker / 'out'}: cannot create the "
+                                  f"folder {blocker / 'out'}: Not a directory")
