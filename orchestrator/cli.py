@@ -12,7 +12,27 @@ app = typer.Typer(
     help="Dynamic curve entry of rail transit vehicles as FMI 2.0 co-simulation.",
     no_args_is_help=True,
     add_completion=False,
+    rich_markup_mode=None,  # plain help: flags without type placeholders
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            typer.echo(f"railcosim {version('railcosim')}")
+        except PackageNotFoundError:
+            typer.echo("railcosim (not installed: no version metadata)")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    show_version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                      help="print the version and exit"),
+) -> None:
+    """Dynamic curve entry of rail transit vehicles as FMI 2.0 co-simulation."""
 
 # Subcommands are defined in their own modules and registered here, one line each.
 # --- subcommand registration (keep one import per line) ---

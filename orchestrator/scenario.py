@@ -227,8 +227,9 @@ def parse_quantity(text: Any, unit: str) -> tuple[float | None, str | None]:
         hint = ""
         if "[mass]" in str(q.dimensionality) and "lb" in text and "lbf" not in text:
             hint = " (pint's 'lb' is pound mass; use 'lbf' for pound force)"
-        return None, (f"unit '{q.units:~}' has dimension {q.dimensionality}, expected "
-                      f"{target.dimensionality} (convertible to {unit}){hint}")
+        return None, (f"read as {q.magnitude:g} {q.units} ('{q.units:~}'), which has dimension "
+                      f"{q.dimensionality}; expected {target.dimensionality} (convertible "
+                      f"to {unit}, e.g. \"1 {_example_unit(unit)}\"){hint}")
     return float(q.to(target).magnitude), None
 
 
@@ -313,12 +314,19 @@ def load_scenario(path: Path | str, overrides: Mapping[str, str] | None = None) 
         raise ScenarioError(f"{path}: not UTF-8 text: {exc}") from exc
     for k, v in (overrides or {}).items():
         set_dotted(data, k, v)
-    return scenario_from_dict(data, source=path)
+    return scenario_from_dict(data, source=path, overridden=overrides)
 
 
-def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> Scenario:
-    """Validate a parsed scenario; one :class:`ScenarioError` listing every problem."""
+def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
+                       overridden: Mapping[str, str] | None = None) -> Scenario:
+    """Validate a parsed scenario; one :class:`ScenarioError` listing every problem.
+
+    ``overridden``: the ``--set`` keys (dotted) and texts; a problem with one of them
+    names the override, not the file.
+    """
     label = str(source) if source is not None else "<scenario>"
+    sets = {k.strip(): v for k, v in (overridden or {}).items()}
+    from_sets = 0
     problems: list[str] = []
     values: dict[str, dict[str, Any]] = {s: {} for s in SCHEMA}
     sections = [*SCHEMA, "fmu"]
@@ -332,10 +340,17 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> S
             problems.append(f"{label}: [{sec}] must be a table, got {_fmt(body)}")
             continue
         for key, value in body.items():
+            dotted = f"{sec}.{key}"
+            by_set = dotted in sets
+            from_sets += by_set
             if key not in SCHEMA[sec]:
-                problems.append(_unknown(f"{label}: [{sec}]", key, list(SCHEMA[sec])))
+                problems.append(_unknown(f"--set {dotted}={sets[dotted]}: [{sec}]" if by_set
+                                         else f"{label}: [{sec}]", key, list(SCHEMA[sec])))
                 continue
-            v = _check(f"{label}: {sec}.{key}", SCHEMA[sec][key], value, problems)
+            where = f"--set {dotted}" if by_set else f"{label}: {dotted}"
+            n_before = len(problems)
+            v = _check(where, SCHEMA[sec][key], value, problems)
+            from_sets -= by_set and len(problems) == n_before
             if v is not None:
                 values[sec][key] = v
     # required keys and defaults
@@ -413,7 +428,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> S
     t_end = values["run"].get("t_end")
     sp = values["track"]
     if problems:
-        raise ScenarioError(f"{len(problems)} problem(s) in scenario {label}:\n  - "
+        where = (f"the --set override(s) of scenario {label}" if from_sets == len(problems)
+                 else f"scenario {label}" + (" and its --set override(s)" if from_sets else ""))
+        raise ScenarioError(f"{len(problems)} problem(s) in {where}:\n  - "
                             + "\n  - ".join(problems))
     track = TrackSpec(
         layout=sp["layout"], hand=sp["hand"], tangent_length_m=sp["tangent"],

@@ -167,6 +167,12 @@ def parse_vary(items: Sequence[str]) -> list[tuple[str, list[str]]]:
         if not all(values):
             problems.append(f"--vary {item!r}: empty value in the list {text!r}")
             continue
+        ranged = [v for v in values if ".." in v]
+        if ranged:
+            problems.append(f"--vary {item!r}: {ranged[0]!r} is not a value (a sweep takes "
+                            f"a list, not a range): list the values, e.g. "
+                            f"{raw_key.strip()}=50ft,100ft,150ft")
+            continue
         dup = sorted({v for v in values if values.count(v) > 1})
         if dup:
             problems.append(f"--vary {item!r}: repeated value(s) {', '.join(dup)}")

@@ -75,7 +75,7 @@ def test_missing_unit():
 def test_wrong_dimension_and_pound_mass_hint():
     msg = problems(with_(track={"rail_stiffness": "1.0e7 lb/ft", "spiral": "3 s"}))
     assert "use 'lbf' for pound force" in msg
-    assert "track.spiral = \"3 s\": unit 's' has dimension [time]" in msg
+    assert "track.spiral = \"3 s\": read as 3 second ('s'), which has dimension [time]" in msg
 
 
 def test_out_of_range_names_value_and_allowed():
@@ -172,3 +172,14 @@ def test_paper_scenario_is_valid_and_long_enough(path):
         assert sc.speed_is_balance
     else:
         assert sc.speed_m_s == pytest.approx(45 * FT)
+
+
+def test_a_set_problem_names_the_override_and_what_was_parsed():
+    path = PAPER / "conventional_new_aar.toml"
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path, {"vehicle.sped": "40ft/s", "vehicle.speed": "45 fts"})
+    msg = str(err.value)
+    assert msg.startswith(f"2 problem(s) in the --set override(s) of scenario {path}:")
+    assert "--set vehicle.sped=40ft/s: [vehicle]: unknown key 'sped'; did you mean 'speed'?" in msg
+    assert ("--set vehicle.speed = \"45 fts\": read as 45 foot ('ft'), which has dimension "
+            "[length]; expected [length] / [time]") in msg

@@ -70,3 +70,13 @@ def test_flatten_keeps_scalars_and_wheelsets():
                     "wheelsets": [{"x": 1.0}, {"x": 2.0}]})
     assert flat == {"a": 1, "b.c": None, "b.d.count": 2, "wheelsets.1.x": 1.0,
                     "wheelsets.2.x": 2.0}
+
+
+def test_a_range_in_vary_says_ranges_are_not_values():
+    from railcosim.orchestrator.errors import SweepError
+    from railcosim.orchestrator.sweep import parse_vary
+
+    with pytest.raises(SweepError) as err:
+        parse_vary(["track.spiral=50ft..150ft"])
+    assert ("--vary 'track.spiral=50ft..150ft': '50ft..150ft' is not a value (a sweep takes "
+            "a list, not a range)") in str(err.value)
