@@ -11,7 +11,7 @@ Units are the paper's: force in lb (pound force), work in ft*lb/ft. The
 summaries are SI: 1 lb = 4.4482216152605 N; work in J/m = N, so J/m -> ft*lb/ft
 is a division by the same factor (the ft cancels).
 
-Misprints (MODEL.md §10), and the reading used to judge our results:
+Misprints (docs/reproduce.md), and the reading used to judge our results:
 
 * Heumann / conventional / force, printed 4950 / 4950 / +22 %: the steady cell
   repeats the peak cell beside it, the typical copy error. Chosen reading: peak
@@ -83,7 +83,7 @@ class Reading:
 
 
 _F, _W = QUANTITIES
-#: The paper's Tables 3 and 4 as printed (MODEL.md §9; targets_tables_3_4.csv).
+#: The paper's Tables 3 and 4 as printed (targets_tables_3_4.csv).
 PAPER_TABLE: tuple[PaperRow, ...] = (
     PaperRow("conventional", "new_aar", _F, 4520, 5270, 17),
     PaperRow("conventional", "new_aar", _W, 87, 93, 7),

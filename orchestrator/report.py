@@ -374,10 +374,12 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     # -- summary
     doc.add(Heading("Summary"))
     csv_status, csv_problems = pt.cross_check_csv()
-    csv_text = {"identical": "identical to ../shared/spec/targets_tables_3_4.csv",
-                "absent": "../shared/spec/targets_tables_3_4.csv is not present, so the "
-                          "encoded values were not cross-checked",
-                "differs": "DIFFERENT from ../shared/spec/targets_tables_3_4.csv: "
+    csv_text = {"identical": "identical to the project's separate copy of the targets "
+                             "(targets_tables_3_4.csv)",
+                "absent": "the project's separate copy of the targets (targets_tables_3_4.csv) "
+                          "is not present, so the encoded values were not cross-checked",
+                "differs": "DIFFERENT from the project's separate copy of the targets "
+                           "(targets_tables_3_4.csv): "
                            + "; ".join(csv_problems)}[csv_status]
     doc.add(Bullets([
         f"**{passed} of {n}** published numbers of Tables 3 and 4 reproduced within "
@@ -406,7 +408,8 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                  "spiral into a 10 deg curve at 45 ft/s. Force in lb, work in ft*lb/ft; ours "
                  "converted from the SI summary (/ 4.4482216152605). Diff = (ours - paper) / "
                  "paper; increase = (peak - steady) / steady. Pass within 20 %. Rows marked "
-                 "† are misprinted in the paper (MODEL.md §10): the printed row is shown but "
+                 "† are misprinted in the paper (docs/reproduce.md, \"The two misprints\"; "
+                 "orchestrator/paper_targets.py): the printed row is shown but "
                  "not judged; the chosen consistent reading is judged, the other one shown."))
     for profile in pt.PROFILES:
         table_rows = []
