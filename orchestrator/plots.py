@@ -3,8 +3,13 @@
 ``lateral.png`` wheelset lateral excursions, ``aoa.png`` angles of attack,
 ``lateral_force.png`` the leading outer wheel's lateral force, ``work.png``
 contact work of the leading outer wheel, the front truck and the vehicle.
-Quantities are plotted in SI with convenient prefixes (mm, mrad, kN); each file
-is written atomically.
+Units, one rule for every figure of railcosim: SI on the main axis, with
+convenient prefixes (mm, mrad, kN, J/m); the paper's units (in, lb, ft*lb/ft) on
+a second axis for the quantities the paper reports, so a value can be read
+beside the paper's without converting. The reproduction report, whose tables
+hold the paper's numbers, uses the paper's units on the main axis and SI on the
+second (:mod:`~railcosim.orchestrator.report_figures`). Each file is written
+atomically.
 """
 
 from __future__ import annotations
@@ -23,6 +28,15 @@ from .results import (
 )
 
 _MODE_NAMES = {0: "single-point", 1: "two-point left", 2: "two-point right"}
+LBF_N = 4.4482216152605  #: N per lbf (and J/m per ft*lbf/ft: the ft cancels)
+IN_M = 0.0254  #: m per inch
+
+
+def second_axis(ax: Any, factor: float, label: str) -> Any:
+    """A right-hand axis showing the left one's values times ``factor``, labelled."""
+    sec = ax.secondary_yaxis("right", functions=(lambda v: v * factor, lambda v: v / factor))
+    sec.set_ylabel(label)
+    return sec
 
 
 def _figure():
@@ -69,9 +83,10 @@ def plot_all(result: Any, out_dir: Path) -> list[Path]:
     out = Path(out_dir)
     paths = []
 
-    for fname, row, scale, unit, what in (
-        ("lateral.png", "y_ws", 1e3, "mm", "wheelset lateral excursion"),
-        ("aoa.png", "psi_ws", 1e3, "mrad", "wheelset angle of attack"),
+    for fname, row, scale, unit, what, second in (
+        ("lateral.png", "y_ws", 1e3, "mm", "wheelset lateral excursion",
+         (1e-3 / IN_M, "y_ws [in]")),
+        ("aoa.png", "psi_ws", 1e3, "mrad", "wheelset angle of attack", None),
     ):
         plt, fig, ax = _figure()
         for i in range(1, N_WHEELSETS + 1):
@@ -81,6 +96,8 @@ def plot_all(result: Any, out_dir: Path) -> list[Path]:
         _mark_modes(ax, result)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{row} [{unit}]")
+        if second is not None:
+            second_axis(ax, *second)
         ax.set_title(_title(result, what))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
@@ -96,6 +113,7 @@ def plot_all(result: Any, out_dir: Path) -> list[Path]:
     _mark_modes(ax, result)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(f"lateral force, {name.split('.')[-1] if name else '-'} [kN]")
+    second_axis(ax, 1e3 / LBF_N, "lateral force [lb]")
     ax.set_title(_title(result, "leading outer wheel lateral force"))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
@@ -120,6 +138,7 @@ def plot_all(result: Any, out_dir: Path) -> list[Path]:
     _mark_modes(ax, result)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("contact work [J/m]")
+    second_axis(ax, 1.0 / LBF_N, "contact work [ft*lb/ft]")
     ax.set_title(_title(result, "contact work"))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)

@@ -4,7 +4,10 @@
 outer wheel lateral force [lb], wheelset 1 angle of attack [mrad], leading
 outer wheel contact work [ft*lb/ft]) from each run's ``timeseries.parquet``,
 contact-mode changes of wheelset 1 marked. ``spiral_study.png``: peak (and
-steady) flanging-wheel lateral force against spiral length. The per-run time
+steady) flanging-wheel lateral force against spiral length. The report sits
+beside the paper's tables, so its figures use the paper's units on the main
+axis and SI (kN, J/m, m) on a second one (the rule of
+:mod:`~railcosim.orchestrator.plots`). The per-run time
 histories are the PNGs :mod:`~railcosim.orchestrator.plots` writes with each run.
 """
 
@@ -17,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .paper_targets import LBF_N, PROFILE_LABEL, TRUCK_LABEL
+from .plots import second_axis
 from .results import _atomic_write, lateral_force_column, outer_side, work_columns
 
 
@@ -96,6 +100,8 @@ def comparison_panel(profile: str, runs: Mapping[str, Path], path: Path,
     axes[0].set_ylabel("lead outer wheel\nlateral force [lb]")
     axes[1].set_ylabel("wheelset 1\nangle of attack [mrad]")
     axes[2].set_ylabel("lead outer wheel\ncontact work [ft*lb/ft]")
+    second_axis(axes[0], LBF_N / 1e3, "[kN]")
+    second_axis(axes[2], LBF_N, "[J/m]")
     axes[2].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
@@ -120,6 +126,9 @@ def spiral_plot(points: Sequence[tuple[float, float | None, float | None]],
     ax.plot(xs2, [p[2] for p in pts if p[2] is not None], "s--", label="steady")
     ax.set_xlabel("spiral length [ft]")
     ax.set_ylabel("flanging-wheel lateral force [lb]")
+    second_axis(ax, LBF_N / 1e3, "[kN]")
+    top = ax.secondary_xaxis("top", functions=(lambda v: v * 0.3048, lambda v: v / 0.3048))
+    top.set_xlabel("spiral length [m]")
     ax.set_title("Spiral-length study: conventional truck, new AAR, 10 deg, 45 ft/s")
     ax.grid(alpha=0.3)
     ax.legend()
