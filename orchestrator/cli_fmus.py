@@ -13,8 +13,10 @@ DEFAULT_FMU_DIR = Path("build/fmus")
 
 @app.command()
 def build(
-    fmu: list[str] = typer.Argument(None, help="FMU identifiers (default: all)"),
-    out: Path = typer.Option(DEFAULT_FMU_DIR, "--out", "-o", help="destination folder"),
+    fmu: list[str] = typer.Argument(None, metavar="FMU",
+                                    help="FMU identifiers (default: all)"),
+    out: Path = typer.Option(DEFAULT_FMU_DIR, "--out", "-o", metavar="DIR",
+                             help="destination folder"),
 ) -> None:
     """Build the FMUs (Track, TrackIrregular, WheelRail, Vehicle) into build/fmus/."""
     from railcosim.fmus.fmu_build import FmuBuildError, build_all

@@ -21,12 +21,14 @@ from .interrupt import EXIT_INTERRUPTED
 
 @app.command()
 def reproduce(
-    out: Path = typer.Option(Path("results/reproduce"), "--out", "-o", help="output folder"),
-    workers: int = typer.Option(None, "--workers", help="local worker processes "
+    out: Path = typer.Option(Path("results/reproduce"), "--out", "-o", metavar="DIR",
+                             help="output folder"),
+    workers: int = typer.Option(None, "--workers", metavar="N", help="local worker processes "
                                 "(default: the machine's cores)"),
-    scheduler: str = typer.Option(None, "--scheduler", help="address of an existing Dask "
-                                  "scheduler"),
-    only: list[str] = typer.Option(None, "--only", help="glob on scenario names, e.g. "
+    scheduler: str = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                  help="address of an existing Dask scheduler"),
+    only: list[str] = typer.Option(None, "--only", metavar="GLOB",
+                                   help="glob on scenario names, e.g. "
                                    "'conventional_*' (repeat or comma-separate)"),
     report_only: bool = typer.Option(False, "--report-only", help="rewrite the report from "
                                      "the runs already in OUT; run nothing"),

@@ -164,12 +164,15 @@ def _second_interrupt() -> typer.Exit:
 
 @app.command()
 def run(
-    scenario: Path = typer.Argument(..., help="scenario TOML file, or an SSP package "
+    scenario: Path = typer.Argument(..., metavar="SCENARIO",
+                                    help="scenario TOML file, or an SSP package "
                                     "(.ssp, from railcosim export-ssp)"),
-    out: Path = typer.Option(..., "--out", "-o", help="output folder"),
-    set_: list[str] = typer.Option(None, "--set", help="override: section.key=value "
+    out: Path = typer.Option(..., "--out", "-o", metavar="DIR", help="output folder"),
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="override: section.key=value "
                                    "(TOML value; quantities as strings with units)"),
-    engine: Engine = typer.Option(None, "--engine", help="cosim (default) | reference"),
+    engine: Engine = typer.Option(None, "--engine", metavar="ENGINE",
+                                  help="cosim (default) | reference"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
 ) -> None:
@@ -216,8 +219,10 @@ def demo_table(summary: dict):
 
 @app.command()
 def demo(
-    out: Path = typer.Option(Path("results/demo"), "--out", "-o", help="output folder"),
-    set_: list[str] = typer.Option(None, "--set", help="override: section.key=value"),
+    out: Path = typer.Option(Path("results/demo"), "--out", "-o", metavar="DIR",
+                             help="output folder"),
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="override: section.key=value"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
 ) -> None:
     """Run the paper's conventional / new AAR / 10 deg case and compare with the paper."""

@@ -11,9 +11,10 @@ from .cli import app
 
 @app.command("export-ssp")
 def export_ssp_cmd(
-    scenario: Path = typer.Argument(..., help="scenario TOML file"),
-    out: Path = typer.Option(..., "--out", "-o", help="the .ssp file to write"),
-    set_: list[str] = typer.Option(None, "--set", help="override: section.key=value"),
+    scenario: Path = typer.Argument(..., metavar="SCENARIO", help="scenario TOML file"),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="the .ssp file to write"),
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="override: section.key=value"),
     validate: bool = typer.Option(True, "--validate/--no-validate",
                                   help="check against the SSP 1.0 schemas (fmpy's copies)"),
 ) -> None:

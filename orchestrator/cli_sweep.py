@@ -91,14 +91,17 @@ def print_totals(records: list[dict], elapsed_s: float) -> None:
 
 @app.command()
 def sweep(
-    scenario: Path = typer.Argument(..., help="scenario TOML file"),
-    vary: list[str] = typer.Option(..., "--vary", help="key=v1,v2,... (a --set key, e.g. "
+    scenario: Path = typer.Argument(..., metavar="SCENARIO", help="scenario TOML file"),
+    vary: list[str] = typer.Option(..., "--vary", metavar="KEY=V1,V2,...",
+                                   help="key=v1,v2,... (a --set key, e.g. "
                                    "track.spiral=25ft,50ft); several --vary make a grid"),
-    out: Path = typer.Option(..., "--out", "-o", help="output folder"),
-    set_: list[str] = typer.Option(None, "--set", help="fixed override: section.key=value"),
-    workers: int = typer.Option(None, "--workers", help="local worker processes "
+    out: Path = typer.Option(..., "--out", "-o", metavar="DIR", help="output folder"),
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="fixed override: section.key=value"),
+    workers: int = typer.Option(None, "--workers", metavar="N", help="local worker processes "
                                 "(default: the machine's cores)"),
-    scheduler: str = typer.Option(None, "--scheduler", help="address of an existing Dask "
+    scheduler: str = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                  help="address of an existing Dask "
                                   "scheduler, e.g. tcp://10.0.0.1:8786"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress output"),
 ) -> None:
