@@ -1,4 +1,4 @@
-"""railcosim's error classes (STYLE.md §13): each message says where, got, allowed."""
+"""railcosim's error classes: each message says where, got, allowed."""
 
 from __future__ import annotations
 

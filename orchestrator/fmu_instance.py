@@ -1,4 +1,4 @@
-"""One FMU instance driven through fmpy's ``FMU2Slave`` (STYLE.md §6).
+"""One FMU instance driven through fmpy's ``FMU2Slave``.
 
 Variables are addressed by their table base names; a vector row (``y_ws``) is
 read and written as a numpy array in one FMI call. Every failed FMI call becomes
@@ -204,7 +204,7 @@ class FmuInstance:
         return [r for r in self.rows.values() if r.causality == "output"]
 
     def do_step(self, t: float, h: float) -> None:
-        """``fmi2DoStep`` allowing a later rollback to ``t`` (STYLE.md, fmpy pitfall)."""
+        """``fmi2DoStep`` allowing a later rollback to ``t`` (fmpy: no state set before)."""
         self._call("fmi2DoStep", self._fmu.doStep, t, h, False, t=t, h=h)
         self.time = t + h
 

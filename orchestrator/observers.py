@@ -1,4 +1,4 @@
-"""Observers: they record and report, the master writes nothing (STYLE.md §8).
+"""Observers: they record and report, the master writes nothing.
 
 Every observer may implement ``on_start(master)``, ``on_step(master, t_ns, h_ns)``
 (after each accepted step, FMUs at ``t_ns`` after the transfer),

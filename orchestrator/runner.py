@@ -1,4 +1,4 @@
-"""``run_scenario``: the one entry point from a Scenario to a Result (STYLE.md §12).
+"""``run_scenario``: the one entry point from a Scenario to a Result.
 
 It builds the system (default FMUs, or the scenario's ``[fmu.<role>]`` paths),
 maps the scenario onto FMU parameters (:data:`PARAMETER_MAP`), makes the step

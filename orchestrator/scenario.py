@@ -1,4 +1,4 @@
-"""Scenarios: TOML files with a unit on every dimensional value (STYLE.md §9).
+"""Scenarios: TOML files with a unit on every dimensional value.
 
 A scenario file has the sections below; every dimensional value is a string
 with its unit, parsed by pint (``"150 ft"``, ``"10 deg"``, ``"45 ft/s"``,
@@ -146,7 +146,7 @@ POLICY_KEYS = {
     "step_doubling": ("initial_step", "min_step", "max_step", "rtol", "atol"),
 }
 _COMMON_STEP = ("policy", "switch_tolerance", "max_rejections")
-#: Vehicle geometry used by t_end = 'auto' (MODEL.md Table 1).
+#: Vehicle geometry used by t_end = 'auto' (the paper's Table 1).
 L_S = 23.75 * FT
 B_HALF = 3.75 * FT
 
@@ -495,7 +495,7 @@ def _fmu_value(where: str, value: Any, problems: list[str]) -> Any:
 def auto_end_time(track: TrackSpec, speed: float, settling: float) -> float:
     """End time [s]: the rear wheelset reaches the body of the curve, plus ``settling``.
 
-    The leading wheelset starts at the beginning of the entry spiral (MODEL.md §9);
+    The leading wheelset starts at the beginning of the entry spiral (as in the paper);
     the rear one trails it by ``2 (l_s + b)`` = 55 ft.
     """
     return (track.spiral_length_m + 2.0 * (L_S + B_HALF)) / speed + settling

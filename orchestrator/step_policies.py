@@ -1,4 +1,4 @@
-"""Step-size policies and the switch locator (STYLE.md §7).
+"""Step-size policies and the switch locator.
 
 Every policy is a small object built from a frozen params dataclass. Times are
 integer nanoseconds. Call order, per communication step of the master:
@@ -71,7 +71,7 @@ def _check_step(policy: str, key: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class PaperPolicyParams:
-    """The source study's steps (MODEL.md §8).
+    """The source study's steps (docs/orchestrator.md, step policies).
 
     tread_step_s : step while every wheelset is in single-point (tread) contact [s]
     flange_step_s : step while any wheelset is in two-point contact [s]
