@@ -16,7 +16,7 @@ import typer
 
 from .cli import app
 from .cli_sweep import _fail, check_cluster_options, print_totals, progress_display
-from .interrupt import EXIT_INTERRUPTED
+from .interrupt import EXIT_INTERRUPTED, SigintGuard
 
 
 @app.command()
@@ -56,7 +56,7 @@ def reproduce(
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
     try:
-        with progress_display(n, quiet) as on_record:
+        with SigintGuard(), progress_display(n, quiet) as on_record:
             rep = run_all(out, workers=workers, scheduler=scheduler, only=only,
                           on_record=on_record)
     except BatchInterrupted as exc:

@@ -39,6 +39,7 @@ def _fail(message: str, code: int = 2) -> typer.Exit:
 def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet: bool,
          plots: bool):
     """Load, check the output folder, run under a SIGINT guard, write; see :func:`run`."""
+    from . import interrupt
     from .errors import RailcosimError, ScenarioError
     from .interrupt import SigintGuard
     from .observers import Progress, ProgressLines
@@ -96,6 +97,9 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
         observers.append(ProgressLines(sc.name, sc.t_end_s,
                                        lambda line: typer.echo(line, err=True)))
     with SigintGuard():  # a Ctrl-C while writing waits for the files to be complete
+        if interrupt.requested():  # Ctrl-C while loading: nothing to run
+            raise _fail("interrupted before the run started; nothing was written",
+                        interrupt.EXIT_INTERRUPTED)
         try:
             if progress is not None:
                 with progress:
@@ -157,9 +161,13 @@ def _finish(result, out: Path) -> None:
 
 
 def _second_interrupt() -> typer.Exit:
-    from .interrupt import EXIT_INTERRUPTED
+    """A ``KeyboardInterrupt`` escaped: a second Ctrl-C, or one before the guard was set."""
+    from .interrupt import EXIT_INTERRUPTED, requested
 
-    return _fail("interrupted twice: stopped at once, results not written", EXIT_INTERRUPTED)
+    if requested():
+        return _fail("interrupted twice: stopped at once, results not written",
+                     EXIT_INTERRUPTED)
+    return _fail("interrupted before the run started; nothing was written", EXIT_INTERRUPTED)
 
 
 @app.command()
@@ -177,8 +185,11 @@ def run(
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
 ) -> None:
     """Run one scenario; writes timeseries.parquet, summary.json, events.json, plots."""
+    from .interrupt import SigintGuard
+
     try:
-        result = _run(scenario, set_, out, engine, quiet, plots)
+        with SigintGuard():  # from the start: a Ctrl-C while loading also stops cleanly
+            result = _run(scenario, set_, out, engine, quiet, plots)
     except KeyboardInterrupt:
         raise _second_interrupt() from None
     _report(result, out)
@@ -231,8 +242,11 @@ def demo(
     from .runner import REPO_ROOT
 
     path = DEMO_SCENARIO if DEMO_SCENARIO.is_file() else REPO_ROOT / DEMO_SCENARIO
+    from .interrupt import SigintGuard
+
     try:
-        result = _run(path, set_, out, None, quiet, True)
+        with SigintGuard():
+            result = _run(path, set_, out, None, quiet, True)
     except KeyboardInterrupt:
         raise _second_interrupt() from None
     Console().print(demo_table(result.summary))

@@ -16,7 +16,7 @@ from pathlib import Path
 import typer
 
 from .cli import app
-from .interrupt import EXIT_INTERRUPTED
+from .interrupt import EXIT_INTERRUPTED, SigintGuard
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
@@ -121,7 +121,7 @@ def sweep(
         raise _fail(str(exc)) from exc
     t0 = time.perf_counter()
     try:
-        with progress_display(len(tasks), quiet) as on_record:
+        with SigintGuard(), progress_display(len(tasks), quiet) as on_record:
             records = execute(tasks, out, table="sweep", workers=workers, scheduler=scheduler,
                               on_record=on_record)
     except BatchInterrupted as exc:

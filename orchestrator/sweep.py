@@ -535,7 +535,7 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
             on_record(rec, len(records), total)
 
     with interrupt.SigintGuard():  # Ctrl-C: stop waiting, keep what finished (below)
-        if todo:
+        if todo and not interrupt.requested():
             client, cluster = make_client(workers, scheduler)
             try:
                 by_key = {}
