@@ -130,16 +130,20 @@ def _report(result, out: Path) -> None:
             return "n/a" if v is None else f"{v:.4g} {unit}"
         span = float(s.get("t_reached_s", s["t_end_s"]))
         short = span < STEADY_WINDOW_S
-        steady = f"mean over the {span:.3g} s run" if short else "steady"
+        unsteady = short or not s["complete"]
+        steady = (f"mean over the {span:.3g} s run" if short else
+                  f"mean over {STEADY_WINDOW_S:g} s before t = {span:.4g} s" if unsteady
+                  else "steady")
         typer.echo(f"  leading outer wheel: lateral force {steady} "
                    f"{fmt(lo['lateral_force_steady_N'], 'N')}, peak "
                    f"{fmt(lo['lateral_force_peak_N'], 'N')} at "
                    f"{fmt(lo['lateral_force_peak_time_s'], 's')}; work {steady} "
                    f"{fmt(lo['work_steady_J_per_m'], 'J/m')}, peak "
                    f"{fmt(lo['work_peak_J_per_m'], 'J/m')}")
-        if short:
-            typer.echo(f"  note: the run is shorter than the {STEADY_WINDOW_S:g} s steady "
-                       "window, so these means are not a steady state (summary.json's "
+        if unsteady:
+            why = (f"the run is shorter than the {STEADY_WINDOW_S:g} s steady window" if short
+                   else "the run stopped early")
+            typer.echo(f"  note: {why}, so these means are not a steady state (summary.json's "
                        "*_steady values are the same means)")
     if result.interrupted:
         return

@@ -58,6 +58,9 @@ KEY_ALIASES = {
     "mu": "contact.friction",
 }
 RUN_RECORD = "run.json"
+#: the first columns of the sweep table (an empty table still has them)
+TABLE_COLUMNS = ("run_id", "status", "error", "wall_time_s", "resumed", "attempts",
+                 "worker_died")
 POLL_S = 0.2  #: how often the client looks for finished runs (and for a Ctrl-C) [s]
 ATTEMPTS_FILE = ".attempts"
 STATUS_OK, STATUS_FAILED = "ok", "failed"
@@ -412,12 +415,12 @@ def table_row(record: Mapping[str, Any]) -> dict[str, Any]:
     """One table row: parameters, status, error, wall time, the summary's figures."""
     row: dict[str, Any] = {"run_id": record["run_id"]}
     row.update(record.get("params") or {})
-    for k in ("status", "error", "wall_time_s", "resumed", "attempts", "worker_died"):
+    for k in TABLE_COLUMNS[1:]:
         row[k] = record.get(k)
     summary = read_summary(Path(record.get("out_dir", ""))) if record.get("out_dir") else None
     if summary:
         for k, v in flatten(summary).items():
-            if k in ("error",):
+            if k == "error" or k.startswith("timeseries_units."):  # units: in each run's files
                 continue
             row[f"summary.{k}"] = v
     return row
@@ -430,7 +433,7 @@ def write_table(records: Iterable[Mapping[str, Any]], out_dir: Path, name: str) 
     from .results import _atomic_write
 
     rows = [table_row(r) for r in records]
-    df = pd.DataFrame(rows)
+    df = pd.DataFrame(rows) if rows else pd.DataFrame(columns=list(TABLE_COLUMNS))
     for col in df.columns:  # object columns with mixed None/str stay strings for parquet
         if df[col].dtype == object:
             df[col] = df[col].map(lambda x: None if x is None or (isinstance(x, float)

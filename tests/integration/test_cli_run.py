@@ -66,6 +66,7 @@ def test_fmu_failure_mid_run_writes_incomplete_results(fake_scenario_file, tmp_p
     res = invoke("run", str(fake_scenario_file(t_end=0.3, fail_time=0.1)), "--out", str(out))
     assert res.exit_code == 1
     assert "vehicle: fmi2DoStep" in res.output and "fail_time" in res.output
+    assert "so these means are not a steady state" in res.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] is False
     assert "fmi2DoStep" in summary["error"]

@@ -105,5 +105,7 @@ def test_sigint_on_reproduce_keeps_the_table_and_no_partial_files(tmp_path):
                     rf"results in {re.escape(str(out / 'runs.csv'))} \(the same command "
                     r"resumes\)$", err[-1]), err
     assert not any("Traceback" in line for line in err)
-    assert (out / "runs.csv").is_file() and (out / "runs.parquet").is_file()
+    table = pd.read_csv(out / "runs.csv")  # plain pandas reads it, even with no row
+    assert list(table.columns[:2]) == ["run_id", "status"]
+    assert not any(c.startswith("summary.timeseries_units") for c in table.columns)
     assert not list(out.rglob("*.part"))
