@@ -8,6 +8,7 @@ the FMI function, the time and the step, with the FMU's own log messages.
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from collections.abc import Callable, Mapping
@@ -28,6 +29,11 @@ def instances_created() -> int:
     """How many FMU instances this process has created (cli.main ends such a process
     without interpreter teardown)."""
     return _CREATED[0]
+
+
+def count_instances(n: int) -> None:
+    """Count ``n`` FMU instances another host (libcosim in this process) created."""
+    _CREATED[0] += n
 
 
 @dataclass(frozen=True)
@@ -84,6 +90,8 @@ class FmuInstance:
                               modelIdentifier=self.md.coSimulation.modelIdentifier,
                               instanceName=instance_name)
         self._callbacks = self._make_callbacks()
+        # this host reports the FMUs' error messages from their log: no stderr copy
+        os.environ.setdefault("RAILCOSIM_FMU_STDERR", "0")
         _CREATED[0] += 1
         self._fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
         self.time = 0.0
