@@ -24,6 +24,7 @@ def export_fmu_cmd(
     values under `<role>.<name>`, its outputs every FMU output as `<role>.<name>`."""
     from .container_export import STEP_S, export_container, exposed_names
     from .errors import RailcosimError
+    from .output_check import output_file
     from .scenario import load_scenario
 
     overrides = {}
@@ -35,6 +36,7 @@ def export_fmu_cmd(
         overrides[k.strip()] = v.strip()
     try:
         sc = load_scenario(scenario, overrides)
+        output_file(out, "--out")
         path = export_container(sc, out)
     except RailcosimError as exc:
         typer.echo(f"railcosim: {exc}", err=True)

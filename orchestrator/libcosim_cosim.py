@@ -265,8 +265,12 @@ def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, 
     cols: dict[str, np.ndarray] = {"t_s": t[keep], "h_s": np.full(int(keep.sum()), h)}
     cols.update({name: y[keep] for name, y in full.items()})
     error = str(out.get("error") or "") or None
+    from .column_units import system_columns
+
     result = Result(scenario=scenario, columns=cols, stats=stats, peaks=peaks,
-                    complete=error is None, error=error)
+                    complete=error is None, error=error,
+                    column_info=system_columns({r: c.path for r, c in
+                                                system.components.items()}))
     result.summary = summarize(result)
     return result
 
