@@ -48,6 +48,16 @@ def contact_table(
     )
     from railcosim.fmus.wheelrail.wheelrail_table import TableError, meta_path
 
+    from .errors import RailcosimError
+    from .output_check import output_file
+
+    png_path = plot or output.with_suffix(".png")
+    try:
+        output_file(output, "--output")
+        output_file(png_path, "--plot")
+    except RailcosimError as exc:
+        typer.echo(f"contact-table: {exc}", err=True)
+        raise typer.Exit(2) from exc
     try:
         w = load_profile(wheel, "wheel")
         if rail == "worn_rail":
@@ -73,7 +83,7 @@ def contact_table(
     except (TableError, OSError) as exc:
         typer.echo(f"contact-table: {exc}", err=True)
         raise typer.Exit(2) from exc
-    png = plot_table(table, setup, plot or output.with_suffix(".png"))
+    png = plot_table(table, setup, png_path)
     m = table.meta
     fc = m["flange_clearance_m"]["left"]
     typer.echo(f"wrote {output} ({len(table.y)} rows), {meta_path(output)} and {png}")

@@ -11,9 +11,10 @@ from .cli import app
 
 @app.command("export-ssp")
 def export_ssp_cmd(
-    scenario: Path = typer.Argument(..., help="scenario TOML file"),
-    out: Path = typer.Option(..., "--out", "-o", help="the .ssp file to write"),
-    set_: list[str] = typer.Option(None, "--set", help="override: section.key=value"),
+    scenario: Path = typer.Argument(..., metavar="SCENARIO", help="scenario TOML file"),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="the .ssp file to write"),
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="override: section.key=value"),
     validate: bool = typer.Option(True, "--validate/--no-validate",
                                   help="check against the SSP 1.0 schemas (fmpy's copies)"),
 ) -> None:
@@ -21,6 +22,7 @@ def export_ssp_cmd(
 
     `railcosim run system.ssp --out DIR` runs it with railcosim's master."""
     from .errors import RailcosimError
+    from .output_check import output_file
     from .scenario import load_scenario
     from .ssp import export_ssp, validate_ssp
 
@@ -33,6 +35,7 @@ def export_ssp_cmd(
         overrides[k.strip()] = v.strip()
     try:
         sc = load_scenario(scenario, overrides)
+        output_file(out, "--out")
         path = export_ssp(sc, out, overrides=overrides)
     except RailcosimError as exc:
         typer.echo(f"railcosim: {exc}", err=True)

@@ -2,7 +2,9 @@
 
 Exit codes: 0 every run complete; 1 at least one run failed (each is a row with
 its error in ``sweep.csv``); 2 bad input (scenario, ``--vary``, ``--set``,
-``--workers`` with ``--scheduler``), reported before anything runs.
+``--workers`` with ``--scheduler``, an output folder that cannot be written),
+reported before anything runs; 130 interrupted by Ctrl-C (the table holds the
+runs that finished; the same command resumes).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pathlib import Path
 import typer
 
 from .cli import app
+from .interrupt import EXIT_INTERRUPTED, SigintGuard
 
 
 def _fail(message: str, code: int = 2) -> typer.Exit:
@@ -88,14 +91,17 @@ def print_totals(records: list[dict], elapsed_s: float) -> None:
 
 @app.command()
 def sweep(
-    scenario: Path = typer.Argument(..., help="scenario TOML file"),
-    vary: list[str] = typer.Option(..., "--vary", help="key=v1,v2,... (a --set key, e.g. "
+    scenario: Path = typer.Argument(..., metavar="SCENARIO", help="scenario TOML file"),
+    vary: list[str] = typer.Option(..., "--vary", metavar="KEY=V1,V2,...",
+                                   help="key=v1,v2,... (a --set key, e.g. "
                                    "track.spiral=25ft,50ft); several --vary make a grid"),
-    out: Path = typer.Option(..., "--out", "-o", help="output folder"),
-    set_: list[str] = typer.Option(None, "--set", help="fixed override: section.key=value"),
-    workers: int = typer.Option(None, "--workers", help="local worker processes "
+    out: Path = typer.Option(..., "--out", "-o", metavar="DIR", help="output folder"),
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="fixed override: section.key=value"),
+    workers: int = typer.Option(None, "--workers", metavar="N", help="local worker processes "
                                 "(default: the machine's cores)"),
-    scheduler: str = typer.Option(None, "--scheduler", help="address of an existing Dask "
+    scheduler: str = typer.Option(None, "--scheduler", metavar="ADDRESS",
+                                  help="address of an existing Dask "
                                   "scheduler, e.g. tcp://10.0.0.1:8786"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress output"),
 ) -> None:
@@ -103,22 +109,26 @@ def sweep(
     import time
 
     from .errors import RailcosimError
-    from .sweep import build_grid, execute
+    from .output_check import output_dir
+    from .sweep import BatchInterrupted, build_grid, execute
 
     check_cluster_options(workers, scheduler)
     sets = parse_sets(set_)
     try:
         tasks = build_grid(scenario, vary, out, sets)
+        output_dir(out, "--out")
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
     t0 = time.perf_counter()
     try:
-        with progress_display(len(tasks), quiet) as on_record:
+        with SigintGuard(), progress_display(len(tasks), quiet) as on_record:
             records = execute(tasks, out, table="sweep", workers=workers, scheduler=scheduler,
                               on_record=on_record)
+    except BatchInterrupted as exc:
+        raise _fail(str(exc), EXIT_INTERRUPTED) from None
     except KeyboardInterrupt:
-        raise _fail(f"interrupted; finished runs are in {out / 'sweep.csv'}; the same "
-                    "command resumes", 130) from None
+        raise _fail("interrupted twice: stopped at once; finished runs are in "
+                    f"{out / 'runs'}/; the same command resumes", EXIT_INTERRUPTED) from None
     print_totals(records, time.perf_counter() - t0)
     typer.echo(f"table: {out / 'sweep.parquet'}, {out / 'sweep.csv'}; runs in {out / 'runs'}/")
     if any(r["status"] != "ok" for r in records):
