@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 FMU_DIR := build/fmus
-FMU_SOURCES := $(shell find fmus -name '*.py' -o -name '*.toml' -o -name '*.prw' -o -name '*.prr' 2>/dev/null)
+FMU_SOURCES := $(shell find fmus -name '*.py' -o -name '*.toml' -o -name '*.prw' -o -name '*.prr' -o -name '*.c' -o -name '*.h' 2>/dev/null)
 FMU_STAMP := $(FMU_DIR)/.built-stamp
 
 .PHONY: all install build validate demo test test-all lint bench clean

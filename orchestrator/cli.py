@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import sys
-
 import typer
 
 app = typer.Typer(
@@ -26,26 +23,5 @@ from . import cli_ssp  # noqa: E402,F401  export-ssp
 
 
 def main() -> None:
-    """Console-script entry point.
-
-    A process that instantiated pythonfmu FMUs ends with ``os._exit`` after
-    flushing its streams: with the FMUs' kernels compiled in the same process,
-    the interpreter's teardown aborted now and then ("corrupted double-linked
-    list", about 1 cold-cache demo run in 10, never with numba's cache warm),
-    after every result had been written. The exit code is kept.
-    """
-    try:
-        app()
-        code: object = 0
-    except SystemExit as exc:
-        code = exc.code
-    from .fmu_instance import instances_created
-
-    if not instances_created():
-        raise SystemExit(code)
-    if code is not None and not isinstance(code, int):
-        print(code, file=sys.stderr)
-        code = 1
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code or 0)
+    """Console-script entry point."""
+    app()

@@ -58,6 +58,37 @@ def rows_of(model_description: Any) -> dict[str, Row]:
     return rows
 
 
+def _check_archive(path: Path, identifier: str, instance_name: str) -> None:
+    """The FMU holds its Python sources and a binary for this platform, or a clear error."""
+    import zipfile
+
+    from fmpy import platform, sharedLibraryExtension  # FMI 2.0 folder (linux64) and suffix
+
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+    missing = [n for n in ("resources/slavemodule.txt",) if n not in names]
+    if missing:
+        raise CoSimulationError(
+            f"{instance_name}: {path} is incomplete: no {', '.join(missing)} (a railcosim FMU "
+            "carries its slave's Python sources in resources/; rebuild it with "
+            "`railcosim build`)")
+    binary = f"binaries/{platform}/{identifier}{sharedLibraryExtension}"
+    if binary not in names:
+        raise CoSimulationError(f"{instance_name}: {path} has no binary for this platform "
+                                f"({binary} missing)")
+
+
+def _finalize_stock_binary(dll: Any) -> None:
+    """pythonfmu's stock binary frees its interpreter state twice at process exit
+    unless ``finalizePythonInterpreter()`` runs after the instance is freed (safe in
+    a Python host at any time; docs/interfaces.md, "What a host needs"). The
+    railcosim runtime needs nothing."""
+    if hasattr(dll, "railcosimRuntimeInfo") or not hasattr(dll, "finalizePythonInterpreter"):
+        return
+    dll.finalizePythonInterpreter.restype = None
+    dll.finalizePythonInterpreter()
+
+
 class FmuInstance:
     """An instantiated co-simulation FMU with row-level get/set and state handling."""
 
@@ -71,8 +102,13 @@ class FmuInstance:
         if not self.path.is_file():
             raise CoSimulationError(f"{instance_name}: FMU file {self.path} does not exist "
                                     "(run `railcosim build`)")
-        self.md = read_model_description(str(self.path))
+        try:
+            self.md = read_model_description(str(self.path))
+        except Exception as exc:
+            raise CoSimulationError(f"{instance_name}: {self.path} is not a readable FMU "
+                                    f"archive: {exc}") from exc
         self.rows = rows_of(self.md)
+        _check_archive(self.path, self.md.coSimulation.modelIdentifier, instance_name)
         shared = shared_unpack(self.path, self.md.guid) if unzip_dir is None else None
         self._unzip = shared or Path(extract(str(self.path), unzipdir=unzip_dir))
         self._owns_unzip = unzip_dir is None and shared is None
@@ -80,12 +116,21 @@ class FmuInstance:
         self._errors: list[str] = []
         self.failed = False
         self._logger = logger
-        self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(self._unzip),
-                              modelIdentifier=self.md.coSimulation.modelIdentifier,
-                              instanceName=instance_name)
+        try:
+            self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(self._unzip),
+                                  modelIdentifier=self.md.coSimulation.modelIdentifier,
+                                  instanceName=instance_name)
+        except Exception as exc:  # the library does not load (e.g. another platform's)
+            raise CoSimulationError(f"{instance_name}: cannot load the binary of {self.path}: "
+                                    f"{exc}") from exc
         self._callbacks = self._make_callbacks()
         _CREATED[0] += 1
-        self._fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+        try:
+            self._fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+        except Exception as exc:
+            detail = "; ".join(self._errors) or "; ".join(m for m in self.messages[-3:] if m)
+            raise CoSimulationError(f"{instance_name}: fmi2Instantiate of {self.path} failed"
+                                    + (f": {detail}" if detail else f" ({exc})")) from exc
         self.time = 0.0
 
     # ------------------------------------------------------------------ logging
@@ -226,7 +271,9 @@ class FmuInstance:
         except Exception:
             pass
         try:
-            self._fmu.freeInstance()
+            self._fmu.fmi2FreeInstance(self._fmu.component)
+            _finalize_stock_binary(self._fmu.dll)
+            self._fmu.freeLibrary()
         finally:
             if self._owns_unzip:
                 shutil.rmtree(self._unzip, ignore_errors=True)

@@ -23,16 +23,18 @@ A concrete slave only declares its variable table (``VARIABLES``) and these hook
 
 All values live in ``self.v``: one numpy array per table row (0-d for scalars).
 
-Error policy (docs/interfaces.md, "Errors"). The pythonfmu 0.7 runtime turns a
-Python exception into ``fmi2Fatal`` and releases the instance's Python objects,
-after which any further call on the instance, even ``fmi2FreeInstance``, may
-crash the host. So no exception ever leaves this class. A non-finite Real
-input, a bad parameter or a failing model call is logged with ``fmi2Error``
-naming the variable, the value and the allowed range; the bad value is not
-stored; the instance is marked failed, and its next ``fmi2DoStep`` returns
-``fmi2Discard`` (the only non-OK status the runtime can return safely), after
-which the instance is terminated. A master sees the error log at once and the
-discard at the next step; the host process is never taken down.
+Error policy (docs/interfaces.md, "Errors"). No exception leaves this class: a
+non-finite Real input, a bad parameter or a failing model call is logged with
+``fmi2Error`` naming the variable, the value and the allowed range; the bad value
+is not stored; the instance is marked failed and refuses to step. The railcosim
+runtime (fmus/runtime/railcosim_fmi2.c) returns ``fmi2Error`` from the call that
+logged the error and keeps the instance valid (``fmi2FreeInstance`` is safe); it
+reports any exception that still escapes a slave, with its Python message, in
+the same way. pythonfmu's stock binary (the platforms without the railcosim
+runtime) ignores logged errors, turns an escaped exception into ``fmi2Fatal``
+and releases the instance's Python objects, after which further calls may crash
+the host: there the failed instance's next ``fmi2DoStep`` returns ``fmi2Discard``
+(``do_step`` returns False), the only non-OK status it returns safely.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
+from . import jit
 from .variables import ScalarView, Var, check_table, expand
 
 _CAUSALITY = {
@@ -392,6 +395,10 @@ class ModelSlave(Fmi2Slave):
         if self._guarded("exit initialization mode", self.configure):
             self._configured = True
             self._outputs_dirty = self._state_outputs_stale = True
+        note = jit.take_note()  # the kernel cache's one-time note, decided in configure
+        if note is not None:
+            self.log(f"{self.instance_name}: {note[0]}",
+                     Fmi2Status.warning if note[1] else Fmi2Status.ok)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self._failed is None and not self._configured:

@@ -2,7 +2,7 @@
 
 ``build_fakes(dest)`` stages ``fmus/common`` and ``fake_slaves.py`` as the package
 ``railcosim_fakes_fmu``, packs ``FakeVehicle.fmu`` and ``FakeWheelRail.fmu`` with
-pythonfmu (entry script with the project's pythonfmu 0.7 workaround) and writes
+pythonfmu (the project's entry script and binary) and writes
 their modelDescription from the variable tables (units, dependencies).
 """
 
@@ -51,10 +51,7 @@ def build_fakes(dest: Path) -> dict[str, Path]:
     out = {}
     for spec in SPECS:
         script = stage / f"{spec.identifier}.py"
-        script.write_text(fmu_build._SCRIPT.format(
-            identifier=spec.identifier, runtime="railcosim_fakes_fmu", package=spec.package,
-            slave_module=spec.slave_module,
-            slave_class=spec.slave_class, description=spec.description))
+        script.write_text(fmu_build.entry_script(spec, "railcosim_fakes_fmu"))
         raw_dir = dest / f"raw_{spec.identifier}"
         env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
         proc = subprocess.run([sys.executable, "-c", fmu_build._BUILDER, str(script),

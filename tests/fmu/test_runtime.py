@@ -1,0 +1,266 @@
+"""The railcosim FMU runtime (fmus/runtime/) in hosts other than our master.
+
+- a C program without Python of its own (tests/host/fmu_host.c) loads each FMU's
+  binary, instantiates, steps 100 times, frees and exits 0;
+- a malformed archive, a missing slave module, a venv as PYTHONHOME and a Python
+  exception anywhere in a slave (instantiation, a setter, a step) reach the
+  host's FMI logger with their message (and the value), never a crash;
+- numba's cache survives a new unpack folder (the per-user kernel cache), and a
+  host without a writable home runs on the numpy path, noted once.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
+import c_host  # noqa: E402
+
+from railcosim.fmus import fmu_build  # noqa: E402
+
+HOST_DIR = Path(__file__).resolve().parents[1] / "host"
+FMUS = ["Track", "TrackIrregular", "WheelRail", "Vehicle"]
+
+
+@pytest.fixture(scope="module")
+def host_exe(tmp_path_factory):
+    why = c_host.supported()
+    if why:
+        pytest.skip(why)
+    return c_host.compile_host(tmp_path_factory.mktemp("c_host"))
+
+
+def _unpacked(fmu: Path, dest: Path, *, native: bool = True) -> tuple[Path, str, str]:
+    folder, ident, guid = c_host.unpack(fmu, dest)
+    if native and not c_host.carries_railcosim_runtime(folder, ident):
+        pytest.skip(f"{fmu.name} carries pythonfmu's stock binary (no C compiler at build)")
+    return folder, ident, guid
+
+
+@pytest.mark.parametrize("identifier", FMUS)
+def test_c_host_runs_each_fmu(host_exe, fmu_path, tmp_path, identifier):
+    folder, ident, guid = _unpacked(fmu_path(identifier), tmp_path / "fmu")
+    proc = c_host.run_host(host_exe, folder, ident, guid, 100)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "100 steps done" in proc.stdout
+    assert "LOG 3" not in proc.stdout and "LOG 4" not in proc.stdout, proc.stdout[-2000:]
+
+
+def _malformed(fmu: Path, dest: Path, drop: str) -> Path:
+    """A copy of ``fmu`` without the entries under ``drop``."""
+    out = dest / f"no_{drop.strip('/').replace('/', '_')}_{fmu.name}"
+    with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(out, "w") as zout:
+        for info in zin.infolist():
+            if not info.filename.startswith(drop):
+                zout.writestr(info, zin.read(info.filename))
+    return out
+
+
+def test_archive_without_resources_is_a_logged_error(host_exe, fmu_path, tmp_path):
+    bad = _malformed(fmu_path("Track"), tmp_path, "resources/")
+    folder, ident, guid = _unpacked(bad, tmp_path / "fmu")
+    proc = c_host.run_host(host_exe, folder, ident, guid, 1)
+    assert proc.returncode == 3, proc.stdout + proc.stderr  # NULL from fmi2Instantiate
+    assert "resources" in proc.stdout and "does not exist" in proc.stdout
+    assert "incomplete" in proc.stdout
+
+
+def test_archive_without_resources_in_the_master(fmu_path, tmp_path):
+    from railcosim.orchestrator.errors import CoSimulationError
+    from railcosim.orchestrator.fmu_instance import FmuInstance
+
+    bad = _malformed(fmu_path("Track"), tmp_path, "resources/")
+    with pytest.raises(CoSimulationError, match=r"incomplete: no resources/slavemodule.txt"):
+        FmuInstance(bad, "track")
+
+
+def test_missing_slave_module_is_a_logged_error(host_exe, fmu_path, tmp_path):
+    folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
+    (folder / "resources" / "slavemodule.txt").write_text("no_such_module_here")
+    proc = c_host.run_host(host_exe, folder, ident, guid, 1)
+    assert proc.returncode == 3
+    assert "cannot import the slave module 'no_such_module_here'" in proc.stdout
+    assert "ModuleNotFoundError" in proc.stdout and "PYTHONPATH" in proc.stdout
+
+
+def test_missing_numpy_is_a_logged_error(host_exe, fmu_path, tmp_path):
+    """numpy not importable (shadowed by a package that fails as a missing one would;
+    the base interpreter here may have its own numpy)."""
+    folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
+    shadow = tmp_path / "shadow" / "numpy"
+    shadow.mkdir(parents=True)
+    (shadow / "__init__.py").write_text(
+        "raise ModuleNotFoundError(\"No module named 'numpy'\", name='numpy')\n")
+    env = c_host.host_env()
+    env["PYTHONPATH"] = os.pathsep.join([str(shadow.parent), env["PYTHONPATH"]])
+    proc = c_host.run_host(host_exe, folder, ident, guid, 1, env=env)
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    assert "No module named 'numpy'" in proc.stdout
+
+
+@pytest.mark.skipif(sys.prefix == sys.base_prefix, reason="not running in a virtual environment")
+def test_venv_as_pythonhome_is_a_logged_error(host_exe, fmu_path, tmp_path):
+    folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
+    env = dict(c_host.host_env(), PYTHONHOME=sys.prefix)
+    proc = c_host.run_host(host_exe, folder, ident, guid, 1, env=env)
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    assert "is a virtual environment" in proc.stdout
+
+
+# ---------------------------------------------------------------------- a raising slave
+@pytest.fixture(scope="module")
+def raising_fmu(tmp_path_factory) -> Path:
+    """Raising.fmu: tests/host/raising_slave.py packed by pythonfmu with our runtime."""
+    binary = fmu_build._process_binary()
+    if binary is None:
+        pytest.skip("no railcosim runtime compiled here (pythonfmu's stock binary)")
+    tmp = tmp_path_factory.mktemp("raising")
+    shutil.copy(HOST_DIR / "raising_slave.py", tmp / "raising_slave.py")
+    script = tmp / "Raising.py"
+    script.write_text("from raising_slave import RaisingSlave\n\n\n"
+                      "class Raising(RaisingSlave):\n    pass\n")
+    code = ("import sys; from pythonfmu.builder import FmuBuilder; "
+            "sys.path.insert(0, sys.argv[1]); "
+            "FmuBuilder.build_FMU(sys.argv[2], dest=sys.argv[3], project_files=[sys.argv[4]])")
+    env = {k: v for k, v in os.environ.items() if k != "RAILCOSIM_TEST_RAISE"}
+    subprocess.run([sys.executable, "-c", code, str(tmp), str(script), str(tmp / "out"),
+                    str(tmp / "raising_slave.py")], check=True, cwd=tmp, env=env,
+                   capture_output=True)
+    raw = tmp / "out" / "Raising.fmu"
+    final = tmp / "Raising.fmu"
+    with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(final, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "binaries/linux64/Raising.so":
+                data = binary.read_bytes()
+            zout.writestr(info, data)
+    return final
+
+
+class _Logged:
+    """An fmpy FMU2Slave of Raising.fmu with a logger that keeps its messages."""
+
+    def __init__(self, fmu: Path, unpack: Path) -> None:
+        from fmpy import extract, fmi2, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        md = read_model_description(str(fmu))
+        self.messages: list[tuple[int, str]] = []
+
+        def log(_env, _name, status, _category, message):
+            self.messages.append((status, message.decode()))
+
+        self.cb = fmi2.fmi2CallbackFunctions()
+        self.cb.logger = fmi2.fmi2CallbackLoggerTYPE(log)
+        self.cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        self.cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu), str(unpack)),
+                             modelIdentifier="Raising", instanceName="raising")
+
+    def initialized(self) -> _Logged:
+        """Instantiate (logging off: errors reach the logger regardless) and initialise."""
+        self.fmu.instantiate(loggingOn=False, callbacks=self.cb)
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        return self
+
+    def errors(self) -> str:
+        return " | ".join(m for s, m in self.messages if s >= 3)
+
+
+def test_exception_while_instantiating_reaches_the_logger(raising_fmu, tmp_path, monkeypatch):
+    monkeypatch.setenv("RAILCOSIM_TEST_RAISE", "init")
+    inst = _Logged(raising_fmu, tmp_path / "u")
+    with pytest.raises(Exception, match="instantiate"):
+        inst.fmu.instantiate(loggingOn=False, callbacks=inst.cb)
+    assert "RuntimeError: raised while instantiating (test)" in inst.errors()
+    assert "raising_slave.py" in inst.errors()  # the place it was raised
+
+
+def test_exception_in_a_setter_names_variable_and_value(raising_fmu, tmp_path):
+    inst = _Logged(raising_fmu, tmp_path / "u").initialized()
+    with pytest.raises(Exception, match=r"fmi2SetReal failed with status 3 \(error\)"):
+        inst.fmu.setReal([inst.vr["x"]], [2.5])
+    text = inst.errors()
+    assert "ValueError: x = 2.5 is above 1 (test)" in text
+    assert f"value reference {inst.vr['x']} = 2.5" in text
+    # the instance stays usable after the error, and frees cleanly
+    inst.fmu.setReal([inst.vr["x"]], [0.25])
+    inst.fmu.doStep(0.0, 0.1)
+    assert inst.fmu.getReal([inst.vr["y"]]) == [0.5]
+    inst.fmu.terminate()
+    inst.fmu.freeInstance()
+
+
+def test_exception_in_a_step_reaches_the_logger(raising_fmu, tmp_path):
+    inst = _Logged(raising_fmu, tmp_path / "u").initialized()
+    inst.fmu.setReal([inst.vr["x"]], [0.5])
+    with pytest.raises(Exception, match=r"fmi2DoStep failed with status 3 \(error\)"):
+        inst.fmu.doStep(0.0, 0.1)
+    assert "ZeroDivisionError: step raised at x = 0.5 (test)" in inst.errors()
+    assert "t = 0 s, h = 0.10000000000000001 s" in inst.errors()
+    inst.fmu.freeInstance()
+
+
+# ---------------------------------------------------------------------- kernel cache
+def _fmpy_run(fmu: Path, unpack: Path, steps: int, env: dict[str, str]):
+    return subprocess.run([sys.executable, str(HOST_DIR / "fmpy_host.py"), str(fmu),
+                           str(unpack), str(steps)], capture_output=True, text=True, env=env,
+                          timeout=600)
+
+
+def _clean_env(**extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("RAILCOSIM_JIT", "RAILCOSIM_CACHE_DIR", "XDG_CACHE_HOME")}
+    env.update(extra)
+    return env
+
+
+def test_kernel_cache_survives_a_new_unpack_folder(fmu_path, tmp_path):
+    """First run, cold: numpy path and a background compile; second run, new folder:
+    the kernels load from the per-user cache, without compiling again."""
+    from railcosim.fmus.common import jit
+
+    if not jit.AVAILABLE:
+        pytest.skip("numba is not importable")
+    cache = tmp_path / "cache"
+    env = _clean_env(RAILCOSIM_CACHE_DIR=str(cache))
+    fmu = fmu_path("WheelRail")
+    first = _fmpy_run(fmu, tmp_path / "unpack_a", 5, env)
+    assert first.returncode == 0, first.stdout[-2000:] + first.stderr[-2000:]
+    assert "not cached yet" in first.stdout and "contact evaluation: numpy" in first.stdout
+    homes = list(cache.glob("railcosim_wheelrail_*"))
+    assert len(homes) == 1
+    ready = homes[0] / ".kernels-ready"
+    deadline = time.monotonic() + 600
+    while not ready.is_file() and time.monotonic() < deadline:
+        time.sleep(1.0)
+    assert ready.is_file(), (homes[0] / "warm.log").read_text(errors="replace")[-2000:]
+    compiled = {p: p.stat().st_mtime_ns for p in homes[0].rglob("*.nb[ic]")}
+    assert compiled, "numba wrote no cache files"
+    second = _fmpy_run(fmu, tmp_path / "unpack_b", 5, env)
+    assert second.returncode == 0, second.stdout[-2000:] + second.stderr[-2000:]
+    assert "contact evaluation: compiled kernel (numba)" in second.stdout
+    assert "not cached yet" not in second.stdout
+    assert {p: p.stat().st_mtime_ns for p in homes[0].rglob("*.nb[ic]")} == compiled
+
+
+def test_no_writable_home_runs_on_numpy_noted_once(fmu_path, tmp_path):
+    """HOME below a regular file: no cache folder can be made there, even as root."""
+    (tmp_path / "not_a_folder").write_text("")
+    env = _clean_env(HOME=str(tmp_path / "not_a_folder" / "home"))
+    proc = _fmpy_run(fmu_path("WheelRail"), tmp_path / "unpack", 3, env)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert proc.stdout.count("no writable per-user cache") == 1
+    assert "contact evaluation: numpy" in proc.stdout
+    assert "done" in proc.stdout

@@ -1,0 +1,100 @@
+/* A minimal FMI 2.0 co-simulation host in C, without Python of its own: what a
+ * non-Python host does to run a railcosim FMU (docs/interfaces.md, "What a host
+ * needs").
+ *
+ *   fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS [LIBPYTHON]
+ *
+ * Loads LIBPYTHON (if given) with RTLD_GLOBAL *before* the FMU's library, so the
+ * library's Python symbols resolve, then binaries/linux64/<id>.so; instantiates
+ * with a logger printing "LOG <status> <category>: <message>" lines; sets up,
+ * initialises, does STEPS steps of 1 ms, terminates, frees, and returns 0.
+ * Exit codes: 2 usage or loading, 3 fmi2Instantiate returned NULL, 4 a call
+ * returned fmi2Error or worse. Environment: PYTHONPATH must reach the
+ * environment's site-packages; PYTHONHOME unset (or the base prefix). */
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../../fmus/runtime/fmi2_cosim.h"
+
+typedef fmi2Component (*instantiate_t)(fmi2String, fmi2Type, fmi2String, fmi2String,
+                                       const fmi2CallbackFunctions *, fmi2Boolean,
+                                       fmi2Boolean);
+typedef fmi2Status (*setup_t)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
+                              fmi2Real);
+typedef fmi2Status (*simple_t)(fmi2Component);
+typedef fmi2Status (*step_t)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
+typedef void (*free_t)(fmi2Component);
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                   fmi2String category, fmi2String message, ...) {
+    char text[8192];
+    va_list ap;
+    (void)env;
+    va_start(ap, message);
+    vsnprintf(text, sizeof text, message, ap);
+    va_end(ap);
+    printf("LOG %d %s [%s]: %s\n", (int)status, category ? category : "", name ? name : "",
+           text);
+    fflush(stdout);
+}
+
+static void *symbol(void *lib, const char *name) {
+    void *f = dlsym(lib, name);
+    if (f == NULL) {
+        fprintf(stderr, "fmu_host: %s missing: %s\n", name, dlerror());
+        exit(2);
+    }
+    return f;
+}
+
+static void check(fmi2Status s, const char *what) {
+    if (s >= fmi2Error) {
+        fprintf(stderr, "fmu_host: %s returned status %d\n", what, (int)s);
+        exit(4);
+    }
+}
+
+int main(int argc, char **argv) {
+    char path[4096], uri[4200];
+    void *lib;
+    fmi2Component c;
+    int steps;
+    const fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    if (argc < 5) {
+        fprintf(stderr, "usage: fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS [LIBPYTHON]\n");
+        return 2;
+    }
+    if (argc > 5 && dlopen(argv[5], RTLD_NOW | RTLD_GLOBAL) == NULL) {
+        fprintf(stderr, "fmu_host: cannot load %s: %s\n", argv[5], dlerror());
+        return 2;
+    }
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], argv[2]);
+    lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (lib == NULL) {
+        fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, dlerror());
+        return 2;
+    }
+    steps = atoi(argv[4]);
+    snprintf(uri, sizeof uri, "file://%s/resources", argv[1]);
+    c = ((instantiate_t)symbol(lib, "fmi2Instantiate"))("host", fmi2CoSimulation, argv[3], uri,
+                                                         &cb, fmi2False, fmi2True);
+    if (c == NULL) {
+        fprintf(stderr, "fmu_host: fmi2Instantiate returned NULL\n");
+        return 3;
+    }
+    check(((setup_t)symbol(lib, "fmi2SetupExperiment"))(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
+          "fmi2SetupExperiment");
+    check(((simple_t)symbol(lib, "fmi2EnterInitializationMode"))(c),
+          "fmi2EnterInitializationMode");
+    check(((simple_t)symbol(lib, "fmi2ExitInitializationMode"))(c),
+          "fmi2ExitInitializationMode");
+    for (int k = 0; k < steps; ++k)
+        check(((step_t)symbol(lib, "fmi2DoStep"))(c, k * 1e-3, 1e-3, fmi2True), "fmi2DoStep");
+    check(((simple_t)symbol(lib, "fmi2Terminate"))(c), "fmi2Terminate");
+    ((free_t)symbol(lib, "fmi2FreeInstance"))(c);
+    printf("fmu_host: %d steps done\n", steps);
+    return 0;
+}
