@@ -87,7 +87,6 @@ static const char HELPER_SOURCE[] =
 static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
 static PyObject *g_load;     /* helper load(resources) -> class */
 static PyObject *g_describe; /* helper describe(exc) -> str */
-static int g_started_python; /* this library started the interpreter */
 
 /* ------------------------------------------------------------------ instance */
 
@@ -106,14 +105,23 @@ typedef struct {
     PyObject *strings; /* bytes handed out by fmi2GetString, alive until the next call */
 } Instance;
 
-/* Send one message to the host's logger. The logger takes a printf format: '%'
- * is doubled so that a message is never read as one. */
+static int g_started_python; /* this library started the interpreter: a non-Python host */
+
+/* Send one message to the host's logger. The FMI logger takes a printf format;
+ * in a host without Python of its own (a C/C++ host, which formats) '%' is
+ * doubled so that a message is never read as one. A Python host (Python running
+ * before this library started one: fmpy) prints the message as given, so it is
+ * passed unchanged there, as pythonfmu does. */
 static void emit(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name,
                  fmi2Status status, const char *category, const char *message) {
     char escaped[MSG_MAX];
     size_t j = 0;
     if (logger == NULL)
         return;
+    if (Py_IsInitialized() && !g_started_python) {
+        logger(env, name ? name : "", status, category ? category : "logAll", message);
+        return;
+    }
     for (size_t i = 0; message[i] != '\0' && j + 2 < sizeof escaped; ++i) {
         escaped[j++] = message[i];
         if (message[i] == '%')

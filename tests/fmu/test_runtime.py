@@ -84,10 +84,11 @@ def test_archive_without_resources_in_the_master(fmu_path, tmp_path):
 
 def test_missing_slave_module_is_a_logged_error(host_exe, fmu_path, tmp_path):
     folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
-    (folder / "resources" / "slavemodule.txt").write_text("no_such_module_here")
+    # a '%' in a message reaches a C host's printf-style logger as itself
+    (folder / "resources" / "slavemodule.txt").write_text("no_such_module_100%s_here")
     proc = c_host.run_host(host_exe, folder, ident, guid, 1)
     assert proc.returncode == 3
-    assert "cannot import the slave module 'no_such_module_here'" in proc.stdout
+    assert "cannot import the slave module 'no_such_module_100%s_here'" in proc.stdout
     assert "ModuleNotFoundError" in proc.stdout and "PYTHONPATH" in proc.stdout
 
 

@@ -91,10 +91,11 @@ def test_nan_input_gives_an_error_and_the_host_survives(fmu_path):
         inst.set("F_rail_R", [1e4, 0, 0, 0])
         with pytest.raises(CoSimulationError, match=match + " is not finite"):
             inst.set(name, bad)
-        # the bad value was not stored, and the FMU refuses to step on (fmi2Discard)
+        # the bad value was not stored, and the FMU refuses to step on (fmi2Error from
+        # the railcosim runtime, fmi2Discard from pythonfmu's stock binary)
         inst.failed = False  # pretend a master that ignores the logged error
         np.testing.assert_array_equal(inst.get("F_rail_R"), [1e4, 0, 0, 0])
-        with pytest.raises(CoSimulationError, match=r"discard.*refusing to step"):
+        with pytest.raises(CoSimulationError, match=r"(error|discard).*refusing to step"):
             inst.do_step(0.0, 1e-3)
         inst.close()
     # the process is alive and a new instance works
