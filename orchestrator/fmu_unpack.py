@@ -1,13 +1,13 @@
 """Where an FMU is unpacked: one persistent folder per FMU build, shared by its instances.
 
-fmpy unpacks an FMU into a new temporary folder per instance by default. For the
-railcosim FMUs a persistent folder matters: their compiled kernels
-(``fmus/common/jit.py``) are cached by numba beside the unpacked sources, so a
-second run of the same build loads machine code instead of compiling it again
-(seconds per FMU). The folder sits beside the FMU, named after the FMU and its
-GUID (content-derived at build time, so a rebuild with changed sources gets a
-new folder): ``build/fmus/.WheelRail.<guid>/``. It is created by unpacking into
-a temporary sibling and renaming it into place, which is atomic, so concurrent
+fmpy unpacks an FMU into a new temporary folder per instance by default. The
+railcosim master instead unpacks each FMU build once, beside the FMU, named
+after the FMU and its GUID (content-derived at build time, so a rebuild with
+changed sources gets a new folder): ``build/fmus/.WheelRail.<guid>/``, so a run
+does not extract every FMU again. (The compiled kernels do not depend on it:
+the FMU's Python package keeps them in a per-user cache,
+``fmus/runtime/kernel_cache.py``.) The folder is created by unpacking into a
+temporary sibling and renaming it into place, which is atomic, so concurrent
 processes (Dask workers) never see a half-unpacked folder.
 """
 

@@ -243,8 +243,8 @@ static int version_matches(char *why, size_t size) {
     if (strncmp(running, want, n) == 0)
         return 1;
     snprintf(why, size, "this FMU's runtime was compiled for Python %s, but the process runs "
-             "Python %.20s: load the libpython of Python %d.%d", compiled_version(), running,
-             PY_MAJOR_VERSION, PY_MINOR_VERSION);
+             "Python %.*s: load the libpython of Python %d.%d", compiled_version(),
+             (int)strcspn(running, " "), running, PY_MAJOR_VERSION, PY_MINOR_VERSION);
     return 0;
 }
 

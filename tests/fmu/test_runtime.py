@@ -107,6 +107,41 @@ def test_missing_numpy_is_a_logged_error(host_exe, fmu_path, tmp_path):
     assert "No module named 'numpy'" in proc.stdout
 
 
+def _other_libpython() -> Path | None:
+    """The shared libpython of another CPython minor version on PATH, if any."""
+    mine = f"{sys.version_info.major}.{sys.version_info.minor}"
+    code = ("import sysconfig as s; print(s.get_config_var('LIBDIR') + '/' + "
+            "(s.get_config_var('INSTSONAME') or ''))")
+    for minor in (12, 13, 10):
+        exe = shutil.which(f"python3.{minor}")
+        if exe is None or f"3.{minor}" == mine:
+            continue
+        proc = subprocess.run([exe, "-c", code], capture_output=True, text=True)
+        path = Path(proc.stdout.strip())
+        if proc.returncode == 0 and path.is_file():
+            return path
+    # side-by-side installations (pyenv: <root>/versions/3.12.1/lib/libpython3.12.so.1.0)
+    found = Path(sys.base_prefix).parent.glob("3.*/lib/libpython3.*.so.1.0")
+    for path in sorted(found, key=lambda p: -int(p.parent.parent.name.split(".")[1])):
+        if f"libpython{mine}." not in path.name:
+            return path
+    return None
+
+
+def test_libpython_of_another_version_is_a_logged_error(host_exe, fmu_path, tmp_path):
+    other = _other_libpython()
+    if other is None:
+        pytest.skip("no shared libpython of another Python version here")
+    folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
+    proc = subprocess.run([str(host_exe), str(folder), ident, guid, "1", str(other)],
+                          capture_output=True, text=True, env=c_host.host_env(), timeout=300)
+    if proc.returncode == 2:  # the loader refused the library: a clear message, no crash
+        assert "cannot load" in proc.stderr and "undefined symbol" in proc.stderr
+        return
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    assert f"compiled for Python {sys.version.split()[0]}" in proc.stdout
+
+
 @pytest.mark.skipif(sys.prefix == sys.base_prefix, reason="not running in a virtual environment")
 def test_venv_as_pythonhome_is_a_logged_error(host_exe, fmu_path, tmp_path):
     folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
