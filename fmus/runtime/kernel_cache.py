@@ -67,6 +67,8 @@ def relocate(path: list[str], package: str) -> list[str]:
         root = cache_root()
         target = root / package
         if here == target.resolve() or (target / COMPLETE).is_file():
+            if not os.access(target, os.W_OK):  # numba could neither write nor use it
+                raise PermissionError(f"{target} is not writable")
             HOME = target
             return [str(target)]
         root.mkdir(parents=True, exist_ok=True)
@@ -130,7 +132,7 @@ def warm_command(package: str) -> tuple[list[str], dict[str, str]] | None:
         return None
     paths = [str(HOME.parent)] + [p for p in sys.path if p]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths), RAILCOSIM_JIT="1",
-               RAILCOSIM_CACHE_DIR=str(HOME.parent))
+               RAILCOSIM_CACHE_DIR=str(HOME.parent), RAILCOSIM_WARM_BACKGROUND="1")
     env.pop("PYTHONHOME", None)
     return [python, "-m", f"{package}._kernel_cache", "warm"], env
 
@@ -155,6 +157,11 @@ def _start_warm() -> bool:
         log.close()
     _child.append(child)
     return True
+
+
+def _child_of_a_run() -> bool:
+    """This warm-up was started in the background by a run (not by ``railcosim build``)."""
+    return os.environ.get("RAILCOSIM_WARM_BACKGROUND") == "1"
 
 
 def warm(package: str) -> int:
@@ -190,6 +197,8 @@ def warm(package: str) -> int:
     try:
         os.write(fd, f"{os.getpid()}\n".encode())
         os.close(fd)
+        if _child_of_a_run():
+            os.nice(10)  # yield the CPU to the run that started this warm-up
         t0 = time.perf_counter()
         module_name, class_name = pkg.SLAVE.split(":")
         cls = getattr(importlib.import_module(f"{package}.{module_name}"), class_name)

@@ -310,7 +310,7 @@ failed:
     return 0;
 }
 
-/* Compile the helper functions (GIL held). */
+/* Compile the helper functions once (GIL held, which serialises callers). */
 static int load_helper(char *why, size_t size) {
     PyObject *code, *globals, *result;
     if (g_load != NULL)
@@ -469,6 +469,9 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         free_instance_memory(in);
         return NULL;
     }
+    /* the lock only guards starting the interpreter; the GIL guards the rest (never
+     * wait for the GIL while holding the lock: a host calling with the GIL held
+     * would deadlock) */
     pthread_mutex_lock(&g_lock);
     if (!Py_IsInitialized() && !start_python(why, sizeof why)) {
         pthread_mutex_unlock(&g_lock);
@@ -476,15 +479,14 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         free_instance_memory(in);
         return NULL;
     }
+    pthread_mutex_unlock(&g_lock);
     gil = PyGILState_Ensure();
     if (!load_helper(why, sizeof why)) {
         PyGILState_Release(gil);
-        pthread_mutex_unlock(&g_lock);
         say(in, fmi2Error, "%s: %s", in->name, why);
         free_instance_memory(in);
         return NULL;
     }
-    pthread_mutex_unlock(&g_lock);
     in->cls = PyObject_CallFunction(g_load, "s", in->resources);
     if (in->cls == NULL) {
         fail(in, "loading the slave", NULL);
