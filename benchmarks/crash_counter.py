@@ -17,9 +17,10 @@ new, and numba's cache beside it cold) and a new, empty per-user kernel cache
 A run *aborts* when the host dies by a signal (SIGABRT from glibc's heap checks,
 SIGSEGV) or its output shows a heap-corruption message; any other non-zero exit
 is counted as a failure. A background kernel compile started by a cold run (the
-railcosim runtime's, ``runtime/kernel_cache.py``) is stopped after the run so
-that runs do not pile up. ``--python`` selects the environment (e.g. a checkout
-of main: ``--python ../main/.venv/bin/python --fmus ../main/build/fmus``).
+railcosim runtime's, ``runtime/kernel_cache.py``; it runs in the run's cache
+folder) is stopped after the run so that runs do not pile up. ``--python``
+selects the environment (e.g. a checkout of main: ``--python
+../main/.venv/bin/python --fmus ../main/build/fmus``).
 """
 
 from __future__ import annotations
@@ -63,13 +64,14 @@ def _python_paths(python: str) -> dict[str, str]:
                                      check=True).stdout)
 
 
-def _stop_warm_ups(cache: Path) -> None:
-    """Stop the background kernel compiles a run started (their pid is in the lock file)."""
-    for lock in cache.glob("*/.warming.lock"):
+def _stop_warm_ups(work: Path) -> None:
+    """Stop the background kernel compiles a run started: the processes whose working
+    folder is inside this run's folder (a warm-up runs in its cache folder)."""
+    for proc in Path("/proc").glob("[0-9]*"):
         try:
-            pid = int(lock.read_text().split()[0])
-            os.killpg(pid, signal.SIGKILL)  # the warm-up leads its own session
-        except (OSError, ValueError, IndexError):
+            if Path(os.readlink(proc / "cwd")).is_relative_to(work):
+                os.killpg(int(proc.name), signal.SIGKILL)  # a warm-up leads its own session
+        except (OSError, ValueError):
             pass
 
 
@@ -114,7 +116,7 @@ def one_run(host: str, python: str, fmus: Path, t_end: float, exe: Path | None,
                      str(Path(paths["libdir"]) / paths["soname"])],
                     capture_output=True, text=True, env=env, timeout=1800))
         seconds = time.perf_counter() - t0
-        _stop_warm_ups(work / "cache")
+        _stop_warm_ups(work)
     outcomes = [_classify(p) for p in procs]
     worst = "abort" if "abort" in outcomes else ("fail" if "fail" in outcomes else "ok")
     bad = next((p for p, o in zip(procs, outcomes, strict=True) if o != "ok"), procs[-1])
