@@ -300,3 +300,47 @@ def test_no_writable_home_runs_on_numpy_noted_once(fmu_path, tmp_path):
     assert proc.stdout.count("no writable per-user cache") == 1
     assert "contact evaluation: numpy" in proc.stdout
     assert "done" in proc.stdout
+
+
+# ---------------------------------------------------------------------- stock binary
+@pytest.fixture(scope="module")
+def stock_track(tmp_path_factory) -> Path:
+    """Track.fmu with pythonfmu's binary (as built where no C compiler exists)."""
+    from railcosim.fmus.registry import spec
+
+    old = os.environ.get("RAILCOSIM_BUILD_WARM")
+    os.environ["RAILCOSIM_BUILD_WARM"] = "0"
+    try:
+        return fmu_build.build_fmu(spec("Track"), tmp_path_factory.mktemp("stock"), binary=None)
+    finally:
+        if old is None:
+            os.environ.pop("RAILCOSIM_BUILD_WARM")
+        else:
+            os.environ["RAILCOSIM_BUILD_WARM"] = old
+
+
+def test_stock_binary_exits_cleanly_with_the_host_step(host_exe, stock_track, tmp_path):
+    """pythonfmu's binary plus finalizePythonInterpreter() after the last free: exit 0
+    (without that step it aborts at exit: benchmarks/crash_counter.py on main)."""
+    folder, ident, guid = _unpacked(stock_track, tmp_path / "fmu", native=False)
+    assert not c_host.carries_railcosim_runtime(folder, ident)
+    env = dict(c_host.host_env(), FMU_HOST_FINALIZE="1")
+    for _ in range(3):
+        proc = c_host.run_host(host_exe, folder, ident, guid, 100, env=env)
+        assert proc.returncode == 0, proc.stdout[-1000:] + proc.stderr[-1000:]
+
+
+def test_master_with_the_stock_binary_exits_normally(stock_track, tmp_path):
+    """FmuInstance.close calls the stock binary's finalizePythonInterpreter(); the
+    process then ends by the interpreter's own teardown, exit code 0."""
+    code = ("import sys; from railcosim.orchestrator.fmu_instance import FmuInstance\n"
+            "with FmuInstance(sys.argv[1], 'track') as inst:\n"
+            "    inst.setup({})\n"
+            "    for k in range(50):\n"
+            "        inst.do_step(k * 1e-3, 1e-3)\n"
+            "print('closed')\n")
+    shutil.copy(stock_track, tmp_path / "Track.fmu")
+    for _ in range(3):
+        proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "Track.fmu")],
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0 and "closed" in proc.stdout, proc.stderr[-1500:]

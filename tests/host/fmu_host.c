@@ -10,7 +10,9 @@
  * initialises, does STEPS steps of 1 ms, terminates, frees, and returns 0.
  * Exit codes: 2 usage or loading, 3 fmi2Instantiate returned NULL, 4 a call
  * returned fmi2Error or worse. Environment: PYTHONPATH must reach the
- * environment's site-packages; PYTHONHOME unset (or the base prefix). */
+ * environment's site-packages; PYTHONHOME unset (or the base prefix);
+ * FMU_HOST_FINALIZE set: call the library's finalizePythonInterpreter() after
+ * freeing the instance (needed by pythonfmu's binary, a no-op for railcosim's). */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -95,6 +97,11 @@ int main(int argc, char **argv) {
         check(((step_t)symbol(lib, "fmi2DoStep"))(c, k * 1e-3, 1e-3, fmi2True), "fmi2DoStep");
     check(((simple_t)symbol(lib, "fmi2Terminate"))(c), "fmi2Terminate");
     ((free_t)symbol(lib, "fmi2FreeInstance"))(c);
+    if (getenv("FMU_HOST_FINALIZE") != NULL) { /* the host step pythonfmu's binary needs */
+        void (*finalize)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
+        if (finalize != NULL)
+            finalize();
+    }
     printf("fmu_host: %d steps done\n", steps);
     return 0;
 }
