@@ -85,7 +85,7 @@ def _classify(proc: subprocess.CompletedProcess) -> str:
 def one_run(host: str, python: str, fmus: Path, t_end: float, exe: Path | None,
             paths: dict[str, str]) -> tuple[str, float, str]:
     """One cold-cache run; returns (outcome, seconds, last output)."""
-    with tempfile.TemporaryDirectory(prefix="railcosim_crash_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="railcosim_crash_", ignore_cleanup_errors=True) as tmp:
         work = Path(tmp)
         (work / "build" / "fmus").mkdir(parents=True)
         for f in fmus.glob("*.fmu"):
