@@ -25,8 +25,7 @@ _CREATED = [0]  #: FMU instances created in this process
 
 
 def instances_created() -> int:
-    """How many FMU instances this process has created (cli.main ends such a process
-    without interpreter teardown)."""
+    """How many FMU instances this process has created."""
     return _CREATED[0]
 
 
