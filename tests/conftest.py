@@ -32,8 +32,9 @@ def fmu_path(tmp_path_factory: pytest.TempPathFactory):
     cache: dict[str, Path] = {}
 
     def newest_source(identifier: str) -> float:
-        roots = (FMUS_DIR / "common", FMUS_DIR / spec(identifier).package)
-        return max(f.stat().st_mtime for r in roots for f in r.rglob("*.py"))
+        roots = (FMUS_DIR / "common", FMUS_DIR / "runtime", FMUS_DIR / spec(identifier).package)
+        return max(f.stat().st_mtime for r in roots for f in r.rglob("*")
+                   if f.suffix in (".py", ".c", ".h"))
 
     def get(identifier: str) -> Path:
         if identifier not in cache:
