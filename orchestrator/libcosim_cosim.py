@@ -184,7 +184,9 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
             from . import libcosim_driver
         finally:
             sys.path.pop(0)
-        return libcosim_driver.run(spec)
+        from . import interrupt
+
+        return libcosim_driver.run(spec, should_stop=interrupt.requested)
     import tempfile
 
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:

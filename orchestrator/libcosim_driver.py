@@ -48,7 +48,9 @@ import time
 import numpy as np
 
 
-def run(spec: dict) -> dict:
+def run(spec: dict, should_stop=None) -> dict:
+    """Run the spec; ``should_stop()`` (optional, polled between steps) ends the run
+    early with ``error`` "interrupted at t = ... s" (railcosim's Ctrl-C)."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -110,6 +112,9 @@ def run(spec: dict) -> dict:
     wall0 = time.perf_counter()
     try:
         for k in range(1, n_steps + 1):
+            if should_stop is not None and should_stop():
+                error = f"interrupted at t = {(k - 1) * h:.6g} s"
+                break
             if not ex.step(step_count=1):
                 raise RuntimeError(f"libcosim: step {k} (t = {(k - 1) * h:.6f} s) failed")
             steps = k

@@ -80,6 +80,7 @@ def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | Non
     ``python``: run the driver in that interpreter (it needs only libcosimpy and
     numpy) instead of in this process.
     """
+    from . import interrupt
     from .libcosim_cosim import as_result, output_columns, run_libcosim
     from .runner import PEAK_ROWS, build_system
     from .ssp import export_ssp
@@ -97,13 +98,17 @@ def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | Non
             ssp = export_ssp(scenario, tmp / f"{scenario.name}.ssp", fmu_dir=fmu_dir)
         columns = output_columns(system)
         spec = ssp_spec(ssp, system, scenario, columns)
-        if python is None:
-            preload_models(system)
-        out = run_libcosim(spec, python=python, workdir=tmp)
+        with interrupt.SigintGuard():  # Ctrl-C: stop between libcosim's steps
+            if python is None:
+                preload_models(system)
+            out = run_libcosim(spec, python=python, workdir=tmp)
+            stopped = interrupt.requested()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    if len(out["t"]) == 0:
+    if len(out["t"]) == 0 and not stopped:
         raise CoSimulationError(f"libcosim: no step completed: {out['error'] or 'no record'}")
     out["step_s"] = libcosim_step_s(scenario)
-    return as_result(scenario, system, out, columns, decimation=max(1, scenario.decimation),
-                     peak_rows=PEAK_ROWS)
+    result = as_result(scenario, system, out, columns, decimation=max(1, scenario.decimation),
+                       peak_rows=PEAK_ROWS)
+    result.interrupted = stopped
+    return result

@@ -113,3 +113,27 @@ def test_the_demo_under_libcosim_writes_a_summary_that_validates(fmu_path, tmp_p
     lo = summary["leading_outer_wheel"]
     assert sc.decimation > 1 and len(df) < summary["steps"]["accepted"]
     assert lo["lateral_force_peak_N"] >= float(np.max(np.abs(df["wheelrail.Y_R[1]"])))
+
+
+def test_ctrl_c_stops_libcosim_between_steps_and_keeps_the_results(fake_scenario_file,
+                                                                    tmp_path, monkeypatch):
+    # the first SIGINT only sets the flag the driver polls between libcosim's steps
+    # (orchestrator/interrupt.py); here the flag comes up after 120 polls
+    from railcosim.orchestrator import interrupt
+
+    polls = {"n": 0}
+
+    def requested() -> bool:
+        polls["n"] += 1
+        return polls["n"] > 120
+
+    monkeypatch.setattr(interrupt, "requested", requested)
+    out = tmp_path / "out"
+    res = CliRunner().invoke(app, ["run", str(fake_scenario_file(t_end=0.3)), "--engine",
+                                   "libcosim", "--out", str(out), "-q"])
+    assert res.exit_code == interrupt.EXIT_INTERRUPTED, res.output
+    assert "interrupted at t = " in res.output and "partial results in" in res.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and summary["error"].startswith("interrupted at t = ")
+    assert 0.0 < summary["t_reached_s"] < 0.3
+    assert validate_summary(summary) == []
