@@ -23,6 +23,7 @@ from . import cli_sweep  # noqa: E402,F401  sweep
 from . import cli_reproduce  # noqa: E402,F401  reproduce
 from . import cli_contact_table  # noqa: E402,F401  contact-table
 from . import cli_ssp  # noqa: E402,F401  export-ssp
+from . import cli_stability  # noqa: E402,F401  stability
 
 
 def main() -> None:

@@ -150,6 +150,7 @@ class ReferenceModel:
         self._last: tuple[float, bytes, bytes, Any] | None = None
         self.loop_iterations = 0
         self.evaluations = 0
+        self.evaluate_contact = evaluate_contact  # a subclass may swap in the compiled kernel
 
     def initial_state(self) -> np.ndarray:
         X = np.zeros(N_X)
@@ -194,8 +195,9 @@ class ReferenceModel:
 
         def contact(v: np.ndarray) -> Any:
             self.evaluations += 1
-            return evaluate_contact(table, cparams, self._kinematics(x, y_rail, v, Q, u.kappa),
-                                    modes, check=False)
+            return self.evaluate_contact(table, cparams,
+                                         self._kinematics(x, y_rail, v, Q, u.kappa), modes,
+                                         check=False)
 
         # (T-7) with the contact in the loop: g(v) = v - (F(v) - k y)/c = 0, per wheel
         v0 = self.v_rail

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -56,7 +56,7 @@ DAMPER_READINGS = ("damper_in_band", "damper_removed")
 #: Body of each of the 42 states (kinetic-energy shares); rails carry none (massless).
 BODY_OF_STATE = tuple(
     [f"wheelset {i}" for i in range(1, 5)] * 2 + ["truck 1", "truck 2"] * 2
-    + ["car body"] * 3) 
+    + ["car body"] * 3)
 BODIES = ("wheelset 1", "wheelset 2", "wheelset 3", "wheelset 4", "truck 1", "truck 2",
           "car body")
 STATE_LABELS = tuple(STATE_NAMES) + tuple(
@@ -139,7 +139,32 @@ def _put(X: np.ndarray, idx: np.ndarray, values: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- the full model
 class TangentModel(ReferenceModel):
-    """The reference model with the track inputs of tangent track (speed settable)."""
+    """The reference model with the track inputs of tangent track (speed settable).
+
+    With numba available the contact is evaluated by WheelRail's compiled kernel
+    (``wheelrail_kernels.CompiledContact``, equal to ``evaluate_contact`` to 1e-11 of
+    each output's range, model.md §2.5), which makes a Jacobian about 5 times cheaper.
+    """
+
+    def __init__(self, system: SystemDescription) -> None:
+        super().__init__(system)
+        from railcosim.fmus.common import jit
+
+        if jit.enabled():
+            from railcosim.fmus.wheelrail.wheelrail_kernels import CompiledContact
+
+            self._compiled = CompiledContact(self.contact.table, self.contact.params, N_WS)
+            self.evaluate_contact = self._compiled_contact
+
+    def _compiled_contact(self, table: Any, params: Any, kin: Any, modes: np.ndarray,
+                          check: bool = False) -> Any:
+        cc = self._compiled
+        cc.params = params
+        res = cc.evaluate(kin, modes)
+        # the result holds views of the kernel's buffers: copy what the caller keeps
+        return replace(res, Fy_ws=res.Fy_ws.copy(), Mz_ws=res.Mz_ws.copy(),
+                       Tspin_ws=res.Tspin_ws.copy(), F_rail_L=res.F_rail_L.copy(),
+                       F_rail_R=res.F_rail_R.copy(), modes=res.modes.copy())
 
     def _inputs(self, t: float) -> VehicleInputs:
         z = np.zeros(N_STATIONS)
@@ -180,8 +205,6 @@ class StabilityModel:
         self.model.loop_atol = 1.0e-14
         self.mu = self.model.contact.params.mu  #: the scenario's friction coefficient
         if linear_creep:
-            from dataclasses import replace
-
             self.model.contact.params = replace(self.model.contact.params, mu=LINEAR_MU)
         p = self.model.p
         if overrides:

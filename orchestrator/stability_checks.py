@@ -16,7 +16,7 @@ model's right-hand sides); only the reference values here are closed forms.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import linalg
@@ -180,8 +180,6 @@ def growth_rate_check(sm: StabilityModel, V: float, amplitude: float = 1.0e-4,
     k = int(np.argmax(lam.real))
     v = vr[:, k] / vr[0, k] * amplitude
     w = wl[:, k]
-    from dataclasses import replace
-
     model = sm.model
     model.contact.params = replace(model.contact.params, mu=sm.mu)
     X = lm.x_eq + np.real(v)

@@ -1,0 +1,115 @@
+"""``railcosim stability``: eigenvalues and critical speed on tangent track (model.md §5).
+
+Exit codes: 0 analysis written (also when no critical speed lies in the range, or
+the vehicle is unstable at every speed of it: both are stated); 2 bad input
+(scenario, ``--speeds``, ``--set``, ``--vehicle-param``, curved track with
+``--on-scenario-track``, FMUs not built).
+"""
+
+from __future__ import annotations
+
+import enum
+from pathlib import Path
+
+import typer
+
+from .cli import app
+
+
+class Reading(enum.StrEnum):
+    both = "both"
+    damper_in_band = "damper_in_band"
+    damper_removed = "damper_removed"
+
+
+def _fail(message: str) -> typer.Exit:
+    typer.echo(f"railcosim stability: {message}", err=True)
+    return typer.Exit(2)
+
+
+def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise _fail(f"{option} {item!r}: expected name=value")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _vehicle_params(items: dict[str, str]) -> dict[str, float]:
+    from railcosim.fmus.vehicle.vehicle_params import VehicleParams
+
+    fields = set(VehicleParams.__dataclass_fields__)
+    out = {}
+    for k, v in items.items():
+        if k not in fields:
+            raise _fail(f"--vehicle-param {k}: not a vehicle parameter; allowed: "
+                        + ", ".join(sorted(fields)))
+        try:
+            out[k] = float(v)
+        except ValueError:
+            raise _fail(f"--vehicle-param {k}={v!r}: expected a number in SI units") from None
+        if not out[k] >= 0.0:
+            raise _fail(f"--vehicle-param {k}={v!r}: allowed >= 0 (SI)")
+    return out
+
+
+@app.command()
+def stability(
+    scenario: Path = typer.Argument(..., help="scenario TOML file (vehicle, profile, rails)"),
+    speeds: str = typer.Option("20..250 mph", "--speeds", help="speed range LOW..HIGH UNIT"),
+    n_speeds: int = typer.Option(24, "--n-speeds", help="grid points of the range"),
+    out: Path = typer.Option(Path("results/stability"), "--out", "-o", help="output folder"),
+    reading: Reading = typer.Option(Reading.both, "--reading",
+                                    help="yaw friction damper: both | damper_in_band | "
+                                    "damper_removed"),
+    set_: list[str] = typer.Option(None, "--set", help="scenario override section.key=value"),
+    vehicle_param: list[str] = typer.Option(None, "--vehicle-param",
+                                            help="vehicle parameter override NAME=VALUE (SI), "
+                                            "e.g. k_b2=1355.8"),
+    saturated: bool = typer.Option(False, "--saturated-tangent",
+                                   help="linearise the saturated creep law at the centred "
+                                   "state instead of linear creep"),
+    on_scenario_track: bool = typer.Option(False, "--on-scenario-track",
+                                           help="require the scenario's own track to be "
+                                           "tangent (by default the track is tangent)"),
+    plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
+) -> None:
+    """Linear stability on tangent track: eigenvalues, mode shapes, critical speed."""
+    from .errors import RailcosimError
+    from .scenario import load_scenario
+    from .stability import DAMPER_READINGS
+    from .stability_run import (
+        parse_speed_range,
+        run_stability,
+        speed_grid,
+        summary_lines,
+        write_outputs,
+    )
+
+    try:
+        lo, hi = parse_speed_range(speeds)
+        grid = speed_grid(lo, hi, n_speeds)
+        sc = load_scenario(scenario, _pairs(set_, "--set"))
+    except RailcosimError as exc:
+        raise _fail(str(exc)) from exc
+    overrides = _vehicle_params(_pairs(vehicle_param, "--vehicle-param"))
+    readings = DAMPER_READINGS if reading is Reading.both else (reading.value,)
+    if sc.track.layout != "tangent" and not on_scenario_track:
+        typer.echo(f"note: the scenario's {sc.track.layout} track is not used: the analysis "
+                   "is about centred running on tangent track (the scenario gives the vehicle, "
+                   "the profile pair and the rails)")
+    try:
+        run = run_stability(sc, grid, readings=readings, overrides=overrides,
+                            linear_creep=not saturated, use_scenario_track=on_scenario_track)
+    except RailcosimError as exc:
+        raise _fail(str(exc)) from exc
+    try:
+        write_outputs(run, out, plots=plots)
+    except OSError as exc:
+        raise _fail(f"--out {out}: cannot write the results: {exc}") from exc
+    for line in summary_lines(run):
+        typer.echo(line)
+    typer.echo(f"results in {out}/ (stability.json, eigenvalues.csv"
+               + (", root_locus.png, growth_rate.png)" if plots else ")"))
