@@ -75,6 +75,8 @@ def stability(
                                            help="require the scenario's own track to be "
                                            "tangent (by default the track is tangent)"),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
+    fmu_dir: Path = typer.Option(None, "--fmu-dir", help="folder of the built FMUs "
+                                 "(default build/fmus; only their parameter names are read)"),
 ) -> None:
     """Linear stability on tangent track: eigenvalues, mode shapes, critical speed."""
     from .errors import RailcosimError
@@ -102,7 +104,8 @@ def stability(
                    "the profile pair and the rails)")
     try:
         run = run_stability(sc, grid, readings=readings, overrides=overrides,
-                            linear_creep=not saturated, use_scenario_track=on_scenario_track)
+                            linear_creep=not saturated, use_scenario_track=on_scenario_track,
+                            fmu_dir=fmu_dir)
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
     try:

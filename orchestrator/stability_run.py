@@ -56,7 +56,8 @@ def parse_speed_range(text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def tangent_system(sc: Scenario, use_scenario_track: bool = False) -> SystemDescription:
+def tangent_system(sc: Scenario, use_scenario_track: bool = False,
+                   fmu_dir: Path | None = None) -> SystemDescription:
     """The scenario's system for the linearisation; the track inputs are always tangent.
 
     With ``use_scenario_track`` a curved layout is refused (the analysis linearises
@@ -71,7 +72,7 @@ def tangent_system(sc: Scenario, use_scenario_track: bool = False) -> SystemDesc
             "running on tangent track and does not support curving equilibria; leave out "
             "--on-scenario-track to analyse the vehicle on tangent track with the scenario's "
             "rails")
-    system = build_system(sc)
+    system = build_system(sc, fmu_dir)
     missing = [f"{c.role}: {c.path}" for c in system.components.values() if not c.path.is_file()]
     if missing:
         raise StabilityError("the analysis reads the FMUs' parameter names; not found: "
@@ -93,10 +94,11 @@ class StabilityRun:
 def run_stability(sc: Scenario, speeds: Sequence[float], *,
                   readings: Sequence[str] = DAMPER_READINGS,
                   overrides: Mapping[str, float] | None = None, linear_creep: bool = True,
-                  use_scenario_track: bool = False) -> StabilityRun:
+                  use_scenario_track: bool = False,
+                  fmu_dir: Path | None = None) -> StabilityRun:
     """Scan every damper reading of ``sc``'s vehicle over ``speeds`` [m/s]."""
     wall = time.perf_counter()
-    system = tangent_system(sc, use_scenario_track)
+    system = tangent_system(sc, use_scenario_track, fmu_dir)
     scans = {}
     for reading in readings:
         sm = StabilityModel(system, reading, dict(overrides or {}), linear_creep=linear_creep)

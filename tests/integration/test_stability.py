@@ -1,0 +1,125 @@
+"""Stability analysis of the full model (model.md §5): checks that can fail.
+
+- Klingel's kinematic frequency of a free wheelset on the model's own contact (the
+  table's rolling radius, arm and local conicity at the centre);
+- the growth rate of a small hunting eigenvector integrated through the nonlinear
+  reference model equals the eigenvalue's real part (saturated creep linearised at
+  the centred state; and linear creep, where only the geometry is nonlinear);
+- the eigenvalues do not depend on the perturbation size;
+- the command's outputs and its refusals of bad input.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from railcosim.orchestrator.cli import app
+from railcosim.orchestrator.runner import build_system
+from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.stability import LINEAR_MU, StabilityModel
+from railcosim.orchestrator.stability_checks import (
+    contact_centre,
+    free_wheelset_model,
+    growth_rate_check,
+    klingel_frequency,
+)
+
+REPO = Path(__file__).resolve().parents[2]
+PAPER = REPO / "scenarios" / "paper"
+DEMO = PAPER / "conventional_new_aar.toml"
+
+
+@pytest.fixture(scope="module")
+def fmu_dir(fmu_path, tmp_path_factory):
+    paths = {k: fmu_path(k) for k in ("Track", "WheelRail", "Vehicle")}
+    if len({p.parent for p in paths.values()}) == 1:
+        return next(iter(paths.values())).parent
+    from railcosim.fmus.fmu_build import build_all
+
+    out = tmp_path_factory.mktemp("fmus_together")
+    build_all(out, list(paths))
+    return out
+
+
+def _system(fmu_dir, name="conventional_new_aar"):
+    return build_system(load_scenario(PAPER / f"{name}.toml"), fmu_dir)
+
+
+@pytest.mark.parametrize("name", ["conventional_new_aar", "conventional_heumann"])
+def test_free_wheelset_on_the_model_contact_runs_at_klingel_frequency(fmu_dir, name):
+    sm = StabilityModel(_system(fmu_dir, name))
+    centre = contact_centre(sm)
+    assert 0.04 < centre["conicity"] < 0.25  # new AAR 0.052, Heumann 0.200 (model.md §2.2)
+    V = 2.0
+    f = free_wheelset_model(sm, V).modes[0].frequency_Hz
+    assert f == pytest.approx(klingel_frequency(V, centre["conicity"], centre["r0"],
+                                                centre["a"]), rel=0.01)
+
+
+@pytest.mark.parametrize("linear", [False, True])
+def test_eigenvector_grows_through_the_nonlinear_model_at_the_eigenvalue_rate(fmu_dir, linear):
+    sm = StabilityModel(_system(fmu_dir), "damper_removed", linear_creep=linear)
+    if linear:
+        sm.mu = LINEAR_MU  # integrate with the same creep law; the geometry stays nonlinear
+    predicted, measured = growth_rate_check(sm, 50.0, amplitude=1.0e-5, t_end=0.2)
+    assert predicted > 0.3  # hunting above the critical speed of this reading
+    assert measured == pytest.approx(predicted, rel=0.01)
+
+
+def test_eigenvalues_do_not_depend_on_the_perturbation_size(fmu_dir):
+    system = _system(fmu_dir)
+    lam = []
+    for eps in (1e-5, 1e-7):
+        modes = StabilityModel(system, "damper_removed", eps=eps).linearise(50.0).modes
+        lam.append(np.array([m.eigenvalue for m in modes[:6]]))
+    assert np.max(np.abs(lam[1] - lam[0])) < 1e-5 * np.max(np.abs(lam[0]))
+
+
+def test_command_writes_both_readings(fmu_dir, tmp_path):
+    out = tmp_path / "stab"
+    res = CliRunner().invoke(app, ["stability", str(DEMO), "--speeds", "80..140 mph",
+                                   "--n-speeds", "4", "--out", str(out), "--fmu-dir",
+                                   str(fmu_dir)])
+    assert res.exit_code == 0, res.output
+    data = json.loads((out / "stability.json").read_text())
+    for reading in ("damper_in_band", "damper_removed"):
+        entry = data[reading]
+        assert len(entry["speeds"]) == 4
+        assert entry["speeds"][0]["eigenvalues"][0]["frequency_Hz"] >= 0.0
+    # damper removed hunts inside the range, in band it does not (from 80 to 140 mph)
+    vc = data["damper_removed"]["critical_speed_m_s"]
+    assert 80 * 0.44704 < vc < 140 * 0.44704
+    assert 0.5 < data["damper_removed"]["frequency_Hz"] < 10.0
+    assert (out / "root_locus.png").is_file() and (out / "eigenvalues.csv").is_file()
+
+
+def test_unstable_at_every_speed_is_stated(fmu_dir, tmp_path):
+    res = CliRunner().invoke(app, ["stability", str(DEMO), "--speeds", "150..250 mph",
+                                   "--n-speeds", "2", "--reading", "damper_removed",
+                                   "--no-plots", "--out", str(tmp_path), "--fmu-dir",
+                                   str(fmu_dir)])
+    assert res.exit_code == 0, res.output
+    assert "UNSTABLE at every speed" in res.output
+    data = json.loads((tmp_path / "stability.json").read_text())
+    assert data["damper_removed"]["critical_speed_m_s"] is None
+    assert data["damper_removed"]["unstable_at_every_speed"] is True
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--speeds", "250..20 mph"], "empty"),
+    (["--speeds", "0..20 mph"], "> 0"),
+    (["--speeds", "fast"], "LOW..HIGH"),
+    (["--speeds", "20..30 parsecs"], "--speeds"),
+    (["--on-scenario-track"], "tangent track"),
+    (["--vehicle-param", "k_nope=1"], "not a vehicle parameter"),
+])
+def test_bad_input_exits_2_without_traceback(args, message, tmp_path):
+    res = CliRunner().invoke(app, ["stability", str(DEMO), "--out", str(tmp_path), *args])
+    assert res.exit_code == 2, res.output
+    assert message in res.output
+    assert "Traceback" not in res.output
