@@ -50,7 +50,10 @@ def test_builtin_sets_equal_table_1_in_si(design, profile):
     assert p.k_px == pytest.approx(t["k_px"] * LBF / FT, rel=1e-12)
     assert p.c_o == pytest.approx(t["c_o"] * LBF * FT, rel=1e-12)
     assert p.T_o == pytest.approx(t["T_o"] * LBF * FT, rel=1e-12)
-    assert p.k_b2 == pytest.approx(t.get("k_b2", 0.0) * LBF * FT, rel=1e-12)
+    # Table 1 prints 1.00e6 ft*lb/rad for the self-steered new AAR truck; the set reads it
+    # as the self-steered Heumann entry, 1.00e3 (docs/calibration.md, linear stability)
+    k_b2 = 1.0e3 if (design, profile) == ("self_steered", "new_aar") else t.get("k_b2", 0.0)
+    assert p.k_b2 == pytest.approx(k_b2 * LBF * FT, rel=1e-12)
     assert p.k_s2 == pytest.approx(t.get("k_s2", 0.0) * LBF / FT, rel=1e-12)
     if design == "forced_steered":
         assert p.G == pytest.approx(p.b / p.l_s, rel=1e-12)
