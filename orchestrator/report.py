@@ -443,6 +443,10 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                   [[c.name, c.ours, c.paper, c.detail] for c in checks],
                   caption="n/a: a run needed for the check is missing or failed."))
 
+    from .report_stability import stability_blocks  # -- linear stability (model.md §5)
+
+    doc.add(*stability_blocks(out))
+
     # -- curvature study
     doc.add(Heading("Curvature study"))
     doc.add(Para("Conventional truck, new AAR wheels, 150 ft spiral, each curve at its "

@@ -98,6 +98,10 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
     from .results import write_json
 
     write_json(out / "reproduce.json", meta)
+    if run_fn is None:  # the real model: the six vehicles' linear stability (model.md §5)
+        from .report_stability import write_stability
+
+        write_stability(out)
     md, page = write_report(out, meta=meta)
     return Reproduction(records, md, page, elapsed, cluster)
 
