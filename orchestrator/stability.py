@@ -315,17 +315,6 @@ def speed_grid(v_lo: float, v_hi: float, n: int) -> np.ndarray:
     return np.linspace(v_lo, v_hi, n)
 
 
-def analyse(system: SystemDescription, speeds: Sequence[float],
-            readings: Sequence[str] = DAMPER_READINGS,
-            overrides: dict[str, float] | None = None) -> dict[str, SpeedScan]:
-    """:func:`scan` of each damper reading of ``system``'s vehicle."""
-    out = {}
-    for reading in readings:
-        sm = StabilityModel(system, reading, overrides)
-        out[reading] = scan(sm.linearise, speeds, reading)
-    return out
-
-
 def scan_to_json(sc: SpeedScan, all_modes: int = 12) -> dict[str, Any]:
     """The JSON form of a scan: critical speed and frequency, eigenvalues per speed."""
     cm = sc.critical_mode
