@@ -111,7 +111,9 @@ def run_stability(sc: Scenario, speeds: Sequence[float], *,
 def paper_reading_note() -> str:
     return ("damper_removed is the paper's 'linear' stability most plausibly: a Coulomb "
             "damper has no linearisation about zero relative yaw rate other than its "
-            "numerical viscous band, which no hunting amplitude stays inside (model.md §5.6)")
+            "numerical viscous band, and only this reading gives the six vehicles nearly "
+            "the same critical speed, as the paper says (model.md §5.6, §5.7); the "
+            "nonlinear onset of the demo vehicle lies near the in-band value (§5.8)")
 
 
 def to_json(run: StabilityRun) -> dict[str, Any]:

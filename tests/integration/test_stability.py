@@ -123,3 +123,15 @@ def test_bad_input_exits_2_without_traceback(args, message, tmp_path):
     assert res.exit_code == 2, res.output
     assert message in res.output
     assert "Traceback" not in res.output
+
+
+@pytest.mark.slow
+def test_large_disturbance_decays_below_and_grows_above_the_nonlinear_critical_speed(fmu_dir):
+    """From 5 mm the demo vehicle settles at 50 m/s and hunts at 62.5 m/s (model.md §5.8);
+    the linear in-band critical speed, 60.88 m/s, lies between."""
+    from railcosim.orchestrator.stability_nonlinear import response
+
+    system = _system(fmu_dir)
+    low, high = response(system, 50.0, t_end=2.0), response(system, 62.5, t_end=2.0)
+    assert not low.limit_cycle and low.window_peaks[-1] < 0.3 * low.window_peaks[0]
+    assert high.limit_cycle and high.window_peaks[-1] > high.window_peaks[1]
