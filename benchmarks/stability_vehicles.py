@@ -1,10 +1,11 @@
 """Critical speeds of the six paper vehicles on tangent track, and of Table 1's open readings.
 
 Linear stability (model.md §5): linear creep, both readings of the yaw friction
-damper, 20 to 250 mph. ``--readings`` adds the readings the calibration left open
-(docs/calibration.md): the self-steered new AAR interaxle bending stiffness as the
-Heumann entry (1.00e3 ft·lb/rad instead of 1.00e6) and the primary longitudinal
-stiffness per wheelset (k_px x0.5, all six).
+damper, 20 to 250 mph, the parameter sets as built (the self-steered new AAR
+interaxle bending stiffness read as 1.00e3 ft·lb/rad, docs/calibration.md).
+``--readings`` adds the readings the calibration left open: that stiffness as
+printed (1.00e6) and the primary longitudinal stiffness per wheelset (k_px x0.5,
+all six, the self-steered new AAR truck with either bending stiffness).
 
 Run: ``.venv/bin/python benchmarks/stability_vehicles.py [--readings] [--n-speeds 24]``
 """
@@ -54,7 +55,8 @@ def main() -> None:
     args = ap.parse_args()
     grid = speed_grid(20 * MPH, 250 * MPH, args.n_speeds)
     wall = time.perf_counter()
-    table("as built (Table 1 as printed, k_px per axlebox)", lambda name: {}, grid)
+    table("as built (self-steered new AAR k_b2 = 1.00e3 ft·lb/rad, k_px per axlebox)",
+          lambda name: {}, grid)
     print(f"\nwall {time.perf_counter() - wall:.1f} s (six vehicles, two damper readings, "
           f"{args.n_speeds} speeds)")
     if args.readings:
@@ -66,12 +68,12 @@ def main() -> None:
             profile = profile.replace("steered_", "")
             return {"k_px": 0.5 * load_design(design, profile).k_px}
 
-        table("k_b2 of self-steered new AAR = 1.00e3 ft·lb/rad (the Heumann entry)",
-              lambda name: {"k_b2": 1.0e3 * FT_LB_PER_RAD}
-              if name == "self_steered_new_aar" else None, grid)
+        printed = {"k_b2": 1.0e6 * FT_LB_PER_RAD}
+        table("k_b2 of self-steered new AAR = 1.00e6 ft·lb/rad (as printed)",
+              lambda name: printed if name == "self_steered_new_aar" else None, grid)
         table("k_px per wheelset (x0.5 of the per-axlebox value)", kpx_half, grid)
-        table("k_px per wheelset and k_b2 of self-steered new AAR = 1.00e3 ft·lb/rad",
-              lambda name: {**kpx_half(name), "k_b2": 1.0e3 * FT_LB_PER_RAD}
+        table("k_px per wheelset and k_b2 of self-steered new AAR = 1.00e6 (as printed)",
+              lambda name: {**kpx_half(name), **printed}
               if name == "self_steered_new_aar" else None, grid)
     print(f"\nwall {time.perf_counter() - wall:.1f} s in all")
 
