@@ -13,9 +13,10 @@ central finite differences about centred free rolling on tangent track:
   ``S(beta)/beta = 1 - beta/3 + ...`` differs from 1 by less than 1e-12 at the
   perturbations used; no drive torque (free rolling);
 - the 8 massless rails are kept as first-order states (their velocity is the
-  loop's solution, model.md T-7), so the state is the reference solver's 42;
+  root of model.md T-17), so the state is the reference solver's 42;
 - the equilibrium is the centred state with each spin at the rolling speed of
-  the centred contact, refined by Newton's method on the full right-hand side.
+  the centred contact and each rail spread by its wheel's normal force (Newton on
+  those 12 states of the full right-hand side).
 
 The yaw friction damper (V-7) is read two ways: ``damper_in_band`` (its viscous
 band ``c_o``, which the small perturbations stay inside) and ``damper_removed``
