@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,6 +59,7 @@ from railcosim.fmus.wheelrail.wheelrail_normal import Kinematics, evaluate_conta
 from railcosim.fmus.wheelrail.wheelrail_rails import solve_rail_velocity
 from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
 
+from . import interrupt
 from .errors import CoSimulationError
 from .system import SystemDescription
 
@@ -89,9 +90,7 @@ def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
     path = cache / f"{pair}.csv"
     if not path.is_file():
         cache.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".csv.part")
-        builtin_table(pair).write_csv(tmp)
-        tmp.replace(path)
+        builtin_table(pair).write_csv(path)  # atomic: the metadata JSON, then the CSV
     params["table_file"] = str(path)
     return params
 
@@ -253,8 +252,13 @@ def _record(t: float, X: np.ndarray, res: Any, modes: np.ndarray,
 
 
 def run_reference(system: SystemDescription, t_end: float,
-                  params: ReferenceParams = ReferenceParams()) -> ReferenceResult:
-    """Integrate the 42-state system from the centred start to ``t_end`` [s]."""
+                  params: ReferenceParams = ReferenceParams(),
+                  progress: Callable[[float], None] | None = None) -> ReferenceResult:
+    """Integrate the 42-state system from the centred start to ``t_end`` [s].
+
+    ``progress(t)`` is called after every step; a Ctrl-C (:mod:`.interrupt`) ends the
+    run after the current step, that point recorded (``t_s[-1]`` is the time reached).
+    """
     if not (math.isfinite(t_end) and t_end > 0):
         raise CoSimulationError(f"reference solver: t_end = {t_end!r} s; allowed: > 0")
     wall = time.perf_counter()
@@ -297,9 +301,14 @@ def run_reference(system: SystemDescription, t_end: float,
             X, t, modes = X_hi, hi, switched.copy()
         steps += 1
         check_state(t, X[:N_STATES])
-        if (n + 1) % params.record_every == 0 or n == n_steps - 1:
+        stop = interrupt.requested()
+        if (n + 1) % params.record_every == 0 or n == n_steps - 1 or stop:
             _, res = model.evaluate(t, X, modes)
             _record(t, X, res, modes, out)
+        if progress is not None:
+            progress(t)
+        if stop:
+            break
     cols = {k: np.asarray(v) for k, v in out.items()}
     return ReferenceResult(columns=cols, mode_changes=changes, steps=steps,
                            rhs_evaluations=model.evaluations,

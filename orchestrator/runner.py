@@ -1,4 +1,4 @@
-"""``run_scenario``: the one entry point from a Scenario to a Result (STYLE.md §12).
+"""``run_scenario``: the one entry point from a Scenario to a Result.
 
 It builds the system (default FMUs, or the scenario's ``[fmu.<role>]`` paths),
 maps the scenario onto FMU parameters (:data:`PARAMETER_MAP`), makes the step
@@ -15,6 +15,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from . import interrupt
 from .errors import CoSimulationError, InterfaceError, RailcosimError
 from .master import Master
 from .observers import Recorder
@@ -35,6 +36,7 @@ PARAMETER_MAP: tuple[tuple[str, tuple[tuple[str, tuple[str, ...]], ...], bool], 
     ("axle_torque_Nm", (("vehicle", ("axle_torque", "T_axle", "drive_torque", "T_drive")),
                         ("wheelrail", ("axle_torque", "T_axle", "drive_torque"))), True),
     ("friction", (("wheelrail", ("mu", "friction")),), True),
+    ("creep_law", (("wheelrail", ("creep_law",)),), False),
     ("start_position_m", (("vehicle", ("s_lead0", "s0", "s_start", "s_lead_0")),), False),
 )
 
@@ -93,6 +95,7 @@ def build_system(sc: Scenario, fmu_dir: Path | None = None) -> SystemDescription
                                          "wheelrail": {}}
     values = {"truck": sc.truck, "profile": sc.profile, "speed_m_s": sc.speed_m_s,
               "axle_torque_Nm": sc.axle_torque_Nm, "friction": sc.friction,
+              "creep_law": sc.creep_law,
               "start_position_m": sc.track.tangent_length_m}
     names = {role: _parameter_names(p) for role, p in paths.items() if p.is_file()}
     problems = []
@@ -136,7 +139,7 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
         if system is not None:
             raise RailcosimError("engine 'reference' runs the built-in model; "
                                  "an SSP system runs with engine 'cosim' or 'libcosim'")
-        return run_reference_scenario(scenario, fmu_dir=fmu_dir)
+        return run_reference_scenario(scenario, fmu_dir=fmu_dir, observers=observers)
     if scenario.engine == "libcosim":
         from .libcosim_engine import run_libcosim_scenario
 
@@ -151,31 +154,36 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
     recorder = Recorder(scenario.decimation, peak_rows=PEAK_ROWS)
     master = Master(system, policy=policy, locator=locator, observers=[recorder, *observers])
     error: str | None = None
-    try:
-        master.setup()
+    with interrupt.SigintGuard():
         try:
-            master.run(scenario.t_end_s)
-        except CoSimulationError as exc:
-            error = str(exc)
-        except KeyboardInterrupt:
-            error = f"interrupted at t = {master.t_ns / 1e9:.6f} s"
-    finally:
-        master.close()
+            master.setup()
+            try:
+                master.run(scenario.t_end_s)
+            except CoSimulationError as exc:
+                error = str(exc)
+            if error is None and interrupt.requested():
+                error = interrupt.interrupted_message(master.t_ns / 1e9)
+        finally:
+            master.close()
     result = Result(scenario=scenario, columns=recorder.columns(), stats=master.stats,
-                    peaks=recorder.peak_table(), complete=error is None, error=error)
+                    peaks=recorder.peak_table(), complete=error is None, error=error,
+                    interrupted=interrupt.requested(), column_info=recorder.column_info)
     result.summary = summarize(result)
     return result
 
 
 def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
-                           params: Any = None) -> Result:
+                           params: Any = None, observers: Iterable[Any] = ()) -> Result:
     """Run ``scenario`` with the in-process reference solver (model.md §4.3).
 
     The FMU parameters are those the co-simulation would set (:func:`build_system`,
     which needs the built FMUs only to read their parameter names); the dynamics are
     the pure model functions integrated as one ODE. Returns the same
-    :class:`Result` (columns named like the co-simulation's recorder).
+    :class:`Result` (columns named like the co-simulation's recorder). Observers
+    with an ``on_time(t_s)`` method are called after every step (progress lines);
+    a Ctrl-C stops the run after the current step, as in :func:`run_scenario`.
     """
+    from .column_units import system_columns
     from .reference_solver import ReferenceParams, run_reference
     from .statistics import ModeChange, Statistics
 
@@ -184,8 +192,14 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
                                                                           2.5e-4)),
                                        tolerance=min(scenario.switch_tolerance_s, 1e-6),
                                        record_every=max(1, int(scenario.decimation)))
+    timers = [o.on_time for o in observers if hasattr(o, "on_time")]
+
+    def progress(t_s: float) -> None:
+        for on_time in timers:
+            on_time(t_s)
     try:
-        ref = run_reference(system, scenario.t_end_s, params)
+        with interrupt.SigintGuard():
+            ref = run_reference(system, scenario.t_end_s, params, progress)
     except RailcosimError:
         raise
     except Exception as exc:  # a diverging integration: report, keep nothing silent
@@ -196,7 +210,12 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
     stats.mode_changes.extend(ModeChange(t_s=tc, t_left_s=tc - params.tolerance,
                                          wheelset=ws, old=old, new=new)
                               for tc, ws, old, new in ref.mode_changes)
+    t_reached = float(ref.columns["t_s"][-1])
+    stopped = interrupt.requested() and t_reached < scenario.t_end_s
     result = Result(scenario=scenario, columns=ref.columns, stats=stats, peaks={},
-                    complete=True, error=None)
+                    complete=not stopped, interrupted=stopped,
+                    error=interrupt.interrupted_message(t_reached) if stopped else None,
+                    column_info=system_columns({r: c.path for r, c in
+                                                system.components.items()}))
     result.summary = summarize(result)
     return result

@@ -1,4 +1,4 @@
-"""Scenarios: TOML files with a unit on every dimensional value (STYLE.md §9).
+"""Scenarios: TOML files with a unit on every dimensional value.
 
 A scenario file has the sections below; every dimensional value is a string
 with its unit, parsed by pint (``"150 ft"``, ``"10 deg"``, ``"45 ft/s"``,
@@ -15,7 +15,7 @@ is allowed.
                           # degrees | radius, superelevation, contact_spacing,
                           # rail_stiffness, rail_damping
     [vehicle]             # speed ("45 ft/s" or "balance"), truck, axle_torque
-    [contact]             # profile, friction
+    [contact]             # profile, friction, creep_law ("kalker_cubic" | "fastsim")
     [run]                 # t_end, engine
     [output]              # decimation
     [step]                # policy + its params, switch_tolerance, max_rejections
@@ -56,6 +56,8 @@ ENGINES = ("cosim", "reference", "libcosim")
 POLICIES = ("paper", "fixed", "step_doubling")
 HANDS = ("left", "right")
 LAYOUTS = ("curve", "tangent")
+#: WheelRail's creep_law parameter (wheelrail_normal.CREEP_LAWS)
+CREEP_LAWS = ("kalker_cubic", "fastsim")
 ROLES = ("track", "wheelrail", "vehicle")
 
 
@@ -108,6 +110,7 @@ SCHEMA: Mapping[str, Mapping[str, Key]] = MappingProxyType({
     "contact": {
         "profile": Key("choice", choices=PROFILES),
         "friction": Key("number", default=0.3, low=0.0, high=1.0),
+        "creep_law": Key("choice", default="kalker_cubic", choices=CREEP_LAWS),
     },
     "run": {
         "t_end": Key("quantity", "s", None, low=0.0, high=600.0, also=("auto",),
@@ -146,7 +149,7 @@ POLICY_KEYS = {
     "step_doubling": ("initial_step", "min_step", "max_step", "rtol", "atol"),
 }
 _COMMON_STEP = ("policy", "switch_tolerance", "max_rejections")
-#: Vehicle geometry used by t_end = 'auto' (MODEL.md Table 1).
+#: Vehicle geometry used by t_end = 'auto' (the paper's Table 1).
 L_S = 23.75 * FT
 B_HALF = 3.75 * FT
 
@@ -183,6 +186,7 @@ class Scenario:
     profile: str
     friction: float
     axle_torque_Nm: float
+    creep_law: str
     t_end_s: float
     engine: str
     decimation: int
@@ -227,8 +231,9 @@ def parse_quantity(text: Any, unit: str) -> tuple[float | None, str | None]:
         hint = ""
         if "[mass]" in str(q.dimensionality) and "lb" in text and "lbf" not in text:
             hint = " (pint's 'lb' is pound mass; use 'lbf' for pound force)"
-        return None, (f"unit '{q.units:~}' has dimension {q.dimensionality}, expected "
-                      f"{target.dimensionality} (convertible to {unit}){hint}")
+        return None, (f"read as {q.magnitude:g} {q.units} ('{q.units:~}'), which has dimension "
+                      f"{q.dimensionality}; expected {target.dimensionality} (convertible "
+                      f"to {unit}, e.g. \"1 {_example_unit(unit)}\"){hint}")
     return float(q.to(target).magnitude), None
 
 
@@ -313,12 +318,19 @@ def load_scenario(path: Path | str, overrides: Mapping[str, str] | None = None) 
         raise ScenarioError(f"{path}: not UTF-8 text: {exc}") from exc
     for k, v in (overrides or {}).items():
         set_dotted(data, k, v)
-    return scenario_from_dict(data, source=path)
+    return scenario_from_dict(data, source=path, overridden=overrides)
 
 
-def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> Scenario:
-    """Validate a parsed scenario; one :class:`ScenarioError` listing every problem."""
+def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
+                       overridden: Mapping[str, str] | None = None) -> Scenario:
+    """Validate a parsed scenario; one :class:`ScenarioError` listing every problem.
+
+    ``overridden``: the ``--set`` keys (dotted) and texts; a problem with one of them
+    names the override, not the file.
+    """
     label = str(source) if source is not None else "<scenario>"
+    sets = {k.strip(): v for k, v in (overridden or {}).items()}
+    from_sets = 0
     problems: list[str] = []
     values: dict[str, dict[str, Any]] = {s: {} for s in SCHEMA}
     sections = [*SCHEMA, "fmu"]
@@ -332,10 +344,17 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> S
             problems.append(f"{label}: [{sec}] must be a table, got {_fmt(body)}")
             continue
         for key, value in body.items():
+            dotted = f"{sec}.{key}"
+            by_set = dotted in sets
+            from_sets += by_set
             if key not in SCHEMA[sec]:
-                problems.append(_unknown(f"{label}: [{sec}]", key, list(SCHEMA[sec])))
+                problems.append(_unknown(f"--set {dotted}={sets[dotted]}: [{sec}]" if by_set
+                                         else f"{label}: [{sec}]", key, list(SCHEMA[sec])))
                 continue
-            v = _check(f"{label}: {sec}.{key}", SCHEMA[sec][key], value, problems)
+            where = f"--set {dotted}" if by_set else f"{label}: {dotted}"
+            n_before = len(problems)
+            v = _check(where, SCHEMA[sec][key], value, problems)
+            from_sets -= by_set and len(problems) == n_before
             if v is not None:
                 values[sec][key] = v
     # required keys and defaults
@@ -413,7 +432,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> S
     t_end = values["run"].get("t_end")
     sp = values["track"]
     if problems:
-        raise ScenarioError(f"{len(problems)} problem(s) in scenario {label}:\n  - "
+        where = (f"the --set override(s) of scenario {label}" if from_sets == len(problems)
+                 else f"scenario {label}" + (" and its --set override(s)" if from_sets else ""))
+        raise ScenarioError(f"{len(problems)} problem(s) in {where}:\n  - "
                             + "\n  - ".join(problems))
     track = TrackSpec(
         layout=sp["layout"], hand=sp["hand"], tangent_length_m=sp["tangent"],
@@ -445,6 +466,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None) -> S
         track=track, speed_m_s=float(speed), speed_is_balance=is_balance,
         truck=values["vehicle"]["truck"], profile=values["contact"]["profile"],
         friction=values["contact"]["friction"], axle_torque_Nm=values["vehicle"]["axle_torque"],
+        creep_law=values["contact"]["creep_law"],
         t_end_s=float(t_end), engine=values["run"]["engine"],
         decimation=values["output"]["decimation"], policy=pol,
         policy_params=MappingProxyType(policy_params),
@@ -478,7 +500,7 @@ def _fmu_value(where: str, value: Any, problems: list[str]) -> Any:
 def auto_end_time(track: TrackSpec, speed: float, settling: float) -> float:
     """End time [s]: the rear wheelset reaches the body of the curve, plus ``settling``.
 
-    The leading wheelset starts at the beginning of the entry spiral (MODEL.md §9);
+    The leading wheelset starts at the beginning of the entry spiral (as in the paper);
     the rear one trails it by ``2 (l_s + b)`` = 55 ft.
     """
     return (track.spiral_length_m + 2.0 * (L_S + B_HALF)) / speed + settling
