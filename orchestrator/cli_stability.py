@@ -80,6 +80,7 @@ def stability(
 ) -> None:
     """Linear stability on tangent track: eigenvalues, mode shapes, critical speed."""
     from .errors import RailcosimError
+    from .output_check import output_dir
     from .scenario import load_scenario
     from .stability import DAMPER_READINGS
     from .stability_run import (
@@ -91,6 +92,7 @@ def stability(
     )
 
     try:
+        output_dir(out, "--out")  # before any work: a bad output location is one line
         lo, hi = parse_speed_range(speeds)
         grid = speed_grid(lo, hi, n_speeds)
         sc = load_scenario(scenario, _pairs(set_, "--set"))
