@@ -152,6 +152,7 @@ class ReferenceModel:
         self.loop_max_iterations = 30
         self.loop_iterations = 0
         self.evaluations = 0
+        self.evaluate_contact = evaluate_contact  # a subclass may swap in the compiled kernel
 
     def initial_state(self) -> np.ndarray:
         X = np.zeros(N_X)
@@ -198,9 +199,9 @@ class ReferenceModel:
 
         def rail_force(v: np.ndarray) -> np.ndarray:
             self.evaluations += 1
-            last[0] = evaluate_contact(table, cparams,
-                                       self._kinematics(x, y_rail, v, Q, u.kappa), modes,
-                                       check=False)
+            last[0] = self.evaluate_contact(table, cparams,
+                                            self._kinematics(x, y_rail, v, Q, u.kappa),
+                                            modes, check=False)
             return self._force(last[0])
 
         # (T-17) the massless rails with the contact: c v + k y = F(v), per rail
