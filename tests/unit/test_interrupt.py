@@ -15,6 +15,16 @@ def _sigint() -> None:
     os.kill(os.getpid(), signal.SIGINT)
 
 
+@pytest.fixture(autouse=True)
+def _sigint_default():
+    """Python's own SIGINT handler for each test, whatever the test runner inherited: a
+    process started in the background by a non-interactive shell ignores SIGINT, and
+    the guard then rightly stays inert (test_an_ignored_sigint_stays_ignored)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 def test_first_sigint_sets_the_flag_second_raises_and_handler_is_restored():
     before = signal.getsignal(signal.SIGINT)
     with interrupt.SigintGuard():
