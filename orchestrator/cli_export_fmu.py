@@ -22,18 +22,13 @@ def export_fmu_cmd(
 
     Run it with `fmpy simulate system.fmu`; its parameters are the scenario's
     values under `<role>.<name>`, its outputs every FMU output as `<role>.<name>`."""
+    from .cli_common import parse_sets
     from .container_export import STEP_S, export_container, exposed_names
     from .errors import RailcosimError
     from .output_check import output_file
     from .scenario import load_scenario
 
-    overrides = {}
-    for item in set_ or []:
-        if "=" not in item:
-            typer.echo(f"railcosim: --set {item!r}: expected key=value", err=True)
-            raise typer.Exit(2)
-        k, v = item.split("=", 1)
-        overrides[k.strip()] = v.strip()
+    overrides = parse_sets(set_)
     try:
         sc = load_scenario(scenario, overrides)
         output_file(out, "--out")

@@ -15,7 +15,8 @@ from pathlib import Path
 import typer
 
 from .cli import app
-from .cli_sweep import _fail, check_cluster_options, print_totals, progress_display
+from .cli_common import fail as _fail
+from .cli_sweep import check_cluster_options, print_totals, progress_display
 from .interrupt import EXIT_INTERRUPTED, SigintGuard
 
 

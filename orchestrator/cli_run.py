@@ -18,6 +18,7 @@ from types import SimpleNamespace
 import typer
 
 from .cli import app
+from .cli_common import fail, parse_sets
 
 LBF = 4.4482216152605  #: N per lbf (also J/m per ft*lbf/ft)
 DEMO_SCENARIO = Path("scenarios/paper/conventional_new_aar.toml")
@@ -32,9 +33,7 @@ class Engine(enum.StrEnum):
     libcosim = "libcosim"
 
 
-def _fail(message: str, code: int = 2) -> typer.Exit:
-    typer.echo(f"railcosim: {message}", err=True)
-    return typer.Exit(code)
+_fail = fail
 
 
 def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet: bool,
@@ -49,12 +48,7 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
     from .runner import run_scenario
     from .scenario import load_scenario
 
-    overrides = {}
-    for item in sets or []:
-        if "=" not in item:
-            raise _fail(f"--set {item!r}: expected key=value, e.g. --set vehicle.speed='40 ft/s'")
-        k, v = item.split("=", 1)
-        overrides[k.strip()] = v.strip()
+    overrides = parse_sets(sets, "vehicle.speed='40 ft/s'")
     system = None
     try:
         if scenario_path.suffix.lower() == ".ssp":  # an SSP package (railcosim export-ssp)

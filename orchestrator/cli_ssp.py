@@ -21,18 +21,13 @@ def export_ssp_cmd(
     """Write SystemStructure.ssd, one SSV per FMU and the FMUs into one .ssp (zip).
 
     `railcosim run system.ssp --out DIR` runs it with railcosim's master."""
+    from .cli_common import parse_sets
     from .errors import RailcosimError
     from .output_check import output_file
     from .scenario import load_scenario
     from .ssp import export_ssp, validate_ssp
 
-    overrides = {}
-    for item in set_ or []:
-        if "=" not in item:
-            typer.echo(f"railcosim: --set {item!r}: expected key=value", err=True)
-            raise typer.Exit(2)
-        k, v = item.split("=", 1)
-        overrides[k.strip()] = v.strip()
+    overrides = parse_sets(set_)
     try:
         sc = load_scenario(scenario, overrides)
         output_file(out, "--out")

@@ -16,22 +16,15 @@ from pathlib import Path
 import typer
 
 from .cli import app
+from .cli_common import fail
+from .cli_common import parse_sets as parse_common_sets
 from .interrupt import EXIT_INTERRUPTED, SigintGuard
 
-
-def _fail(message: str, code: int = 2) -> typer.Exit:
-    typer.echo(f"railcosim: {message}", err=True)
-    return typer.Exit(code)
+_fail = fail
 
 
 def parse_sets(sets: list[str] | None) -> dict[str, str]:
-    out = {}
-    for item in sets or []:
-        if "=" not in item:
-            raise _fail(f"--set {item!r}: expected key=value, e.g. --set run.t_end=auto")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
+    return parse_common_sets(sets, "run.t_end=auto")
 
 
 def check_cluster_options(workers: int | None, scheduler: str | None) -> None:

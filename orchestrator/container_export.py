@@ -37,6 +37,7 @@ from typing import Any
 from .connections import Connection
 from .errors import ScenarioError
 from .scenario import Scenario
+from .ssp import value_text
 from .system import ROLES, SystemDescription
 
 #: The container's fixed internal step and the DefaultExperiment's step [s].
@@ -62,16 +63,6 @@ def _scalars(variables: Mapping[str, Any], row: str) -> list[Any]:
         out.append(variables[f"{row}[{i}]"])
         i += 1
     return out
-
-
-def _start_text(value: Any, typ: str) -> str:
-    if typ == "Boolean":
-        return "true" if bool(value) else "false"
-    if typ == "Real":
-        return repr(float(value))
-    if typ == "Integer":
-        return str(int(value))
-    return str(value)
 
 
 def ordered_connections(system: SystemDescription,
@@ -157,7 +148,7 @@ def container_configuration(scenario: Scenario, system: SystemDescription,
                 problems.append(f"{role}.{name}: {len(values)} values for "
                                 f"{len(scalars)} elements")
                 continue
-            scenario_values.update({v.name: _start_text(x, v.type)
+            scenario_values.update({v.name: value_text(x, v.type)
                                     for v, x in zip(scalars, values, strict=True)})
         for nested in variables[role].values():  # every parameter, in the FMU's order
             if nested.causality == "parameter":

@@ -92,7 +92,8 @@ def _q(ns: str, tag: str) -> str:
     return f"{{{NS[ns]}}}{tag}"
 
 
-def _value_text(value: Any, typ: str) -> str:
+def value_text(value: Any, typ: str) -> str:
+    """A value as SSP/FMI XML writes it for an FMI type (``true``, ``repr`` of a float)."""
     if typ == "Boolean":
         return "true" if bool(value) else "false"
     if typ == "Real":
@@ -113,7 +114,7 @@ def _ssv(role: str, params: Mapping[str, Any], variables: Mapping[str, _Var],
             var = variables.get(scalar)
             typ = var.type if var is not None else "Real"
             p = ET.SubElement(ps, _q("ssv", "Parameter"), {"name": scalar})
-            attrs = {"value": _value_text(v, typ)}
+            attrs = {"value": value_text(v, typ)}
             if typ == "Real" and var is not None and var.unit:
                 attrs["unit"] = var.unit
             ET.SubElement(p, _q("ssv", typ), attrs)
