@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -481,9 +482,19 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
 _REQUIRED = {"vehicle": ("speed", "truck"), "contact": ("profile",), "run": ("t_end",)}
 
 
+_NUMBER_FIRST = re.compile(r"^\s*[-+]?(\d|\.\d)")
+
+
 def _fmu_value(where: str, value: Any, problems: list[str]) -> Any:
-    """An extra FMU parameter: numbers and plain strings as given; '<number> <unit>' to SI."""
+    """An extra FMU parameter: numbers and plain strings as given; '<number> <unit>' to SI.
+
+    Only a string that starts with a number is read as a quantity: a word such as
+    ``"csv"`` or ``"psd"`` is a String parameter even where pint knows a unit of
+    that name (``"csv"`` would read as centisievert·volt).
+    """
     if isinstance(value, str):
+        if not _NUMBER_FIRST.match(value):
+            return value
         try:
             q = ureg().Quantity(value)
         except Exception:

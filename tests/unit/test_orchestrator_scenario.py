@@ -118,6 +118,17 @@ def test_fmu_overrides(tmp_path):
     assert p["k_px"] == pytest.approx(1.35e5 * LBF / FT) and p["label"] == "x" and p["n"] == 3
 
 
+@pytest.mark.parametrize("word", ["csv", "psd", "m", "s", "new_aar"])
+def test_a_word_is_a_string_parameter_even_if_pint_knows_it(word):
+    # 'csv' once became 10000.0 (pint reads it as centisievert-volt): only a string that
+    # starts with a number is a quantity
+    data = with_()
+    data["fmu"] = {"track": {"path": "T.fmu", "parameters": {"irregularity_source": word,
+                                                              "length": "5 m"}}}
+    p = scenario_from_dict(data).fmu_parameters["track"]
+    assert p["irregularity_source"] == word and p["length"] == pytest.approx(5.0)
+
+
 def test_overrides_from_the_command_line(tmp_path):
     path = PAPER / "conventional_new_aar.toml"
     sc = load_scenario(path, {"vehicle.speed": '"40 ft/s"', "output.decimation": "5",
