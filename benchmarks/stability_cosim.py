@@ -6,9 +6,9 @@ speed runs of the three FMUs under railcosim's master, on straight track, where
 TrackIrregular.fmu carries one half-sine lateral kink of both rails (``--bump-mm``
 amplitude, ``--bump-m`` long, starting 10 m ahead of the leading wheelset: a
 measured-geometry CSV, so no FMU is changed). The leading wheelset's peak lateral
-displacement per 0.5 s window then decays below the stable speed and is sustained
-(a limit cycle, with flange contact) above it. Prints one line per speed and the
-bracket of the nonlinear critical speed.
+displacement against its rails per 0.5 s window then decays below the stable
+speed and is sustained (a limit cycle, with flange contact) above it. Prints one
+line per speed and the bracket of the nonlinear critical speed.
 
 Run: ``.venv/bin/python benchmarks/stability_cosim.py 50 55 60 62.5 65 [--t-end 5]
 [--vehicle conventional_new_aar]``
@@ -53,7 +53,11 @@ def run(vehicle: str, speed: float, t_end: float, csv: Path) -> dict:
         "fmu.track.parameters.run_in_length": "0.0",
         "fmu.track.parameters.fade_length": "0.0"})
     res = run_scenario(sc)
-    t, y = res.columns["t_s"], np.abs(res.columns["vehicle.y_ws[1]"])
+    c = res.columns
+    # the leading wheelset against its rails (the kink itself moves the track centre)
+    t = c["t_s"]
+    y = np.abs(c["vehicle.y_ws[1]"] - 0.5 * (c["wheelrail.y_rail_L[1]"]
+                                              + c["wheelrail.y_rail_R[1]"]))
     edges = np.arange(0.0, t_end + 1e-9, 0.5)
     peaks = [float(y[(t >= a) & (t < b)].max(initial=0.0)) for a, b in zip(edges[:-1],
                                                                           edges[1:],
@@ -80,18 +84,24 @@ def main() -> None:
             t0 = time.perf_counter()
             r = run(args.vehicle, V, args.t_end, csv)
             p = r["peaks"]
-            # sustained: the last window keeps at least half of the largest after the bump
-            sustained = p[-1] >= 0.5 * max(p[1:]) and p[-1] > 1e-4
+            # growth rate of the window peaks over the second half of the run [1/s]:
+            # sustained (a growing motion or a limit cycle) unless it decays faster
+            # than 0.02 1/s; a slowly decaying motion near the critical speed decays
+            half = np.arange(len(p) // 2, len(p))
+            rate = float(np.polyfit(0.5 * half, np.log(np.maximum(np.array(p)[half], 1e-9)),
+                                    1)[0])
+            sustained = rate > -0.02 and p[-1] > 1e-4
             (unstable if sustained or not r["complete"] else stable).append(V)
             state = ("stopped: " + str(r["error"])) if not r["complete"] else (
                 "sustained" if sustained else "decays")
-            print(f"{V:6.2f} m/s  {state}{' (flange contact)' if r['flange'] else ''}; "
-                  "peak |y_ws1| per 0.5 s [mm]: " + " ".join(f"{x * 1e3:.2f}" for x in p)
+            print(f"{V:6.2f} m/s  {state}{' (flange contact)' if r['flange'] else ''}, "
+                  f"growth rate {rate:+.3f} 1/s; "
+                  "peak |y_ws1 - y_track| per 0.5 s [mm]: " + " ".join(f"{x * 1e3:.2f}" for x in p)
                   + f"  ({time.perf_counter() - t0:.0f} s)", flush=True)
-    if stable and unstable:
+    below = [v for v in stable if unstable and v < min(unstable)]
+    if below:
         print(f"nonlinear critical speed of {args.vehicle} through the co-simulation: between "
-              f"{max(v for v in stable if v < min(unstable)) if any(v < min(unstable) for v in stable) else float('nan'):.2f} "
-              f"and {min(unstable):.2f} m/s")
+              f"{max(below):.2f} and {min(unstable):.2f} m/s")
 
 
 if __name__ == "__main__":
