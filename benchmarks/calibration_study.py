@@ -296,7 +296,8 @@ def start_from_run(case: str, runs: Path) -> tuple[np.ndarray, np.ndarray]:
     cols = {n: tab.column(n).to_numpy() for n in tab.column_names}
     z0 = np.concatenate([[cols[c][-1] for c in TSC.POS],
                          [cols[f"vehicle.omega_ws[{i}]"][-1] for i in range(1, 5)],
-                         [cols[f"track.y_rail_{s}[{i}]"][-1] for s in "LR" for i in range(1, 5)]])
+                         [cols[f"wheelrail.y_rail_{s}[{i}]"][-1]
+                          for s in "LR" for i in range(1, 5)]])
     modes = np.array([int(cols[f"wheelrail.mode[{i}]"][-1]) for i in range(1, 5)])
     return z0, modes
 

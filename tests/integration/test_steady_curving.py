@@ -68,11 +68,15 @@ def test_steady_state_matches_an_independent_quasi_static_equilibrium():
     cols = {k: np.asarray(v) for k, v in res.columns.items()}
     t = cols["t_s"]
     model = ReferenceModel(build_system(sc))
+    # Newton's test is 1e-8 on 1e3 * v_rail: the rail velocities must be solved well
+    # below it (the solve stops at its tolerance, T-17)
+    model.loop_atol = 1e-12
     modes = np.array([int(cols[f"wheelrail.mode[{i}]"][-1]) for i in range(1, 5)])
     # start Newton away from the co-simulation's answer: 20 um, 50 urad off
     z0 = np.concatenate([[cols[c][-1] for c in POS],
                          [cols[f"vehicle.omega_ws[{i}]"][-1] for i in range(1, 5)],
-                         [cols[f"track.y_rail_{s}[{i}]"][-1] for s in "LR" for i in range(1, 5)]])
+                         [cols[f"wheelrail.y_rail_{s}[{i}]"][-1]
+                          for s in "LR" for i in range(1, 5)]])
     z0[0:4] += 2e-5
     z0[4:8] += 5e-5
     X = quasi_static(model, float(t[-1]), modes, z0)
