@@ -3,8 +3,8 @@
     .venv/bin/python docs/make_wheelrail_figures.py
 
 Writes docs/figures/wheelrail_*.png: the built-in profiles, the geometry tables of
-the two paper pairs (new AAR / worn rail, Heumann / worn rail) and, when
-../shared is present, the S1002 / UIC60 benchmark pair.
+the two paper pairs (new AAR / worn rail, Heumann / worn rail) and, where the
+benchmark's profile files are available, the S1002 / UIC60 pair.
 """
 
 from __future__ import annotations

@@ -2,10 +2,10 @@
 
 The 24 published numbers (steady and peak flanging-wheel lateral force and
 contact work, 3 truck designs x 2 profiles) are facts of the paper; they are
-encoded here so the report works on a clone without ``../shared``.
-:func:`cross_check_csv` compares them with ``targets_tables_3_4.csv`` (the
-project's copy of the targets, read from ``../shared/spec/`` beside the
-repository when present); a test does the same.
+encoded here, so the report needs nothing outside the repository.
+:func:`cross_check_csv` compares them with the project's CSV copy of the targets
+(``targets_tables_3_4.csv``, kept outside the repository); a test does the same
+where that copy is available.
 
 Units are the paper's: force in lb (pound force), work in ft*lb/ft. The
 summaries are SI: 1 lb = 4.4482216152605 N; work in J/m = N, so J/m -> ft*lb/ft
