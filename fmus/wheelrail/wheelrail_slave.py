@@ -171,9 +171,11 @@ class WheelRailSlave(ModelSlave):
             raise FmuInputError(str(exc)) from exc
         return res, np.concatenate((res.F_rail_L, res.F_rail_R))
 
-    def _solve(self) -> tuple[Any, np.ndarray, RailSolution]:
-        """Contact and rails at the current inputs and rail state (T-17): the result, the
-        rail forces and the rail-velocity solution."""
+    def _solve(self) -> tuple[Any, np.ndarray, np.ndarray, RailSolution, np.ndarray,
+                              np.ndarray]:
+        """Contact and rails at the current inputs and rail state (T-17): the result, its
+        out-of-range flags, the rail forces, the rail-velocity solution and the rails'
+        stiffness and damping."""
         v, w = self.v, N_WHEELSETS
         v["y_rail_L"][...] = self.y_el[:w] + v["y_irr_L"]
         v["y_rail_R"][...] = self.y_el[w:] + v["y_irr_R"]
@@ -192,16 +194,16 @@ class WheelRailSlave(ModelSlave):
             self.log(f"{self.instance_name}: rail velocities not converged to {RAIL_ATOL:g} m/s in "
                      f"{sol.iterations} iterations (a contact state changing between "
                      "iterates); the last iterate is used", Fmi2Status.warning)
-        return last[0], last[1].copy(), sol
+        res = last[0]
+        oor = res.oor if self._compiled is not None else res.out_of_range
+        return res, oor, last[1].copy(), sol, k, c
 
     def step(self, t: float, h: float) -> None:
         if self._last is not None and not self._outputs_dirty:
-            modes, oor, f_rail, sol = self._last  # evaluated already for these inputs
+            modes, oor, f_rail, sol, k, c = self._last  # evaluated already for these inputs
         else:
-            res, f_rail, sol = self._solve()
+            res, oor, f_rail, sol, k, c = self._solve()
             modes = res.modes
-            oor = res.oor if self._compiled is not None else res.out_of_range
-        k, c = self._rail_properties()
         self.modes = modes.copy()
         self.oor = oor.copy()
         # (T-8) the rails over the step with the force of its start held
@@ -234,20 +236,18 @@ class WheelRailSlave(ModelSlave):
         return [rows[name] for name in self._REAL_OUTPUTS]
 
     def update_outputs(self) -> None:
-        res, f_rail, sol = self._solve()  # also writes the rail outputs
+        res, oor, f_rail, sol, k_r, c_r = self._solve()  # also writes the rail outputs
         # the contact outputs are one contiguous block of the flat array: one assignment
         if self._compiled is not None:
             self._flat["Real"][self._real_out_block] = res.out[self._out_rows].ravel()
-            oor = res.oor
         else:
             self._flat["Real"][self._real_out_block] = np.concatenate(self._real_outputs(res))
-            oor = res.out_of_range
         v = self.v
         for name in EVAL_ECHO:
             v[f"{name}_eval"][...] = v[name]
         v["mode"][...] = res.modes
         v["derail"][...] = res.derail
-        self._last = (res.modes.copy(), oor.copy(), f_rail, sol)
+        self._last = (res.modes.copy(), oor.copy(), f_rail, sol, k_r, c_r)
         new = oor & ~self.oor
         if np.any(new):
             lo, hi = self.table.y_range
