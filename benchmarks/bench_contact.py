@@ -19,9 +19,9 @@ import timeit
 
 import numpy as np
 
+from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_kernels import CompiledContact, kinematics_array
 from railcosim.fmus.wheelrail.wheelrail_normal import ContactParams, Kinematics, evaluate_contact
-from railcosim.fmus.wheelrail.wheelrail_prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5

@@ -131,8 +131,8 @@ def bench_slave(design: str, jit_env: str, t_sim: float = 1.0) -> tuple[float, f
 def bench_fmu(design: str, t_sim: float = 1.0, path: Path | None = None,
               jit_env: str = "1") -> tuple[float, float]:
     """(first doStep with its exchange [s], wall per simulated second after it [s])."""
-    from railcosim.fmus.fmu_build import build_fmu
-    from railcosim.fmus.registry import spec
+    from railcosim.fmus.buildtools.fmu_build import build_fmu
+    from railcosim.fmus.buildtools.registry import spec
     from railcosim.orchestrator.fmu_instance import FmuInstance
 
     if path is None:

@@ -19,8 +19,8 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from railcosim.fmus.wheelrail.wheelrail_geometry import PairSetup, build_table, centred_pair
-from railcosim.fmus.wheelrail.wheelrail_profiles import (
+from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table, centred_pair
+from railcosim.fmus.wheelrail.preprocessing.profiles import (
     IN,
     heumann_wheel,
     new_aar_wheel,

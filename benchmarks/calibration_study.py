@@ -85,9 +85,9 @@ TSC = _import_path("test_steady_curving", REPO / "tests" / "integration"
 
 from railcosim.fmus.vehicle import vehicle_eom  # noqa: E402
 from railcosim.fmus.vehicle.vehicle_eom import N_STATES, SL_OMEGA  # noqa: E402
-from railcosim.fmus.wheelrail.wheelrail_geometry import build_table, centred_pair  # noqa: E402
-from railcosim.fmus.wheelrail.wheelrail_prebuild import STEP, Y_MAX  # noqa: E402
-from railcosim.fmus.wheelrail.wheelrail_profiles import (  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.prebuild import STEP, Y_MAX  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
     ProfileError,
     heumann_wheel,
     new_aar_wheel,

@@ -19,14 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
-from railcosim.fmus.wheelrail.wheelrail_geometry import PairSetup, build_table, centred_pair
-from railcosim.fmus.wheelrail.wheelrail_profiles import (
+from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table, centred_pair
+from railcosim.fmus.wheelrail.preprocessing.profiles import (
     heumann_wheel,
     new_aar_wheel,
     read_simpack,
     worn_rail,
 )
-from railcosim.fmus.wheelrail.wheelrail_yaw import initial_contact, locus
+from railcosim.fmus.wheelrail.preprocessing.yaw import initial_contact, locus
 
 LIMIT = 0.005  #: flange contact-angle error that ends the zero-yaw tables' validity [rad]
 YAWS = np.arange(0.0, 0.0401, 0.002)

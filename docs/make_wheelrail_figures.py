@@ -18,13 +18,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from railcosim.fmus.wheelrail.wheelrail_geometry import (  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.geometry import (  # noqa: E402
     PairSetup,
     build_table,
     centred_pair,
 )
-from railcosim.fmus.wheelrail.wheelrail_plots import plot_table  # noqa: E402
-from railcosim.fmus.wheelrail.wheelrail_profiles import (  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.plots import plot_table  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
     IN,
     heumann_wheel,
     new_aar_wheel,

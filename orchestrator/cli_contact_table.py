@@ -38,9 +38,9 @@ def contact_table(
                               "the CSV)"),
 ) -> None:
     """Tabulate rigid-profile contact geometry versus lateral wheelset shift (model.md §2.2)."""
-    from railcosim.fmus.wheelrail.wheelrail_geometry import PairSetup, build_table, centred_pair
-    from railcosim.fmus.wheelrail.wheelrail_plots import plot_table
-    from railcosim.fmus.wheelrail.wheelrail_profiles import (
+    from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table, centred_pair
+    from railcosim.fmus.wheelrail.preprocessing.plots import plot_table
+    from railcosim.fmus.wheelrail.preprocessing.profiles import (
         ProfileError,
         load_profile,
         rotated,

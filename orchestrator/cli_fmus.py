@@ -19,7 +19,7 @@ def build(
                              help="destination folder"),
 ) -> None:
     """Build the FMUs (Track, TrackIrregular, WheelRail, Vehicle) into build/fmus/."""
-    from railcosim.fmus.fmu_build import FmuBuildError, build_all
+    from railcosim.fmus.buildtools.fmu_build import FmuBuildError, build_all
 
     from .errors import RailcosimError
     from .output_check import output_dir
@@ -47,7 +47,7 @@ def validate(
 ) -> None:
     """Check FMUs with fmpy's validator and railcosim's interface promises, and the
     wiring of a system (the default one, or --scenario's) for algebraic loops."""
-    from railcosim.fmus.fmu_validate import validate as validate_one
+    from railcosim.fmus.buildtools.fmu_validate import validate as validate_one
 
     paths = fmus or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
     if not paths and scenario is None:

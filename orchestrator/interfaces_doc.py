@@ -10,8 +10,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from railcosim.fmus.fmu_build import available, variable_table
-from railcosim.fmus.registry import FmuSpec
+from railcosim.fmus.buildtools.fmu_build import available, variable_table
+from railcosim.fmus.buildtools.registry import FmuSpec
 
 _ORDER = ("parameter", "input", "output", "local")
 

@@ -78,9 +78,9 @@ def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
     ``build/cache/<runtime package>/<pair>.csv`` (the same preprocessor and grid as
     the FMU's prebuild, so both use identical tables).
     """
-    from railcosim.fmus.fmu_build import runtime_package
-    from railcosim.fmus.registry import spec
-    from railcosim.fmus.wheelrail.wheelrail_prebuild import builtin_table
+    from railcosim.fmus.buildtools.fmu_build import runtime_package
+    from railcosim.fmus.buildtools.registry import spec
+    from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 
     params = dict(params)
     if params.get("table_file"):

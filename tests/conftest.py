@@ -28,8 +28,8 @@ def fmu_path(tmp_path_factory: pytest.TempPathFactory):
     build/fmus/<id>.fmu when it is newer than every source it bundles (``make test``
     builds first), else a fresh build into a temporary folder.
     """
-    from railcosim.fmus.fmu_build import FMUS_DIR, build_fmu
-    from railcosim.fmus.registry import spec
+    from railcosim.fmus.buildtools.fmu_build import FMUS_DIR, build_fmu
+    from railcosim.fmus.buildtools.registry import spec
 
     cache: dict[str, Path] = {}
 

@@ -1,6 +1,6 @@
 """Build the railcosim FMUs with pythonfmu and fix their modelDescription.
 
-Steps for each :class:`~railcosim.fmus.registry.FmuSpec` (docs/interfaces.md,
+Steps for each :class:`~railcosim.fmus.buildtools.registry.FmuSpec` (docs/interfaces.md,
 "Building"):
 
 1. stage ``fmus/<package>/`` and ``fmus/common/`` as the package
@@ -36,12 +36,12 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+from ..common.variables import expand
+from ..runtime import native
 from . import model_description
-from .common.variables import expand
 from .registry import FMUS, FmuSpec
-from .runtime import native
 
-FMUS_DIR = Path(__file__).resolve().parent
+FMUS_DIR = Path(__file__).resolve().parents[1]
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "README.md")
 #: copied into every runtime package as ``_kernel_cache.py``

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from xml.dom.minidom import parseString
 from xml.etree.ElementTree import Element, SubElement, tostring
 
-from .common.variables import UNIT_BASE, ScalarView, Var, expand
+from ..common.variables import UNIT_BASE, ScalarView, Var, expand
 from .registry import FmuSpec
 
 #: CoSimulation capabilities of every railcosim FMU (pythonfmu runtime).

@@ -1,6 +1,6 @@
 """The FMUs railcosim builds: one entry per FMU folder under ``fmus/``.
 
-The build (``railcosim.fmus.fmu_build``) packs, for each entry, the folder
+The build (``railcosim.fmus.buildtools.fmu_build``) packs, for each entry, the folder
 ``fmus/<package>/`` and ``fmus/common/`` into the FMU's resources as the package
 ``railcosim_<package>_fmu`` (so module names are unique across FMUs loaded in one
 process), writes a one-line pythonfmu script that exposes ``slave_class``, and
@@ -59,7 +59,7 @@ FMUS: tuple[FmuSpec, ...] = (
         slave_class="WheelRailSlave",
         description="Wheel/rail contact from profile geometry tables: Hertz, Kalker creep "
         "with cubic saturation, two-point tread+flange contact logic, wear indices",
-        prebuild="wheelrail_prebuild:prebuild",
+        prebuild="preprocessing.prebuild:prebuild",
     ),
     FmuSpec(
         identifier="Vehicle",

@@ -8,7 +8,7 @@ The same table is read by
 
 * the slave (``slave_base.ModelSlave``) to register the variables, in table order,
   so value references are ``0, 1, 2, ...`` in expansion order;
-* the build (``railcosim.fmus.model_description``) to write units, descriptions,
+* the build (``railcosim.fmus.buildtools.model_description``) to write units, descriptions,
   ``ModelStructure/Outputs`` dependencies and ``InitialUnknowns``;
 * the orchestrator's interface check and the generator of ``docs/interfaces.md``.
 

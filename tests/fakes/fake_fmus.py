@@ -15,8 +15,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from railcosim.fmus import fmu_build
-from railcosim.fmus.registry import FmuSpec
+from railcosim.fmus.buildtools import fmu_build
+from railcosim.fmus.buildtools.registry import FmuSpec
 
 HERE = Path(__file__).resolve().parent
 SPECS = (

@@ -6,8 +6,8 @@ import re
 import zipfile
 from pathlib import Path
 
-from railcosim.fmus.fmu_build import build_fmu
-from railcosim.fmus.registry import spec
+from railcosim.fmus.buildtools.fmu_build import build_fmu
+from railcosim.fmus.buildtools.registry import spec
 from railcosim.orchestrator.interfaces_doc import render
 
 REPO = Path(__file__).resolve().parents[2]
@@ -44,7 +44,7 @@ def test_two_builds_of_one_fmu_run_side_by_side_in_one_process(tmp_path, monkeyp
     module is named per build (``fmu_build.entry_script_name``), so Python's module
     cache cannot hand it the first build's classes (they would look for their contact
     tables in the removed folder)."""
-    import railcosim.fmus.fmu_build as fb
+    import railcosim.fmus.buildtools.fmu_build as fb
     from railcosim.orchestrator.fmu_instance import FmuInstance
 
     first = build_fmu(spec("WheelRail"), tmp_path / "first")

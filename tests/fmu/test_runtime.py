@@ -24,7 +24,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 import c_host  # noqa: E402
 
-from railcosim.fmus import fmu_build  # noqa: E402
+from railcosim.fmus.buildtools import fmu_build  # noqa: E402
 
 HOST_DIR = Path(__file__).resolve().parents[1] / "host"
 FMUS = ["Track", "TrackIrregular", "WheelRail", "Vehicle"]
@@ -306,7 +306,7 @@ def test_no_writable_home_runs_on_numpy_noted_once(fmu_path, tmp_path):
 @pytest.fixture(scope="module")
 def stock_track(tmp_path_factory) -> Path:
     """Track.fmu with pythonfmu's binary (as built where no C compiler exists)."""
-    from railcosim.fmus.registry import spec
+    from railcosim.fmus.buildtools.registry import spec
 
     old = os.environ.get("RAILCOSIM_BUILD_WARM")
     os.environ["RAILCOSIM_BUILD_WARM"] = "0"

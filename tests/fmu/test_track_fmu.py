@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.fmu_validate import validate
+from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.track.track_geometry import TrackLayout, radius_from_degrees
 from railcosim.orchestrator.errors import CoSimulationError
 from railcosim.orchestrator.fmu_instance import FmuInstance

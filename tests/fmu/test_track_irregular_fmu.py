@@ -8,7 +8,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from railcosim.fmus.fmu_validate import validate
+from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.track.track_irregularity import RunIn, csv_irregularity, psd_irregularity
 from railcosim.orchestrator.errors import CoSimulationError
 from railcosim.orchestrator.fmu_instance import FmuInstance, rows_of

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.common import jit
-from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.vehicle.vehicle_eom import VehicleInputs, initial_state
 from railcosim.fmus.vehicle.vehicle_integrator import rk4_advance
 from railcosim.fmus.vehicle.vehicle_params import load_design

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.fmu_validate import validate
+from railcosim.fmus.buildtools.fmu_validate import validate
+from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_normal import ContactParams, Kinematics, evaluate_contact
-from railcosim.fmus.wheelrail.wheelrail_prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
 from railcosim.orchestrator.errors import CoSimulationError
 from railcosim.orchestrator.fmu_instance import FmuInstance

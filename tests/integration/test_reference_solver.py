@@ -32,7 +32,7 @@ def built(fmu_path, tmp_path_factory):
     paths = {k: fmu_path(k) for k in ("Track", "WheelRail", "Vehicle")}
     if len({p.parent for p in paths.values()}) == 1:
         return paths
-    from railcosim.fmus.fmu_build import build_all
+    from railcosim.fmus.buildtools.fmu_build import build_all
 
     out = tmp_path_factory.mktemp("fmus_together")
     return {p.stem: p for p in build_all(out, list(paths))}

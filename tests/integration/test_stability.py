@@ -39,7 +39,7 @@ def fmu_dir(fmu_path, tmp_path_factory):
     paths = {k: fmu_path(k) for k in ("Track", "WheelRail", "Vehicle")}
     if len({p.parent for p in paths.values()}) == 1:
         return next(iter(paths.values())).parent
-    from railcosim.fmus.fmu_build import build_all
+    from railcosim.fmus.buildtools.fmu_build import build_all
 
     out = tmp_path_factory.mktemp("fmus_together")
     build_all(out, list(paths))

@@ -38,7 +38,7 @@ def test_contact_table_file_wheel_needs_its_flange_back(tmp_path):
 
     import pandas as pd
 
-    from railcosim.fmus.wheelrail.wheelrail_profiles import new_aar_wheel, write_xy
+    from railcosim.fmus.wheelrail.preprocessing.profiles import new_aar_wheel, write_xy
 
     write_xy(new_aar_wheel(), tmp_path / "w.txt")
     args = ["contact-table", "--wheel", str(tmp_path / "w.txt"), "--rail", "worn_rail",

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from railcosim.fmus.wheelrail.wheelrail_geometry import (
+from railcosim.fmus.wheelrail.preprocessing.geometry import (
     PairSetup,
     build_table,
     carrying,
     centred_pair,
     equivalent_conicity,
 )
-from railcosim.fmus.wheelrail.wheelrail_profiles import (
+from railcosim.fmus.wheelrail.preprocessing.profiles import (
     IN,
     Profile,
     heumann_wheel,

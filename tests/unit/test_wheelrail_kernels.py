@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.common import jit
+from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_kernels import (
     KIN_FIELDS,
     CompiledContact,
@@ -26,7 +27,6 @@ from railcosim.fmus.wheelrail.wheelrail_normal import (
     Kinematics,
     evaluate_contact,
 )
-from railcosim.fmus.wheelrail.wheelrail_prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5

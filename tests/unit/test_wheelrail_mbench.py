@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_geometry import PairSetup, build_table
-from railcosim.fmus.wheelrail.wheelrail_profiles import read_simpack
-from railcosim.fmus.wheelrail.wheelrail_yaw import initial_contact, locus, weighted_reference
+from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table
+from railcosim.fmus.wheelrail.preprocessing.profiles import read_simpack
+from railcosim.fmus.wheelrail.preprocessing.yaw import initial_contact, locus, weighted_reference
 
 #: (case, y_ws [mm], ROLL [rad], YAW [rad], right wheel, left wheel); per wheel
 #: (APPROACH [mm], XCP(TR) [mm], DELTCP(TR) [rad], YCP(R) [mm], YCP(W) [mm]), as published

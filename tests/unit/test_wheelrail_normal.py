@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_geometry import build_table, centred_pair
+from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair
+from railcosim.fmus.wheelrail.preprocessing.profiles import new_aar_wheel, worn_rail
 from railcosim.fmus.wheelrail.wheelrail_normal import (
     ContactInputError,
     ContactParams,
     Kinematics,
     evaluate_contact,
 )
-from railcosim.fmus.wheelrail.wheelrail_profiles import new_aar_wheel, worn_rail
 from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
 
 Q, K, C, V, R0 = 40e3, 1.46e8, 1.46e5, 13.7, 0.3556

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_profiles import (
+from railcosim.fmus.wheelrail.preprocessing.profiles import (
     IN,
     ProfileError,
     flange_thickness_at,

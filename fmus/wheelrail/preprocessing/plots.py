@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .wheelrail_geometry import PairSetup, carrying, rolling_radius_difference
-from .wheelrail_table import ContactTable
+from ..wheelrail_table import ContactTable
+from .geometry import PairSetup, carrying, rolling_radius_difference
 
 
 def plot_table(table: ContactTable, setup: PairSetup, path: str | Path,

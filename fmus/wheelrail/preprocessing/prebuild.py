@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .wheelrail_geometry import build_table, centred_pair
-from .wheelrail_profiles import heumann_wheel, new_aar_wheel, worn_rail
-from .wheelrail_table import ContactTable
+from ..wheelrail_table import ContactTable
+from .geometry import build_table, centred_pair
+from .profiles import heumann_wheel, new_aar_wheel, worn_rail
 
 #: lateral range and step of the built-in tables [m]
 Y_MAX = 0.016

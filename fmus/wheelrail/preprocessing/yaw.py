@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .wheelrail_geometry import PairSetup
-from .wheelrail_profiles import ProfileError
+from .geometry import PairSetup
+from .profiles import ProfileError
 
 
 @dataclass(frozen=True)
