@@ -3,10 +3,11 @@
 Steps for each :class:`~railcosim.fmus.buildtools.registry.FmuSpec` (docs/interfaces.md,
 "Building"):
 
-1. stage ``fmus/<package>/`` and ``fmus/common/`` as the package
+1. stage ``fmus/<package>/`` (without its ``preprocessing/`` folder, which is
+   never packed: :data:`NOT_PACKED`) and ``fmus/common/`` as the package
    ``railcosim_<identifier>_<digest>`` (module names unique across FMUs and
-   builds, :func:`runtime_package`), run the optional prebuild hook on the
-   staged copy;
+   builds, :func:`runtime_package`), run the optional prebuild hook (from the
+   source tree, e.g. ``wheelrail/preprocessing/prebuild.py``) on the staged copy;
 2. write the pythonfmu script ``<Identifier>.py`` (a one-class subclass of the
    slave) and let ``pythonfmu.FmuBuilder`` pack it, in a subprocess so that the
    staged modules never enter this interpreter's ``sys.modules``;
@@ -43,7 +44,11 @@ from .registry import FMUS, FmuSpec
 
 FMUS_DIR = Path(__file__).resolve().parents[1]
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
-_IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "README.md")
+#: folders inside an FMU's source folder that the build never packs: offline code
+#: (preprocessing, plots, checks; scipy and matplotlib allowed) that only the build
+#: hook and the tools run. Nothing packed may import them (tests/unit/test_packing.py).
+NOT_PACKED = ("preprocessing",)
+_IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "README.md", *NOT_PACKED)
 #: copied into every runtime package as ``_kernel_cache.py``
 _KERNEL_CACHE = FMUS_DIR / "runtime" / "kernel_cache.py"
 
@@ -77,7 +82,9 @@ def runtime_package(spec: FmuSpec) -> str:
 
     FMUs loaded into one process share ``sys.modules``: two FMUs built from the same
     folder (Track, TrackIrregular) or two builds of one FMU must never meet under
-    one module name, or the second would run the first one's code.
+    one module name, or the second would run the first one's code. The digest covers
+    the whole source folder, its unpacked ``preprocessing/`` included (that code
+    writes the FMU's data).
     """
     digest = hashlib.sha256(spec.identifier.encode())
     digest.update(_KERNEL_CACHE.read_bytes())

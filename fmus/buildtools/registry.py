@@ -1,10 +1,11 @@
 """The FMUs railcosim builds: one entry per FMU folder under ``fmus/``.
 
 The build (``railcosim.fmus.buildtools.fmu_build``) packs, for each entry, the folder
-``fmus/<package>/`` and ``fmus/common/`` into the FMU's resources as the package
-``railcosim_<package>_fmu`` (so module names are unique across FMUs loaded in one
-process), writes a one-line pythonfmu script that exposes ``slave_class``, and
-then rewrites the modelDescription from the slave's variable table.
+``fmus/<package>/`` (without its ``preprocessing/``) and ``fmus/common/`` into the
+FMU's resources as the package ``railcosim_<identifier>_<digest>`` (so module names
+are unique across FMUs loaded in one process), writes a one-line pythonfmu script
+that exposes ``slave_class``, and then rewrites the modelDescription from the
+slave's variable table.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ class FmuSpec:
     slave_module, slave_class : the pythonfmu slave inside the package
     description : one line for the modelDescription
     default_step : DefaultExperiment stepSize [s]
-    prebuild : optional ``module:function`` inside the package, called as
+    prebuild : optional ``module:function`` inside the package (``preprocessing.prebuild:
+        prebuild``), imported from the source tree and called as
         ``function(stage_package_dir: pathlib.Path)`` before packing, to generate
         data (e.g. contact-geometry tables) into the staged copy of the package.
     """
