@@ -1,7 +1,8 @@
 """Contact-geometry table: container, CSV file format, run-time interpolation (model.md §2.2).
 
 Numpy + standard library only (bundled into WheelRail.fmu). The table is built
-by ``wheelrail_geometry.build_table`` (preprocessing) and stored as a plain CSV
+by ``preprocessing.geometry.build_table`` (never packed; this module does not
+import it: the FMU only loads tables) and stored as a plain CSV
 (a header row, then one row per lateral wheelset shift ``y_m``; readable by
 ``pandas.read_csv`` and spreadsheets as it is) with its metadata (setup and
 placement, onsets, jumps, conicities) in a JSON file beside it, the CSV's name
@@ -47,10 +48,10 @@ def load_table(profile_pair: str = "new_aar", table_file: str = "",
                data_dir: Path = DATA_DIR) -> ContactTable:
     """The contact table: ``table_file``, or a built-in pair from ``data_dir``.
 
-    Outside a built FMU (repository checkout: generated tables are not committed)
-    a missing built-in table is computed with the preprocessor (scipy). The
-    in-process reference solver uses this with
-    ``RuntimeTable.from_table(load_table("new_aar"), Materials())``.
+    Only loads: the built-in tables are written into the FMU's ``data/`` by the
+    build (``preprocessing/prebuild.py``); a source checkout has none (they are
+    generated, not committed), so there a caller passes ``table_file``, as the
+    in-process reference solver does with its cached copy of the built-in pair.
     """
     if table_file:
         p = Path(table_file)
@@ -61,11 +62,12 @@ def load_table(profile_pair: str = "new_aar", table_file: str = "",
         raise TableError(f"profile_pair = {profile_pair!r}; allowed: "
                          f"{', '.join(BUILTIN_PAIRS)} (or set table_file)")
     p = Path(data_dir) / f"{profile_pair}.csv"
-    if p.is_file():
-        return ContactTable.read_csv(p)
-    from .wheelrail_prebuild import builtin_table  # preprocessing path (scipy)
-
-    return builtin_table(profile_pair)
+    if not p.is_file():
+        raise TableError(
+            f"profile_pair = {profile_pair!r}: its table {p} is missing (the FMU build writes "
+            "the built-in tables into the FMU; outside a built FMU set table_file to a table "
+            f"written by `railcosim contact-table --wheel {profile_pair} --rail worn_rail`)")
+    return ContactTable.read_csv(p)
 
 
 def columns() -> list[str]:
@@ -193,7 +195,8 @@ def _read_meta(csv_path: Path) -> dict:
 class Materials:
     """Material constants (steel on steel by default).
 
-    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m of MODEL.md §11);
+    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m in Kalker's coefficients, model.md
+    §2.3);
     min_ratio_b: lower bound of B/A (conformal contacts), documented in model.md §2.3.
     """
 
