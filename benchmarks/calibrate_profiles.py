@@ -9,7 +9,7 @@ Three numbers are adjusted, each to one published figure of the paper:
 * Heumann ``tread_radius``: equivalent conicity 0.20 at 1 mm amplitude.
 
 Run: ``.venv/bin/python benchmarks/calibrate_profiles.py`` (about 20 s). Prints
-the values; the defaults in ``wheelrail_profiles.py`` are these, rounded.
+the values; the defaults in ``wheelrail/preprocessing/profiles.py`` are these, rounded.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 The run-time tables hold the contact geometry of a wheelset without yaw. For the
 flanging wheel of each built-in pair (and the benchmark's S1002/UIC60 when
 reference profiles are present) this computes the flange contact of the yawed wheelset
-(contact locus, ``wheelrail_yaw``) at the table's roll, for yaw angles of attack
+(contact locus, ``preprocessing.yaw``) at the table's roll, for yaw angles of attack
 0..40 mrad, and prints the change of the flange contact angle and lateral
 position against the table, and the angle of attack at which the angle error
 first exceeds 0.005 rad (both signs are computed; a body of revolution yawed by

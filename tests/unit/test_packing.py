@@ -47,6 +47,16 @@ def _imports(name: str, path: Path) -> set[str]:
     return found
 
 
+def _absolute_railcosim_imports(path: Path) -> list[str]:
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] == "railcosim"]
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            found += [node.module] if (node.module or "").split(".")[0] == "railcosim" else []
+    return found
+
+
 def _graph() -> dict[str, set[str]]:
     """Import edges between the modules of ``fmus/``."""
     sources = _sources()
@@ -68,6 +78,9 @@ def test_packed_modules_import_only_packed_modules_and_run_time_libraries(packag
     wheelrail_pre = "railcosim.fmus.wheelrail.preprocessing"
     assert package != "wheelrail" or not [m for m in packed if m.startswith(wheelrail_pre)]
     for name, path in packed.items():
+        assert not _absolute_railcosim_imports(path), \
+            f"{path.name}: import packed modules relatively (inside the FMU they are not " \
+            "railcosim.fmus.*)"
         for target in _imports(name, path):
             top = target.split(".")[0]
             if target in sources:

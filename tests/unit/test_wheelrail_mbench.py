@@ -13,7 +13,7 @@ What is compared (docs/model.md §2.2, C-8a/C-8b): CONTACT reports a patch at it
 weighted centre of the interpenetration region at the solved approach, not at
 the initial contact point (at y = 0 they are 1.4 mm apart on S1002). The test
 places the wheelset as the benchmark does, computes the contact locus of the
-yawed wheelset from our profile reader and placement (``wheelrail_yaw``),
+yawed wheelset from our profile reader and placement (``preprocessing.yaw``),
 lowers it by CONTACT's published approach and weights as CONTACT does. Only the
 approach is taken from CONTACT's results. Tolerances: lateral positions on rail
 and wheel 0.05 mm, contact angle 2e-4 rad (DELTCP is published to 1e-4 rad),

@@ -451,7 +451,7 @@ def centred_pair(wheel: Profile, rail: Profile, r_centred: float = 14.0 * IN,
     """A setup whose wheel radius makes the centred rolling radius exactly ``r_centred``.
 
     The paper's profiles were "adjusted to a centred rolling radius of 14.0 in"
-    (MODEL.md §5): the centred contact on the wheel is found and the nominal
+    (model.md §2.1): the centred contact on the wheel is found and the nominal
     radius set so that the rolling radius there is ``r_centred``.
     """
     s0 = PairSetup(wheel, rail, r0=r_centred, **setup_kw)

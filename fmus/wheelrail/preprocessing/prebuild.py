@@ -1,6 +1,6 @@
 """Build hook: generate the built-in contact-geometry tables into the staged package.
 
-Called by the FMU build as ``prebuild(stage_package_dir)`` (fmus/registry.py);
+Called by the FMU build as ``prebuild(stage_package_dir)`` (fmus/buildtools/registry.py);
 writes ``data/new_aar.csv`` and ``data/heumann.csv``. Generated, not committed.
 Preprocessing only (scipy).
 """
