@@ -13,40 +13,14 @@ import os
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 
-#: run in a fresh interpreter: scipy and matplotlib refused, the FMU simulated twice
-#: through fmpy (its own binary, in this process), outputs and loaded modules printed
-_HOST = r'''
-import json, sys
-
-
-class _Refuse:
-    """An environment without the preprocessing-only libraries."""
-
-    def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] in ("scipy", "matplotlib"):
-            raise ModuleNotFoundError(f"No module named {name!r} (refused)", name=name)
-        return None
-
-
-sys.meta_path.insert(0, _Refuse())
-from fmpy import simulate_fmu
-
-fmu, table_file = sys.argv[1:3]
-start = {"y_ws[2]": 0.004, "y_ws[3]": 0.0081, "y_ws[4]": 0.0084, "psi_ws[4]": 0.006,
-         "vy_ws[4]": 8e-3}
-runs = {}
-for name, extra in (("default", {}), ("user_table", {"table_file": table_file})):
-    res = simulate_fmu(fmu, start_time=0.0, stop_time=5e-3, step_size=5e-4,
-                       output_interval=5e-4, start_values={**start, **extra})
-    runs[name] = {n: res[n].tolist() for n in res.dtype.names}
-runs["modules"] = sorted(sys.modules)
-print(json.dumps(runs))
-'''
+#: fmpy in a fresh interpreter that refuses scipy and matplotlib (docstring there)
+HOST = Path(__file__).resolve().parents[1] / "host" / "no_scipy_host.py"
 
 
 def test_the_archive_holds_no_preprocessing_module(fmu_path):
@@ -72,7 +46,7 @@ def test_runs_without_scipy_with_the_default_and_with_a_user_table(fmu_path, tmp
     table = tmp_path / "user_new_aar.csv"
     builtin_table("new_aar").write_csv(table)  # preprocessing, in this process (scipy)
     env = dict(os.environ, RAILCOSIM_JIT="0", RAILCOSIM_CACHE_DIR=str(tmp_path / "cache"))
-    proc = subprocess.run([sys.executable, "-c", _HOST, str(fmu_path("WheelRail")), str(table)],
+    proc = subprocess.run([sys.executable, str(HOST), str(fmu_path("WheelRail")), str(table)],
                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     runs = json.loads(proc.stdout.strip().splitlines()[-1])
