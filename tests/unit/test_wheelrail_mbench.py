@@ -13,7 +13,7 @@ What is compared (docs/model.md §2.2, C-8a/C-8b): CONTACT reports a patch at it
 weighted centre of the interpenetration region at the solved approach, not at
 the initial contact point (at y = 0 they are 1.4 mm apart on S1002). The test
 places the wheelset as the benchmark does, computes the contact locus of the
-yawed wheelset from our profile reader and placement (``wheelrail_yaw``),
+yawed wheelset from our profile reader and placement (``preprocessing.yaw``),
 lowers it by CONTACT's published approach and weights as CONTACT does. Only the
 approach is taken from CONTACT's results. Tolerances: lateral positions on rail
 and wheel 0.05 mm, contact angle 2e-4 rad (DELTCP is published to 1e-4 rad),
@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_geometry import PairSetup, build_table
-from railcosim.fmus.wheelrail.wheelrail_profiles import read_simpack
-from railcosim.fmus.wheelrail.wheelrail_yaw import initial_contact, locus, weighted_reference
+from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table
+from railcosim.fmus.wheelrail.preprocessing.profiles import read_simpack
+from railcosim.fmus.wheelrail.preprocessing.yaw import initial_contact, locus, weighted_reference
 
 #: (case, y_ws [mm], ROLL [rad], YAW [rad], right wheel, left wheel); per wheel
 #: (APPROACH [mm], XCP(TR) [mm], DELTCP(TR) [rad], YCP(R) [mm], YCP(W) [mm]), as published
