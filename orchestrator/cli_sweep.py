@@ -4,11 +4,13 @@ Exit codes: 0 every run complete; 1 at least one run failed (each is a row with
 its error in ``sweep.csv``); 2 bad input (scenario, ``--vary``, ``--set``,
 ``--workers`` with ``--scheduler``, an output folder that cannot be written),
 reported before anything runs; 130 interrupted by Ctrl-C (the table holds the
-runs that finished; the same command resumes).
+runs that finished; the same command resumes). ``--study stability``
+(``cli_sweep_stability.py``) keeps these codes, per point.
 """
 
 from __future__ import annotations
 
+import enum
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -82,6 +84,29 @@ def print_totals(records: list[dict], elapsed_s: float) -> None:
                    "(retried once, then recorded as failed)", err=True)
 
 
+def execute_with_progress(tasks: list, out: Path, *, table: str, workers: int | None,
+                          scheduler: str | None, quiet: bool, run_fn=None,
+                          folder: str = "runs") -> list[dict]:
+    """``sweep.execute`` with the progress display; Ctrl-C exits 130 (the table holds
+    what finished; the same command resumes)."""
+    from .sweep import BatchInterrupted, execute
+
+    try:
+        with SigintGuard(), progress_display(len(tasks), quiet) as on_record:
+            return execute(tasks, out, table=table, workers=workers, scheduler=scheduler,
+                           run_fn=run_fn, on_record=on_record)
+    except BatchInterrupted as exc:
+        raise _fail(str(exc), EXIT_INTERRUPTED) from None
+    except KeyboardInterrupt:
+        raise _fail("interrupted twice: stopped at once; finished runs are in "
+                    f"{out / folder}/; the same command resumes", EXIT_INTERRUPTED) from None
+
+
+class Study(enum.StrEnum):
+    run = "run"
+    stability = "stability"
+
+
 @app.command()
 def sweep(
     scenario: Path = typer.Argument(..., metavar="SCENARIO", help="scenario TOML file"),
@@ -97,31 +122,52 @@ def sweep(
                                   help="address of an existing Dask "
                                   "scheduler, e.g. tcp://10.0.0.1:8786"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress output"),
+    study: Study = typer.Option(Study.run, "--study", help="run: a co-simulation run per "
+                                "point (default); stability: the vehicle's linear stability "
+                                "on tangent track per point, both damper readings "
+                                "(model.md §5)"),
+    speeds: str = typer.Option(None, "--speeds", metavar="LOW..HIGH UNIT",
+                               help="--study stability without a varied speed: the range "
+                               "searched for the critical speed (default 20..250 mph)"),
+    n_speeds: int = typer.Option(None, "--n-speeds", metavar="N",
+                                 help="--study stability: grid points of --speeds (default 24)"),
+    saturated: bool = typer.Option(False, "--saturated-tangent",
+                                   help="--study stability: linearise the saturated creep "
+                                   "law at the centred state instead of linear creep"),
+    fmu_dir: Path = typer.Option(None, "--fmu-dir", metavar="DIR",
+                                 help="--study stability: folder of the built FMUs (default "
+                                 "build/fmus; only their parameter names are read)"),
 ) -> None:
-    """Run a grid of scenario variants on Dask; one row per run in OUT/sweep.parquet/.csv."""
+    """Run a grid of scenario variants on Dask; one row per run in OUT/sweep.parquet/.csv
+    (--study stability: one row per point in OUT/stability_sweep.parquet/.csv)."""
     import time
 
     from .errors import RailcosimError
     from .output_check import output_dir
-    from .sweep import BatchInterrupted, build_grid, execute
+    from .sweep import build_grid
 
     check_cluster_options(workers, scheduler)
     sets = parse_sets(set_)
+    if study is Study.stability:
+        from .cli_sweep_stability import stability_sweep
+
+        stability_sweep(scenario, vary, out, sets, workers=workers, scheduler=scheduler,
+                        quiet=quiet, speeds=speeds, n_speeds=n_speeds, saturated=saturated,
+                        fmu_dir=fmu_dir)
+        return
+    given = [o for o, v in (("--speeds", speeds), ("--n-speeds", n_speeds),
+                            ("--saturated-tangent", saturated or None), ("--fmu-dir", fmu_dir))
+             if v is not None]
+    if given:
+        raise _fail(f"{', '.join(given)}: option(s) of --study stability (this is --study run)")
     try:
         tasks = build_grid(scenario, vary, out, sets)
         output_dir(out, "--out")
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
     t0 = time.perf_counter()
-    try:
-        with SigintGuard(), progress_display(len(tasks), quiet) as on_record:
-            records = execute(tasks, out, table="sweep", workers=workers, scheduler=scheduler,
-                              on_record=on_record)
-    except BatchInterrupted as exc:
-        raise _fail(str(exc), EXIT_INTERRUPTED) from None
-    except KeyboardInterrupt:
-        raise _fail("interrupted twice: stopped at once; finished runs are in "
-                    f"{out / 'runs'}/; the same command resumes", EXIT_INTERRUPTED) from None
+    records = execute_with_progress(tasks, out, table="sweep", workers=workers,
+                                    scheduler=scheduler, quiet=quiet)
     print_totals(records, time.perf_counter() - t0)
     typer.echo(f"table: {out / 'sweep.parquet'}, {out / 'sweep.csv'}; runs in {out / 'runs'}/")
     if any(r["status"] != "ok" for r in records):

@@ -23,8 +23,9 @@ VEHICLES = ("conventional_new_aar", "self_steered_new_aar", "forced_steered_new_
 MPH = 0.44704
 
 
-def write_stability(out_dir: Path, n_speeds: int = 24) -> Path:
-    """Critical speed, frequency and mode of each paper vehicle; ``OUT/stability_vehicles.json``."""
+def write_stability(out_dir: Path, n_speeds: int = 24, fmu_dir: Path | None = None) -> Path:
+    """Critical speed, frequency and mode of each paper vehicle; ``OUT/stability_vehicles.json``
+    (``fmu_dir``: the built FMUs, default build/fmus; only their parameter names are read)."""
     from .reproduce import paper_dir
     from .scenario import load_scenario
     from .stability_run import parse_speed_range, run_stability, speed_grid
@@ -35,7 +36,7 @@ def write_stability(out_dir: Path, n_speeds: int = 24) -> Path:
     for name in VEHICLES:
         try:
             run = run_stability(load_scenario(paper_dir() / f"{name}.toml"), grid,
-                                readings=(READING,))
+                                readings=(READING,), fmu_dir=fmu_dir)
         except Exception as exc:  # the section states the failure; the report still builds
             vehicles[name] = {"error": f"{type(exc).__name__}: {exc}"}
             continue

@@ -274,8 +274,24 @@ def summarize(result: Result) -> dict:
 
 
 # ---------------------------------------------------------------------- schema
-def load_schema() -> dict:
-    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+#: the summaries of other kinds of sweep point (``"kind"`` key) -> their schema
+KIND_SCHEMAS = {"stability": SCHEMA_PATH.with_name("stability_summary.schema.json")}
+
+
+def load_schema(path: Path = SCHEMA_PATH) -> dict:
+    """A summary schema, its local ``{"$ref": "#/$defs/<name>"}`` replaced by the definition."""
+    schema = json.loads(path.read_text(encoding="utf-8"))
+    defs = schema.get("$defs", {})
+
+    def inline(node: Any) -> Any:
+        if isinstance(node, dict):
+            ref = node.get("$ref", "")
+            body = {k: inline(v) for k, v in node.items() if k != "$ref"}
+            if ref.startswith("#/$defs/"):
+                return {**inline(defs[ref.removeprefix("#/$defs/")]), **body}
+            return body
+        return [inline(v) for v in node] if isinstance(node, list) else node
+    return inline(schema)
 
 
 _JSON_TYPES = {"object": dict, "array": list, "string": str, "boolean": bool, "null": type(None)}
@@ -319,8 +335,11 @@ def validate_against(value: Any, schema: Mapping[str, Any], where: str = "$") ->
 
 
 def validate_summary(summary: Mapping[str, Any]) -> list[str]:
-    """Every problem of a summary against ``summary.schema.json`` (empty: valid)."""
-    return validate_against(summary, load_schema())
+    """Every problem of a summary against ``summary.schema.json`` (empty: valid); a
+    summary with a ``kind`` of :data:`KIND_SCHEMAS` (a stability sweep point's,
+    ``stability_summary.schema.json``) against that kind's schema."""
+    kind = summary.get("kind") if isinstance(summary, Mapping) else None
+    return validate_against(summary, load_schema(KIND_SCHEMAS.get(kind, SCHEMA_PATH)))
 
 
 # ---------------------------------------------------------------------- writing

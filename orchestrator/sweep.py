@@ -83,6 +83,8 @@ class RunTask:
     overrides: tuple[tuple[str, str], ...] = ()
     params: tuple[tuple[str, str], ...] = ()
     inputs_digest: str = ""  #: of the scenario file, overrides and FMU files (resume check)
+    #: keyword arguments of the run function beyond the scenario (a stability point's speed)
+    run_args: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass
@@ -157,39 +159,44 @@ def parse_vary(items: Sequence[str]) -> list[tuple[str, list[str]]]:
             problems.append(f"--vary {item!r}: expected key=v1,v2,... "
                             "(e.g. --vary track.spiral=25ft,50ft)")
             continue
-        raw_key, text = item.split("=", 1)
-        key, err = resolve_key(raw_key)
+        key, err = resolve_key(item.split("=", 1)[0])
         if err:
             problems.append(f"--vary {item!r}: {err}")
             continue
-        values = [v.strip() for v in text.split(",")]
-        if not any(values):
-            problems.append(f"--vary {item!r}: empty range (give at least one value, "
-                            f"e.g. {raw_key.strip()}=v1,v2)")
+        values, err = axis_values(item, key, seen)
+        if err:
+            problems.append(err)
             continue
-        if not all(values):
-            problems.append(f"--vary {item!r}: empty value in the list {text!r}")
-            continue
-        ranged = [v for v in values if ".." in v]
-        if ranged:
-            problems.append(f"--vary {item!r}: {ranged[0]!r} is not a value (a sweep takes "
-                            f"a list, not a range): list the values, e.g. "
-                            f"{raw_key.strip()}=50ft,100ft,150ft")
-            continue
-        dup = sorted({v for v in values if values.count(v) > 1})
-        if dup:
-            problems.append(f"--vary {item!r}: repeated value(s) {', '.join(dup)}")
-            continue
-        if key in seen:
-            problems.append(f"--vary {item!r}: key {key} already varied by "
-                            f"--vary {seen[key]!r}")
-            continue
-        seen[key] = item
         out.append((key, values))
     if problems:
         raise SweepError(f"{len(problems)} problem(s) in the sweep definition:\n  - "
                          + "\n  - ".join(problems))
     return out
+
+
+def axis_values(item: str, key: str, seen: dict[str, str]) -> tuple[list[str], str | None]:
+    """The values of ``--vary key=v1,v2,...`` or ``([], problem)``: an empty range or
+    value, a range ``a..b`` instead of a list, a repeated value, a ``key`` already in
+    ``seen`` (resolved key -> its item; the item is added)."""
+    raw_key, text = item.split("=", 1)
+    values = [v.strip() for v in text.split(",")]
+    if not any(values):
+        return [], (f"--vary {item!r}: empty range (give at least one value, "
+                    f"e.g. {raw_key.strip()}=v1,v2)")
+    if not all(values):
+        return [], f"--vary {item!r}: empty value in the list {text!r}"
+    ranged = [v for v in values if ".." in v]
+    if ranged:
+        return [], (f"--vary {item!r}: {ranged[0]!r} is not a value (a sweep takes "
+                    f"a list, not a range): list the values, e.g. "
+                    f"{raw_key.strip()}=50ft,100ft,150ft")
+    dup = sorted({v for v in values if values.count(v) > 1})
+    if dup:
+        return [], f"--vary {item!r}: repeated value(s) {', '.join(dup)}"
+    if key in seen:
+        return [], f"--vary {item!r}: key {key} already varied by --vary {seen[key]!r}"
+    seen[key] = item
+    return values, None
 
 
 def _slug(text: str) -> str:
@@ -337,7 +344,7 @@ def execute_task(task: RunTask, run_fn: RunFn | None = None) -> dict[str, Any]:
     try:
         scenario = load_scenario(task.scenario_path, dict(task.overrides))
         record.scenario = scenario_info(scenario)
-        summary = (run_fn or run_and_write)(scenario, out)
+        summary = (run_fn or run_and_write)(scenario, out, **dict(task.run_args))
     except RailcosimError as exc:
         record.error = f"{type(exc).__name__}: {exc}"
     else:

@@ -49,3 +49,17 @@ def fmu_path(tmp_path_factory: pytest.TempPathFactory):
         return cache[identifier]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(fmu_path, tmp_path_factory) -> Path:
+    """One folder holding the three built FMUs of a run (``--fmu-dir``): build/fmus/ when
+    they are current, else a fresh build of all three together."""
+    paths = {k: fmu_path(k) for k in ("Track", "WheelRail", "Vehicle")}
+    if len({p.parent for p in paths.values()}) == 1:
+        return next(iter(paths.values())).parent
+    from railcosim.fmus.fmu_build import build_all
+
+    out = tmp_path_factory.mktemp("fmus_together")
+    build_all(out, list(paths))
+    return out

@@ -72,3 +72,18 @@ def fake_scenario_file(tmp_path: Path, fake_fmus):
         return path
 
     return make
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster as the sweep makes it: 2 processes, 1 thread each, 1 retry on death."""
+    import logging
+
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        c = LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                         dashboard_address=":0", silence_logs=logging.ERROR)
+    yield c
+    c.close()

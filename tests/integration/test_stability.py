@@ -34,18 +34,6 @@ PAPER = REPO / "scenarios" / "paper"
 DEMO = PAPER / "conventional_new_aar.toml"
 
 
-@pytest.fixture(scope="module")
-def fmu_dir(fmu_path, tmp_path_factory):
-    paths = {k: fmu_path(k) for k in ("Track", "WheelRail", "Vehicle")}
-    if len({p.parent for p in paths.values()}) == 1:
-        return next(iter(paths.values())).parent
-    from railcosim.fmus.fmu_build import build_all
-
-    out = tmp_path_factory.mktemp("fmus_together")
-    build_all(out, list(paths))
-    return out
-
-
 def _system(fmu_dir, name="conventional_new_aar"):
     return build_system(load_scenario(PAPER / f"{name}.toml"), fmu_dir)
 

@@ -9,7 +9,6 @@ value (cloudpickle), so the workers need not import the tests folder.
 from __future__ import annotations
 
 import json
-import logging
 import shutil
 from pathlib import Path
 
@@ -27,19 +26,6 @@ from railcosim.orchestrator.sweep import build_grid, execute, run_id
 REPO = Path(__file__).resolve().parents[2]
 BASE = REPO / "scenarios" / "paper" / "spiral_25ft.toml"
 cloudpickle.register_pickle_by_value(fake_runs)
-
-
-@pytest.fixture(scope="module")
-def cluster():
-    """A LocalCluster as the sweep makes it: 2 processes, 1 thread each, 1 retry on death."""
-    import dask
-    from distributed import LocalCluster
-
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
-        c = LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                         dashboard_address=":0", silence_logs=logging.ERROR)
-    yield c
-    c.close()
 
 
 @pytest.fixture
