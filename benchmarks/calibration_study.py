@@ -57,10 +57,10 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
+from railcosim.fmus.common.units import IN, LBF
+
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
-LBF = 4.4482216152605  #: N per lbf
-IN = 0.0254
 CASES = ("conventional_new_aar", "self_steered_new_aar", "forced_steered_new_aar",
          "conventional_heumann", "self_steered_heumann", "forced_steered_heumann")
 #: published steady leading outer wheel force [lb] and work [ft*lb/ft] (targets csv;
@@ -68,7 +68,7 @@ CASES = ("conventional_new_aar", "self_steered_new_aar", "forced_steered_new_aar
 PAPER_STEADY = {"conventional_new_aar": (4520, 87), "self_steered_new_aar": (4260, 67),
                 "forced_steered_new_aar": (3680, 48), "conventional_heumann": (4057, 62),
                 "self_steered_heumann": (3940, 56), "forced_steered_heumann": (1350, 6)}
-CLEARANCE = 0.32 * IN  #: new AAR flange clearance (MODEL.md §5), kept for every variant
+CLEARANCE = 0.32 * IN  #: new AAR flange clearance (model.md §2.1), kept for every variant
 
 
 def _import_path(name: str, path: Path) -> ModuleType:
@@ -650,7 +650,7 @@ class Study:
         """Readings of the paper's formulation that are not parameters: the curving
         offsets (model.md V-2, V-3) of some element rows left out, or the forced-steering
         law's lateral term without the primary mid-ordinate b^2 kappa/2
-        (DERIVATION-NOTES 2.6). Each is reached by continuation in a factor alpha on the
+        (model.md §3.5). Each is reached by continuation in a factor alpha on the
         offsets, 1 (as built) -> 0 (left out)."""
         rows = vehicle_eom
         hypotheses: list[tuple[str, tuple[slice, ...] | None]] = [

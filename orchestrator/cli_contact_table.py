@@ -6,6 +6,8 @@ from pathlib import Path
 
 import typer
 
+from railcosim.fmus.common.units import IN
+
 from .cli import app
 
 IN_MM = 25.4
@@ -97,7 +99,7 @@ def contact_table(
     if jumps:
         typer.echo("tread jumps (left wheel) at " + ", ".join(f"{j * 1e3:.4f}" for j in jumps)
                    + f" mm (located to {m['jump_tol_m'] * 1e3:.0e} mm)")
-    typer.echo("flange clearance " + (f"{fc * 1e3:.4f} mm = {fc / 0.0254:.4f} in" if fc
+    typer.echo("flange clearance " + (f"{fc * 1e3:.4f} mm = {fc / IN:.4f} in" if fc
                                       else "not reached")
                + ("; two-point contact at the flange" if m["onsets"]["left"]
                   else "; single-point contact everywhere"))

@@ -17,10 +17,11 @@ from types import SimpleNamespace
 
 import typer
 
+from railcosim.fmus.common.units import LBF
+
 from .cli import app
 from .cli_common import fail, parse_sets
 
-LBF = 4.4482216152605  #: N per lbf (also J/m per ft*lbf/ft)
 DEMO_SCENARIO = Path("scenarios/paper/conventional_new_aar.toml")
 #: The paper's values for the demo case (targets_tables_3_4.csv): lb and ft*lb/ft.
 PAPER_DEMO = {"lateral_force_steady": 4520.0, "lateral_force_peak": 5270.0,

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from .cli import app
+from railcosim.fmus.common.units import FT, IN
 
-FT, IN = 0.3048, 0.0254
+from .cli import app
 
 
 @app.command("track-demo")

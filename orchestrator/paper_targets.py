@@ -33,12 +33,15 @@ import csv
 from dataclasses import dataclass
 from pathlib import Path
 
-LBF_N = 4.4482216152605  #: N per lb (pound force)
-FT_M = 0.3048  #: m per ft
+from railcosim.fmus.common import units
+from railcosim.fmus.common.profiles import PROFILES as PROFILES
+from railcosim.fmus.vehicle.vehicle_params import TRUCK_DESIGNS
+
+LBF_N = units.LBF  #: N per lb (pound force)
+FT_M = units.FT  #: m per ft
+TRUCKS = TRUCK_DESIGNS  #: the three truck designs (Vehicle.fmu's truck_design)
 PASS_TOLERANCE = 0.20  #: a target passes within 20 % of the paper's value (issue 6)
 
-TRUCKS = ("conventional", "self_steered", "forced_steered")
-PROFILES = ("new_aar", "heumann")
 QUANTITIES = ("flanging_wheel_lateral_force", "flanging_wheel_work")
 TRUCK_LABEL = {"conventional": "conventional", "self_steered": "self-steered",
                "forced_steered": "forced-steered"}

@@ -19,6 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from railcosim.fmus.common.units import IN as IN_M
+from railcosim.fmus.common.units import LBF as LBF_N
+
 from .results import (
     N_WHEELSETS,
     _atomic_write,
@@ -28,8 +31,6 @@ from .results import (
 )
 
 _MODE_NAMES = {0: "single-point", 1: "two-point left", 2: "two-point right"}
-LBF_N = 4.4482216152605  #: N per lbf (and J/m per ft*lbf/ft: the ft cancels)
-IN_M = 0.0254  #: m per inch
 
 
 def second_axis(ax: Any, factor: float, label: str) -> Any:

@@ -1,8 +1,9 @@
 """In-process reference solver: the same model functions as one 42-state ODE (model.md §4.3).
 
 No FMI: the pure model modules of the three FMU folders are called directly.
-The parameters are parsed by the FMUs' own slave classes (``configure`` only),
-so the reference reads a scenario exactly as the FMUs do.
+The parameters are read by the functions the FMUs' ``configure`` calls (the
+parameter tables and ``layout_from_values``, ``vehicle_from_values``,
+``contact_from_values``), so the reference reads a scenario exactly as the FMUs do.
 
 State ``X`` (42): the Vehicle's 34 body states (``vehicle_eom.STATE_NAMES``)
 followed by the 8 rail displacements (left rails of wheelsets 1..4, then right).
@@ -39,7 +40,9 @@ from typing import Any
 
 import numpy as np
 
-from railcosim.fmus.track.track_slave import TrackSlave
+from railcosim.fmus.common.parameters import Param, check, defaults
+from railcosim.fmus.track.track_geometry import layout_from_values
+from railcosim.fmus.track.track_parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.vehicle_eom import (
     N_STATES,
     SL_OMEGA,
@@ -54,10 +57,13 @@ from railcosim.fmus.vehicle.vehicle_eom import (
     station_positions,
     wheel_loads,
 )
-from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
+from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS as VEHICLE_PARAMETERS
+from railcosim.fmus.vehicle.vehicle_parameters import vehicle_from_values
 from railcosim.fmus.wheelrail.wheelrail_normal import Kinematics, evaluate_contact
+from railcosim.fmus.wheelrail.wheelrail_parameters import PARAMETERS as WHEELRAIL_PARAMETERS
+from railcosim.fmus.wheelrail.wheelrail_parameters import contact_from_values
 from railcosim.fmus.wheelrail.wheelrail_rails import solve_rail_velocity
-from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
+from railcosim.fmus.wheelrail.wheelrail_table import DATA_DIR
 
 from . import interrupt
 from .errors import CoSimulationError
@@ -95,15 +101,14 @@ def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
     return params
 
 
-def _configured(cls: type, name: str, params: Mapping[str, Any]) -> Any:
-    """A slave object (never instantiated through FMI) with ``params`` set and configured."""
-    slave = cls(instance_name=f"reference-{name}")
+def _values(name: str, table: tuple[Param, ...], params: Mapping[str, Any]) -> dict[str, Any]:
+    """Every parameter of a role's table: ``params`` over the defaults, checked."""
+    values = defaults(table)
     for key, value in params.items():
-        if key not in slave.v:
+        if key not in values:
             raise CoSimulationError(f"reference solver: {name} has no parameter {key!r}")
-        slave.v[key][...] = value
-    slave.configure()
-    return slave
+        values[key] = value
+    return values
 
 
 @dataclass(frozen=True)
@@ -134,17 +139,20 @@ class ReferenceModel:
 
     def __init__(self, system: SystemDescription) -> None:
         comps = system.components
-        self.track = _configured(TrackSlave, "track", comps["track"].parameters)
-        self.vehicle = _configured(VehicleSlave, "vehicle", comps["vehicle"].parameters)
-        self.contact = _configured(WheelRailSlave, "wheelrail",
-                                   _cached_table(comps["wheelrail"].parameters))
-        self.p = self.vehicle.params
-        self.V = self.vehicle.speed
-        self.s0 = float(self.vehicle.v["s0"])
-        self.T_drive = float(self.vehicle.v["axle_torque"])
-        self.k = self.track.k
-        self.c = self.track.c
-        self.layout = self.track.layout
+        track = _values("track", TRACK_PARAMETERS, comps["track"].parameters)
+        check(TRACK_PARAMETERS, track)
+        self.layout = layout_from_values(track)
+        self.k = np.full(N_RAIL, float(track["k_rail"]))  # [L1..L4, R1..R4]
+        self.c = np.full(N_RAIL, float(track["c_rail"]))
+        vehicle = vehicle_from_values(_values("vehicle", VEHICLE_PARAMETERS,
+                                              comps["vehicle"].parameters))
+        self.contact = contact_from_values(
+            _values("wheelrail", WHEELRAIL_PARAMETERS,
+                    _cached_table(comps["wheelrail"].parameters)), DATA_DIR)
+        self.p = vehicle.params
+        self.V = vehicle.speed
+        self.s0 = vehicle.s0
+        self.T_drive = vehicle.axle_torque
         self.v_rail = np.zeros(N_RAIL)  # last rail-velocity solution (warm start)
         self.rail_slope = np.zeros(N_RAIL)  # and its secant slopes dF/dv
         self.loop_atol = 1.0e-7  # [m/s]: a creep-force error below 0.1 N

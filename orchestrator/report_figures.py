@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from railcosim.fmus.common.units import FT
+
 from .paper_targets import LBF_N, PROFILE_LABEL, TRUCK_LABEL
 from .plots import second_axis
 from .results import _atomic_write, lateral_force_column, outer_side, work_columns
@@ -127,7 +129,7 @@ def spiral_plot(points: Sequence[tuple[float, float | None, float | None]],
     ax.set_xlabel("spiral length [ft]")
     ax.set_ylabel("flanging-wheel lateral force [lb]")
     second_axis(ax, LBF_N / 1e3, "[kN]")
-    top = ax.secondary_xaxis("top", functions=(lambda v: v * 0.3048, lambda v: v / 0.3048))
+    top = ax.secondary_xaxis("top", functions=(lambda v: v * FT, lambda v: v / FT))
     top.set_xlabel("spiral length [m]")
     ax.set_title("Spiral-length study: conventional truck, new AAR, 10 deg, 45 ft/s")
     ax.grid(alpha=0.3)

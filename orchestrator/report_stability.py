@@ -14,13 +14,14 @@ import time
 from pathlib import Path
 from typing import Any
 
+from railcosim.fmus.common.units import MPH
+
 from .report_blocks import Heading, Para, Table
 
 FILE = "stability_vehicles.json"
 READING = "damper_removed"
 VEHICLES = ("conventional_new_aar", "self_steered_new_aar", "forced_steered_new_aar",
             "conventional_heumann", "self_steered_heumann", "forced_steered_heumann")
-MPH = 0.44704
 
 
 def write_stability(out_dir: Path, n_speeds: int = 24) -> Path:

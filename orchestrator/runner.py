@@ -1,7 +1,8 @@
 """``run_scenario``: the one entry point from a Scenario to a Result.
 
 It builds the system (default FMUs, or the scenario's ``[fmu.<role>]`` paths),
-maps the scenario onto FMU parameters (:data:`PARAMETER_MAP`), makes the step
+sets the scenario's values on the FMU parameters :mod:`.parameter_binding` names
+(the FMU parameter tables' names), makes the step
 policy and switch locator, runs the master with a :class:`Recorder` and the
 caller's observers, and returns a :class:`~railcosim.orchestrator.results.Result`.
 Bad input (scenario, missing FMU, failed interface check) raises before the run;
@@ -16,30 +17,16 @@ from pathlib import Path
 from typing import Any
 
 from . import interrupt
-from .errors import CoSimulationError, InterfaceError, RailcosimError
+from .errors import CoSimulationError, RailcosimError
 from .master import Master
 from .observers import Recorder
+from .parameter_binding import role_values
 from .results import Result, summarize
 from .scenario import Scenario
 from .step_policies import StepPolicy, SwitchLocator, SwitchLocatorParams, make_policy
 from .system import DEFAULT_FMU_FILES, SystemDescription, default_system
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-
-#: Scenario value -> FMU parameter: (scenario attribute, ((role, candidate names)...),
-#: required). The value is set on every role that has one of the candidate names
-#: (the first present); ``required`` means at least one role must take it.
-PARAMETER_MAP: tuple[tuple[str, tuple[tuple[str, tuple[str, ...]], ...], bool], ...] = (
-    ("truck", (("vehicle", ("truck_design", "truck")),), True),
-    ("profile", (("wheelrail", ("profile_pair", "profile")), ("vehicle", ("profile",))), True),
-    ("speed_m_s", (("vehicle", ("V0", "speed", "V_0", "v0")),), True),
-    ("axle_torque_Nm", (("vehicle", ("axle_torque", "T_axle", "drive_torque", "T_drive")),
-                        ("wheelrail", ("axle_torque", "T_axle", "drive_torque"))), True),
-    ("friction", (("wheelrail", ("mu", "friction")),), True),
-    ("creep_law", (("wheelrail", ("creep_law",)),), False),
-    ("start_position_m", (("vehicle", ("s_lead0", "s0", "s_start", "s_lead_0")),), False),
-)
-
 
 #: Rows whose peaks are tracked at every accepted step whatever the decimation.
 PEAK_ROWS = tuple(("wheelrail", r) for r in ("Y_L", "Y_R", "F_rail_L", "F_rail_R", "W_L", "W_R"))
@@ -49,21 +36,6 @@ def default_fmu_dir() -> Path:
     """``build/fmus`` of the source tree (the working directory's if that has one)."""
     cwd = Path("build/fmus")
     return cwd if cwd.is_dir() else REPO_ROOT / "build" / "fmus"
-
-
-def track_parameters(sc: Scenario) -> dict[str, Any]:
-    tr = sc.track
-    p: dict[str, Any] = {
-        "layout": tr.layout, "hand": tr.hand, "tangent_length": tr.tangent_length_m,
-        "spiral_length": tr.spiral_length_m, "curve_length": tr.curve_length_m,
-        "exit_spiral_length": tr.exit_spiral_length_m,
-        "superelevation": tr.superelevation_m, "contact_spacing": tr.contact_spacing_m,
-        "k_rail": tr.rail_stiffness_N_per_m, "c_rail": tr.rail_damping_Ns_per_m,
-    }
-    if tr.layout == "curve":
-        p["curve_radius"] = tr.radius_m
-        p["curve_degrees"] = 0.0
-    return p
 
 
 def _parameter_names(path: Path) -> set[str] | None:
@@ -91,34 +63,10 @@ def build_system(sc: Scenario, fmu_dir: Path | None = None) -> SystemDescription
     base = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     paths = {role: Path(sc.fmu_paths.get(role, base / DEFAULT_FMU_FILES[role]))
              for role in DEFAULT_FMU_FILES}
-    params: dict[str, dict[str, Any]] = {"track": track_parameters(sc), "vehicle": {},
-                                         "wheelrail": {}}
-    values = {"truck": sc.truck, "profile": sc.profile, "speed_m_s": sc.speed_m_s,
-              "axle_torque_Nm": sc.axle_torque_Nm, "friction": sc.friction,
-              "creep_law": sc.creep_law,
-              "start_position_m": sc.track.tangent_length_m}
     names = {role: _parameter_names(p) for role, p in paths.items() if p.is_file()}
-    problems = []
-    for attr, targets, required in PARAMETER_MAP:
-        taken = False
-        for role, candidates in targets:
-            have = names.get(role)
-            if have is None:
-                taken = True  # missing FMU: reported by the master's interface check
-                continue
-            hit = next((c for c in candidates if c in have), None)
-            if hit is not None:
-                params[role][hit] = values[attr]
-                taken = True
-        if required and not taken:
-            where = " or ".join(f"{r} parameter {'/'.join(c)}" for r, c in targets)
-            problems.append(f"scenario value {attr} = {values[attr]!r} has no FMU parameter "
-                            f"to go to (looked for: {where})")
+    params = role_values(sc, names)
     for role, extra in sc.fmu_parameters.items():
         params[role].update({k: _beside_scenario(sc, k, v) for k, v in extra.items()})
-    if problems:
-        raise InterfaceError("cannot map the scenario onto the FMUs:\n  - "
-                             + "\n  - ".join(problems))
     return default_system(parameters=params, paths=paths)
 
 

@@ -6,7 +6,12 @@ with its unit, parsed by pint (``"150 ft"``, ``"10 deg"``, ``"45 ft/s"``,
 forces are ``lbf``. :func:`load_scenario` collects every problem (unknown key
 with the nearest valid one, missing or wrong unit, value out of range, bad
 choice) and raises one :class:`ScenarioError` naming file, key, value and what
-is allowed.
+is allowed. The ``[track]``, ``[vehicle]`` and ``[contact]`` keys set FMU
+parameters (:mod:`.parameter_binding`) and take their unit, default and allowed
+values from those parameters' table rows, so a scenario refuses exactly what the
+FMU refuses, in the same words; the track layout's rules between values (a
+spiral at most a quarter circle, the cant angle) are the layout's own
+(``track_geometry.TrackLayout``), checked on loading.
 
 .. code-block:: toml
 
@@ -25,7 +30,6 @@ is allowed.
 from __future__ import annotations
 
 import difflib
-import math
 import re
 import tomllib
 from collections.abc import Mapping
@@ -34,10 +38,12 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from railcosim.fmus.common.parameters import Bounds
+from railcosim.fmus.common.units import FT
+
+from . import parameter_binding as binding
 from .errors import ScenarioError
 
-FT = 0.3048
-IN = 0.0254
 _UREG = None
 
 
@@ -51,30 +57,48 @@ def ureg():
     return _UREG
 
 
-TRUCKS = ("conventional", "self_steered", "forced_steered")
-PROFILES = ("new_aar", "heumann")
 ENGINES = ("cosim", "reference", "libcosim")
 POLICIES = ("paper", "fixed", "step_doubling")
-HANDS = ("left", "right")
-LAYOUTS = ("curve", "tangent")
-#: WheelRail's creep_law parameter (wheelrail_normal.CREEP_LAWS)
-CREEP_LAWS = ("kalker_cubic", "fastsim")
 ROLES = ("track", "wheelrail", "vehicle")
 
 
 @dataclass(frozen=True)
 class Key:
-    """Schema of one key: ``kind`` is 'quantity', 'number', 'int', 'choice', 'string'."""
+    """Schema of one key: ``kind`` is 'quantity', 'number', 'int', 'choice', 'string'.
+
+    ``unit``: the unit a quantity converts to (pint's spelling); ``shown_unit``: the
+    one messages write (the FMU's, for a key bound to an FMU parameter).
+    """
 
     kind: str
-    unit: str | None = None  # SI unit the quantity converts to
+    unit: str | None = None
     default: Any = None
-    low: float | None = None  # exclusive lower bound unless low_inclusive
-    high: float | None = None
-    low_inclusive: bool = False
+    bounds: Bounds | None = None
     choices: tuple[str, ...] = ()
     also: tuple[str, ...] = ()  # accepted literal strings (e.g. "balance")
     help: str = ""
+    shown_unit: str = ""
+
+
+def _q(unit: str, default: Any, low: float | None = None, high: float | None = None,
+       low_inclusive: bool = False, **kw: Any) -> Key:
+    """A scenario-only quantity key."""
+    return Key("quantity", unit, default, Bounds(low, high, not low_inclusive), **kw)
+
+
+def _bound(key: str, *, required: bool = False, **kw: Any) -> Key:
+    """The key ``section.key`` bound to an FMU parameter: its row's unit, default, bounds.
+
+    ``required``: the scenario must give it (the row's default is not used).
+    """
+    p = binding.row(key)
+    default = None if required else p.default
+    if p.type == "String":
+        return Key("choice", default=default, choices=p.choices, **kw)
+    if p.display_unit:
+        return Key("quantity", p.quantity or p.unit.replace(".", "*"), default, p.bounds,
+                   shown_unit=p.display_unit, **kw)
+    return Key("number", default=default, bounds=p.bounds, **kw)
 
 
 SCHEMA: Mapping[str, Mapping[str, Key]] = MappingProxyType({
@@ -83,63 +107,61 @@ SCHEMA: Mapping[str, Mapping[str, Key]] = MappingProxyType({
         "description": Key("string", default=""),
     },
     "track": {
-        "layout": Key("choice", choices=LAYOUTS, default="curve"),
-        "hand": Key("choice", choices=HANDS, default="left"),
-        "tangent": Key("quantity", "m", 30.0, low=0.0, low_inclusive=True,
-                       help="tangent before the entry spiral"),
-        "spiral": Key("quantity", "m", 150 * FT, low=0.0, high=2000.0),
-        "curve_length": Key("quantity", "m", 1000 * FT, low=0.0, low_inclusive=True),
-        "exit_spiral": Key("quantity", "m", 150 * FT, low=0.0, high=2000.0),
-        "degrees": Key("quantity", "deg", None, low=0.0, high=60.0,
-                       help="degrees of curvature (100 ft chord), e.g. '10 deg'"),
-        "radius": Key("quantity", "m", None, low=10.0, high=1e6),
-        "superelevation": Key("quantity", "m", 6 * IN, low=0.0, high=0.3,
-                              low_inclusive=True, help="cant height, e.g. '6 in'"),
-        "contact_spacing": Key("quantity", "m", 2 * 2.32 * FT, low=1.0, high=2.0),
-        "rail_stiffness": Key("quantity", "N/m", 1.0e7 * 4.4482216152605 / FT, low=0.0,
-                              high=1e12, help="lateral, e.g. '1.0e7 lbf/ft'"),
-        "rail_damping": Key("quantity", "N*s/m", 1.0e4 * 4.4482216152605 / FT, low=0.0,
-                            high=1e10, help="lateral, e.g. '1.0e4 lbf*s/ft'"),
+        "layout": _bound("track.layout"),
+        "hand": _bound("track.hand"),
+        "tangent": _bound("track.tangent", help="tangent before the entry spiral"),
+        "spiral": _bound("track.spiral"),
+        "curve_length": _bound("track.curve_length"),
+        "exit_spiral": _bound("track.exit_spiral"),
+        "degrees": _bound("track.degrees", required=True,
+                          help="degrees of curvature (100 ft chord), e.g. '10 deg'"),
+        "radius": _bound("track.radius", required=True),
+        "superelevation": _bound("track.superelevation", help="cant height, e.g. '6 in'"),
+        "contact_spacing": _bound("track.contact_spacing"),
+        "rail_stiffness": _bound("track.rail_stiffness", help="lateral, e.g. '1.0e7 lbf/ft'"),
+        "rail_damping": _bound("track.rail_damping", help="lateral, e.g. '1.0e4 lbf*s/ft'"),
     },
     "vehicle": {
-        "speed": Key("quantity", "m/s", None, low=0.0, high=100.0, also=("balance",),
-                     help="e.g. '45 ft/s' or 'balance'"),
-        "truck": Key("choice", choices=TRUCKS),
-        "axle_torque": Key("quantity", "N*m", 420 * FT * 4.4482216152605, low=-1e5, high=1e5,
-                           low_inclusive=True, help="drive torque on every axle"),
+        "speed": _bound("vehicle.speed", required=True, also=("balance",),
+                        help="e.g. '45 ft/s' or 'balance'"),
+        "truck": _bound("vehicle.truck", required=True),
+        "axle_torque": _bound("vehicle.axle_torque", help="drive torque on every axle"),
     },
     "contact": {
-        "profile": Key("choice", choices=PROFILES),
-        "friction": Key("number", default=0.3, low=0.0, high=1.0),
-        "creep_law": Key("choice", default="kalker_cubic", choices=CREEP_LAWS),
+        "profile": _bound("contact.profile", required=True),
+        "friction": _bound("contact.friction"),
+        "creep_law": _bound("contact.creep_law"),
     },
     "run": {
-        "t_end": Key("quantity", "s", None, low=0.0, high=600.0, also=("auto",),
-                     help="end time, or 'auto' (rear wheelset in the curve + settling)"),
-        "settling": Key("quantity", "s", 1.5, low=0.0, high=60.0, low_inclusive=True,
-                        help="with t_end = 'auto': time after the rear wheelset enters the curve"),
+        "t_end": _q("s", None, low=0.0, high=600.0, also=("auto",),
+                    help="end time, or 'auto' (rear wheelset in the curve + settling)"),
+        "settling": _q("s", 1.5, low=0.0, high=60.0, low_inclusive=True,
+                       help="with t_end = 'auto': time after the rear wheelset enters the curve"),
         "engine": Key("choice", choices=ENGINES, default="cosim"),
     },
     "output": {
-        "decimation": Key("int", default=1, low=1, high=10**6, low_inclusive=True,
+        "decimation": Key("int", default=1, bounds=Bounds(1, 10**6, low_open=False),
                           help="record every n-th accepted step"),
     },
     "step": {
         "policy": Key("choice", choices=POLICIES, default="paper"),
-        "tread_step": Key("quantity", "s", 0.75e-3, low=0.0, high=0.1),
-        "flange_step": Key("quantity", "s", 0.5e-3, low=0.0, high=0.1),
-        "step": Key("quantity", "s", 0.5e-3, low=0.0, high=0.1,
-                    help="the fixed policy's step"),
-        "initial_step": Key("quantity", "s", 0.5e-3, low=0.0, high=0.1),
-        "min_step": Key("quantity", "s", 1.0e-5, low=0.0, high=0.1),
-        "max_step": Key("quantity", "s", 2.0e-3, low=0.0, high=0.1),
-        "rtol": Key("number", default=1.0e-3, low=0.0, high=1.0, low_inclusive=True),
-        "atol": Key("number", default=1.0e-6, low=0.0, high=1.0),
-        "switch_tolerance": Key("quantity", "s", 1.0e-5, low=1e-9, high=1e-2,
-                                low_inclusive=True),
-        "max_rejections": Key("int", default=64, low=1, high=10**4, low_inclusive=True),
+        "tread_step": _q("s", 0.75e-3, low=0.0, high=0.1),
+        "flange_step": _q("s", 0.5e-3, low=0.0, high=0.1),
+        "step": _q("s", 0.5e-3, low=0.0, high=0.1, help="the fixed policy's step"),
+        "initial_step": _q("s", 0.5e-3, low=0.0, high=0.1),
+        "min_step": _q("s", 1.0e-5, low=0.0, high=0.1),
+        "max_step": _q("s", 2.0e-3, low=0.0, high=0.1),
+        "rtol": Key("number", default=1.0e-3, bounds=Bounds(0.0, 1.0, low_open=False)),
+        "atol": Key("number", default=1.0e-6, bounds=Bounds(0.0, 1.0)),
+        "switch_tolerance": _q("s", 1.0e-5, low=1e-9, high=1e-2, low_inclusive=True),
+        "max_rejections": Key("int", default=64, bounds=Bounds(1, 10**4, low_open=False)),
     },
 })
+
+#: The vehicle's truck designs, the profiles, the creep laws (the FMU tables' choices)
+TRUCKS = SCHEMA["vehicle"]["truck"].choices
+PROFILES = SCHEMA["contact"]["profile"].choices
+CREEP_LAWS = SCHEMA["contact"]["creep_law"].choices
 
 FMU_KEYS = ("path", "parameters")
 
@@ -208,12 +230,6 @@ def _fmt(value: Any) -> str:
     return repr(value) if not isinstance(value, str) else f'"{value}"'
 
 
-def _range_text(k: Key) -> str:
-    lo = "" if k.low is None else f"{'>=' if k.low_inclusive else '>'} {k.low:g}"
-    hi = "" if k.high is None else f"<= {k.high:g}"
-    return " and ".join(x for x in (lo, hi) if x)
-
-
 def parse_quantity(text: Any, unit: str) -> tuple[float | None, str | None]:
     """``(value in unit, None)`` or ``(None, problem)``."""
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
@@ -274,12 +290,12 @@ def _check(where: str, key: Key, value: Any, problems: list[str]) -> Any:
             problems.append(f"{where} = {_fmt(value)}: expected a string")
             return None
         return value
-    below = key.low is not None and (v < key.low or (v == key.low and not key.low_inclusive))
-    above = key.high is not None and v > key.high
-    if not math.isfinite(v) or below or above:
-        unit = f" {key.unit}" if key.kind == "quantity" else ""
-        problems.append(f"{where} = {_fmt(value)} ({v:g}{unit}): out of range; allowed: "
-                        f"{_range_text(key)}{unit}")
+    bounds = key.bounds or Bounds()
+    if not bounds.contains(v):
+        unit = (key.shown_unit or key.unit or "") if key.kind == "quantity" else ""
+        shown = f"{v:g} {unit}" if unit else f"{v:g}"
+        problems.append(f"{where} = {_fmt(value)} ({shown}): out of range; allowed: "
+                        f"{bounds.text(unit)}")
         return None
     return v
 
@@ -445,6 +461,13 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
         contact_spacing_m=sp["contact_spacing"], rail_stiffness_N_per_m=sp["rail_stiffness"],
         rail_damping_Ns_per_m=sp["rail_damping"],
     )
+    from railcosim.fmus.track.track_geometry import TrackParameterError, layout_from_values
+
+    try:  # the layout's rules between values, as Track.fmu checks them
+        layout_from_values(binding.track_parameters(track))
+    except TrackParameterError as exc:
+        key = binding.scenario_key("track", exc.name or "") or "track"
+        raise ScenarioError(f"{label}: {key}: {exc}") from exc
     is_balance = speed == "balance"
     if is_balance:
         from railcosim.fmus.track.track_geometry import balance_speed
@@ -456,8 +479,10 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
             raise ScenarioError(f"{label}: vehicle.speed = \"balance\": {exc}") from exc
         if track.layout == "tangent":
             raise ScenarioError(f"{label}: vehicle.speed = \"balance\" needs a curve layout")
-    if float(speed) <= 0.0:
-        raise ScenarioError(f"{label}: vehicle.speed = {speed}: allowed > 0 m/s")
+    speed_key = SCHEMA["vehicle"]["speed"]
+    if not (speed_key.bounds or Bounds()).contains(float(speed)):
+        raise ScenarioError(f"{label}: vehicle.speed = \"balance\" ({float(speed):g} m/s): out "
+                            f"of range; allowed: {(speed_key.bounds or Bounds()).text('m/s')}")
     if t_end == "auto":
         t_end = auto_end_time(track, float(speed), values["run"]["settling"])
     policy_params = {k: values["step"][k] for k in POLICY_KEYS[pol]}

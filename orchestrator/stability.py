@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from scipy import linalg, optimize
 
+from railcosim.fmus.common.units import MPH
 from railcosim.fmus.vehicle.vehicle_eom import (
     N_STATES,
     N_STATIONS,
@@ -322,7 +323,7 @@ def scan_to_json(sc: SpeedScan, all_modes: int = 12) -> dict[str, Any]:
     return {
         "critical_speed_m_s": sc.critical_speed,
         "critical_speed_mph": None if sc.critical_speed is None
-        else sc.critical_speed / 0.44704,
+        else sc.critical_speed / MPH,
         "frequency_Hz": None if cm is None else cm.frequency_Hz,
         "critical_mode": None if cm is None else cm.label(3),
         "critical_mode_shares": None if cm is None else cm.shares,

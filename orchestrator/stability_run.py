@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from railcosim.fmus.common.units import MPH
+
 from .scenario import Scenario, ureg
 from .stability import (
     DAMPER_READINGS,
@@ -31,7 +33,6 @@ from .stability import (
 )
 from .system import SystemDescription
 
-MPH = 0.44704  #: m/s per mph
 _RANGE = re.compile(r"^\s*([-+0-9.eE]+)\s*\.\.\s*([-+0-9.eE]+)\s*(.*)$")
 
 

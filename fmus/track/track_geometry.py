@@ -2,20 +2,25 @@
 
 Pure functions of the arc length ``s`` [m] along the centreline; vectorised over
 ``s``. Sign conventions: docs/model.md §0 (``κ > 0`` turns left, ``φ_se > 0``
-banks toward ``+y``).
+banks toward ``+y``). Defaults and the allowed value of each parameter are the
+rows of ``track_parameters.py``; the rules between parameters are here.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
-FT = 0.3048  #: m per ft
-IN = 0.0254  #: m per in
-G_STD = 9.80665  #: standard gravity [m/s2]
+from ..common.parameters import Bounds, plain
+from ..common.units import FT, G0
+from .track_parameters import ROWS
+
+_DEGREES, _RADIUS = ROWS["curve_degrees"], ROWS["curve_radius"]
+
 CHORD_100FT = 100.0 * FT  #: chord of the degree-of-curvature definition [m]
 
 #: Largest cant angle accepted: 0.25 rad (14.3 deg). Beyond it a vehicle at rest
@@ -25,7 +30,25 @@ MAX_CANT_ANGLE = 0.25
 
 
 class TrackParameterError(ValueError):
-    """A layout parameter outside its allowed range (message names both)."""
+    """A layout parameter outside its allowed range (message names both).
+
+    ``name``: the parameter (as the FMU names it) the message is about.
+    """
+
+    def __init__(self, message: str, name: str | None = None) -> None:
+        super().__init__(message)
+        self.name = name
+
+
+def _check(name: str, value: Any) -> None:
+    """Raise TrackParameterError if the table row ``name`` refuses ``value``."""
+    problem = ROWS[name].problem(value)
+    if problem is not None:
+        raise TrackParameterError(problem, name)
+
+
+def _default(name: str) -> Any:
+    return ROWS[name].default
 
 
 def radius_from_degrees(degrees: float) -> float:
@@ -34,10 +57,10 @@ def radius_from_degrees(degrees: float) -> float:
     ``R = (c/2) / sin(D/2)`` with ``c`` = 100 ft chord: the North American
     railroad definition. 10 deg gives 573.7 ft (the paper: 575 ft).
     """
-    if not (math.isfinite(degrees) and 0.0 < degrees < 180.0):
+    bounds = _DEGREES.bounds or Bounds()
+    if not bounds.contains(degrees):
         raise TrackParameterError(
-            f"curve_degrees = {degrees!r}; allowed: 0 < degrees of curvature < 180"
-        )
+            f"curve_degrees = {degrees!r}; allowed: {bounds.text('deg')}", "curve_degrees")
     return 0.5 * CHORD_100FT / math.sin(math.radians(degrees) / 2.0)
 
 
@@ -45,28 +68,25 @@ def cant_angle(superelevation: float, contact_spacing: float) -> float:
     """Cant angle [rad] from cant height ``h`` over contact-point spacing ``2a`` (T-2).
 
     ``φ = asin(h / 2a)``: the rail heads are the two legs of a right triangle of
-    hypotenuse ``2a`` (the lateral distance between the contact points).
+    hypotenuse ``2a`` (the lateral distance between the contact points). The
+    cant angle is at most :data:`MAX_CANT_ANGLE`.
     """
-    if not (math.isfinite(contact_spacing) and contact_spacing > 0.0):
-        raise TrackParameterError(
-            f"contact_spacing = {contact_spacing!r} m; allowed: > 0"
-        )
-    if not math.isfinite(superelevation) or superelevation < 0.0:
-        raise TrackParameterError(f"superelevation = {superelevation!r} m; allowed: >= 0")
+    _check("contact_spacing", contact_spacing)
+    _check("superelevation", superelevation)
     limit = contact_spacing * math.sin(MAX_CANT_ANGLE)
     if superelevation > limit:
         raise TrackParameterError(
             f"superelevation = {superelevation!r} m; allowed: <= {limit:.4f} m "
-            f"(cant angle <= {MAX_CANT_ANGLE} rad on contact spacing {contact_spacing} m)"
-        )
+            f"(cant angle <= {MAX_CANT_ANGLE} rad on contact spacing {contact_spacing} m)",
+            "superelevation")
     return math.asin(superelevation / contact_spacing)
 
 
 def balance_speed(radius: float, superelevation: float, contact_spacing: float) -> float:
     """Balance speed [m/s] of a curve (T-3): ``V_b = sqrt(g R tan φ)``, ``a_y = 0`` in (0-1)."""
     if not (math.isfinite(radius) and radius > 0.0):
-        raise TrackParameterError(f"radius = {radius!r} m; allowed: > 0")
-    return math.sqrt(G_STD * radius * math.tan(cant_angle(superelevation, contact_spacing)))
+        raise TrackParameterError(f"radius = {radius!r} m; allowed: > 0", "curve_radius")
+    return math.sqrt(G0 * radius * math.tan(cant_angle(superelevation, contact_spacing)))
 
 
 def faired_ramp(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -92,50 +112,47 @@ class TrackLayout:
     lateral distance between the two rails' contact points (2a). ``hand`` is the
     direction the curve turns. ``kind="tangent"`` is straight track throughout.
     ``track_length`` [m] is the total length (0: the layout's end plus 50 m of
-    tangent); positions before 0 or beyond the layout are tangent.
+    tangent); positions before 0 or beyond the layout are tangent. Defaults and
+    each value's allowed range: ``track_parameters.py``; the rules between them
+    (each spiral at most a quarter circle, the cant angle, the layout within
+    ``track_length``) are checked here.
     """
 
-    kind: Literal["curve", "tangent"] = "curve"
-    hand: Literal["left", "right"] = "left"
-    tangent_length: float = 50.0
-    spiral_length: float = 150.0 * FT
-    curve_length: float = 200.0
-    exit_spiral_length: float = 150.0 * FT
-    radius: float = 575.0 * FT
-    superelevation: float = 6.0 * IN
-    contact_spacing: float = 2.0 * 2.32 * FT
-    track_length: float = 0.0
+    kind: Literal["curve", "tangent"] = _default("layout")
+    hand: Literal["left", "right"] = _default("hand")
+    tangent_length: float = _default("tangent_length")
+    spiral_length: float = _default("spiral_length")
+    curve_length: float = _default("curve_length")
+    exit_spiral_length: float = _default("exit_spiral_length")
+    radius: float = radius_from_degrees(_default("curve_degrees"))
+    superelevation: float = _default("superelevation")
+    contact_spacing: float = _default("contact_spacing")
+    track_length: float = _default("track_length")
 
     def __post_init__(self) -> None:
-        if self.kind not in ("curve", "tangent"):
-            raise TrackParameterError(f"layout = {self.kind!r}; allowed: 'curve', 'tangent'")
-        if self.hand not in ("left", "right"):
-            raise TrackParameterError(f"hand = {self.hand!r}; allowed: 'left', 'right'")
-        for name in ("tangent_length", "curve_length"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise TrackParameterError(f"{name} = {value!r} m; allowed: >= 0")
-        for name in ("spiral_length", "exit_spiral_length"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise TrackParameterError(f"{name} = {value!r} m; allowed: > 0")
-        if self.kind == "curve" and not (math.isfinite(self.radius) and self.radius > 0.0):
-            raise TrackParameterError(f"curve_radius = {self.radius!r} m; allowed: > 0")
-        if self.kind == "curve" and self.spiral_length > math.pi * self.radius:
-            raise TrackParameterError(
-                f"spiral_length = {self.spiral_length!r} m; allowed: <= pi*R = "
-                f"{math.pi * self.radius:.1f} m (the spiral turns kappa_c*L/2; more than "
-                "a quarter circle is not a transition)"
-            )
-        if not (math.isfinite(self.track_length) and self.track_length >= 0.0):
-            raise TrackParameterError(
-                f"track_length = {self.track_length!r} m; allowed: >= 0 (0: layout end + 50 m)"
-            )
+        _check("layout", self.kind)
+        _check("hand", self.hand)
+        for name in ("tangent_length", "spiral_length", "curve_length", "exit_spiral_length",
+                     "track_length"):
+            _check(name, getattr(self, name))
+        if self.kind == "curve":
+            bounds = _RADIUS.bounds or Bounds()
+            if not bounds.contains(self.radius):
+                raise TrackParameterError(
+                    f"curve_radius = {self.radius!r} m; allowed: {bounds.text('m')}",
+                    "curve_radius")
+            for name in ("spiral_length", "exit_spiral_length"):
+                length = getattr(self, name)
+                if length > math.pi * self.radius:
+                    raise TrackParameterError(
+                        f"{name} = {length!r} m; allowed: <= pi*R = "
+                        f"{math.pi * self.radius:.1f} m (the spiral turns kappa_c*L/2; more "
+                        "than a quarter circle is not a transition)", name)
         if self.track_length > 0.0 and self.exit_end > self.track_length:
             raise TrackParameterError(
                 f"spiral_length/curve_length: tangent + spirals + curve = {self.exit_end:.3f} m "
                 f"is longer than track_length = {self.track_length!r} m; allowed: the layout "
-                "fits in the track"
+                "fits in the track", "track_length"
             )
         cant_angle(self.superelevation, self.contact_spacing)  # validates both
 
@@ -214,3 +231,39 @@ class TrackLayout:
         if self.kind == "tangent":
             return 0.0
         return balance_speed(self.radius, self.superelevation, self.contact_spacing)
+
+
+def layout_from_values(v: Mapping[str, Any]) -> TrackLayout:
+    """The layout from Track.fmu's parameter values (``track_parameters.py`` names).
+
+    Exactly one of ``curve_radius`` and ``curve_degrees`` is > 0 on a curve; on
+    tangent track the curve's radius and superelevation are not used. Values may
+    be numbers or 0-d arrays (the slave's). Raises :class:`TrackParameterError`.
+    """
+    def value(name: str) -> Any:
+        return plain(v[name])
+
+    radius, degrees = float(value("curve_radius")), float(value("curve_degrees"))
+    kind = str(value("layout"))
+    if kind == "curve":
+        _check("curve_radius", radius)
+        _check("curve_degrees", degrees)
+        if (radius > 0.0) == (degrees > 0.0):
+            raise TrackParameterError(
+                f"curve_radius = {radius!r} m, curve_degrees = {degrees!r}; allowed: "
+                "exactly one of them > 0", "curve_radius"
+            )
+        if degrees > 0.0:
+            radius = radius_from_degrees(degrees)
+    return TrackLayout(
+        kind=kind,  # type: ignore[arg-type]
+        hand=str(value("hand")),  # type: ignore[arg-type]
+        tangent_length=float(value("tangent_length")),
+        spiral_length=float(value("spiral_length")),
+        curve_length=float(value("curve_length")),
+        exit_spiral_length=float(value("exit_spiral_length")),
+        radius=radius if kind == "curve" else 1.0,
+        superelevation=float(value("superelevation")) if kind == "curve" else 0.0,
+        contact_spacing=float(value("contact_spacing")),
+        track_length=float(value("track_length")),
+    )

@@ -12,36 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from ..common.rails import RailParameterError, check_rail
+from ..common.parameters import ParameterError, check
 from ..common.slave_base import FmuInputError, ModelSlave
-from .track_geometry import TrackLayout, TrackParameterError, radius_from_degrees
-from .track_interface import N_STATIONS, N_WHEELSETS, VARIABLES
-
-
-def layout_from_values(v: dict[str, np.ndarray]) -> TrackLayout:
-    """Build the layout from the FMU parameters (exactly one of radius/degrees)."""
-    radius, degrees = float(v["curve_radius"]), float(v["curve_degrees"])
-    kind = str(v["layout"].item())
-    if kind == "curve":
-        if (radius > 0.0) == (degrees > 0.0):
-            raise TrackParameterError(
-                f"curve_radius = {radius!r} m, curve_degrees = {degrees!r}; allowed: "
-                "exactly one of them > 0"
-            )
-        if degrees > 0.0:
-            radius = radius_from_degrees(degrees)
-    return TrackLayout(
-        kind=kind,  # type: ignore[arg-type]
-        hand=str(v["hand"].item()),  # type: ignore[arg-type]
-        tangent_length=float(v["tangent_length"]),
-        spiral_length=float(v["spiral_length"]),
-        curve_length=float(v["curve_length"]),
-        exit_spiral_length=float(v["exit_spiral_length"]),
-        radius=radius if kind == "curve" else 1.0,
-        superelevation=float(v["superelevation"]) if kind == "curve" else 0.0,
-        contact_spacing=float(v["contact_spacing"]),
-        track_length=float(v["track_length"]),
-    )
+from .track_geometry import TrackParameterError, layout_from_values
+from .track_interface import N_WHEELSETS, VARIABLES
+from .track_parameters import PARAMETERS
 
 
 class TrackSlave(ModelSlave):
@@ -52,16 +27,10 @@ class TrackSlave(ModelSlave):
 
     def configure(self) -> None:
         v = self.v
-        for name, built in (("n_wheelsets", N_WHEELSETS), ("n_stations", N_STATIONS)):
-            if int(v[name]) != built:
-                raise FmuInputError(
-                    f"{name} = {int(v[name])}; allowed: {built} (structural size of this "
-                    "build; rebuild with another size)"
-                )
         try:
+            check(PARAMETERS, v)
             self.layout = layout_from_values(v)
-            check_rail(float(v["k_rail"]), float(v["c_rail"]))
-        except (TrackParameterError, RailParameterError) as exc:
+        except (ParameterError, TrackParameterError) as exc:
             raise FmuInputError(str(exc)) from exc
         self.k = np.full(2 * N_WHEELSETS, float(v["k_rail"]))  # [L1..L4, R1..R4]
         self.c = np.full(2 * N_WHEELSETS, float(v["c_rail"]))

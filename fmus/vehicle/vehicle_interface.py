@@ -1,46 +1,19 @@
-"""Variable table of Vehicle.fmu (docs/interfaces.md is generated from it; model.md §3)."""
+"""Variable table of Vehicle.fmu (docs/interfaces.md is generated from it; model.md §3).
+
+The parameters are the rows of ``vehicle_parameters.py``.
+"""
 
 from __future__ import annotations
 
 from ..common.variables import Var
-from .vehicle_params import FT, LBF
-
-N_WHEELSETS = 4  #: wheelsets (structural)
-N_TRUCKS = 2
-N_STATIONS = 7  #: wheelsets 1..4, truck 1, truck 2, carbody
+from .vehicle_parameters import N_STATIONS, N_TRUCKS, N_WHEELSETS, PARAMETERS
 
 _W, _T, _S = N_WHEELSETS, N_TRUCKS, N_STATIONS
 _GEOM = ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds")
 
 VARIABLES: tuple[Var, ...] = (
     # ---------------------------------------------------------------- parameters
-    Var("truck_design", "parameter", type="String", start="conventional",
-        description="'conventional', 'self_steered' or 'forced_steered' (model.md §3.1)"),
-    Var("profile", "parameter", type="String", start="new_aar",
-        description="wheel profile of the built-in parameter set: 'new_aar' or 'heumann'"),
-    Var("param_file", "parameter", type="String", start="",
-        description="TOML parameter set (model.md §3.1); empty: the built-in set for "
-        "truck_design and profile"),
-    Var("overrides", "parameter", type="String", start="",
-        description="individual overrides, 'key = value unit; ...' (e.g. 'k_px = 1.2e5 lb/ft')"),
-    Var("allow_gain_override", "parameter", type="Boolean", start=False,
-        description="accept a steering gain G more than 1% away from b/l_s"),
-    Var("speed", "parameter", "m/s", 45.0 * FT,
-        "constant forward speed (> 0); echoed as the output V"),
-    Var("s0", "parameter", "m", 0.0,
-        "along-track position of the leading wheelset at the start time (V-1)"),
-    Var("axle_torque", "parameter", "N.m", 420.0 * LBF * FT,
-        "drive torque on every axle, positive accelerates the spin (V-18)"),
-    Var("h_sub", "parameter", "s", 1.0e-4,
-        "largest RK4 sub-step inside a communication step (V-22); <= 2.785*I_Tz/c_o"),
-    Var("creep_f11_estimate", "parameter", "N", 2.0e7,
-        "upper estimate of the longitudinal creep coefficient per wheel, used to "
-        "stabilise the spin-creep mode when dTspin_domega_ws is not connected (V-19b); "
-        "0: hold the spin torque"),
-    Var("n_wheelsets", "parameter", type="Integer", start=_W,
-        description=f"number of wheelsets (structural; this build: {_W})"),
-    Var("n_stations", "parameter", type="Integer", start=_S,
-        description=f"number of stations (structural; this build: {_S})"),
+    *(p.var() for p in PARAMETERS),
     # ---------------------------------------------------------------- inputs
     Var("Fy_ws", "input", "N", 0.0,
         "resultant lateral force (+y) of the rails on each wheelset, track frame", size=_W),
@@ -123,7 +96,7 @@ VARIABLES: tuple[Var, ...] = (
         "the linkage, in series with k_b2 (V-10); 0 for other trucks", size=_T,
         depends_on=_GEOM),
     Var("gamma_s", "output", "m", description="lateral steering offset in series with k_s2 "
-        "(zero in this study, MODEL.md §6)", size=_T),
+        "(zero in this study, model.md §3.5)", size=_T),
     Var("w_rel_T", "output", "rad/s", description="truck yaw rate relative to the carbody "
         "(drives the friction damper, V-7)", size=_T, depends_on=_GEOM),
 )

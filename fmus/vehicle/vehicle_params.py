@@ -2,10 +2,12 @@
 
 A parameter set is a TOML file with one table per group; every entry is an inline
 table ``{ value = ..., unit = "...", source = "..." }`` (optionally ``note``).
-Units are converted to SI with the single table :data:`UNITS`; a unit of the wrong
-dimension or not in the table is an error, as are unknown keys, missing keys and
-non-physical values. Every message names the file, the key, the value received
-and what is allowed.
+Units are converted to SI with the one unit table, ``common/units.py``
+(:data:`~..common.units.UNITS`, read as pint reads it, with Table 1's ``lb`` for
+pound-force where the key is a force, stiffness, damping or torque); a unit of
+the wrong dimension or not in the table is an error, as are unknown keys,
+missing keys and non-physical values. Every message names the file, the key,
+the value received and what is allowed.
 
 Weights (``W_w``, ``W_T``, ``W_c``, printed in lb) are converted to masses with
 standard gravity, ``m = W / g0`` (model.md §0).
@@ -21,42 +23,31 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-G0 = 9.80665  #: standard gravity [m/s^2] (model.md §0)
-LBF = 4.4482216152605  #: 1 lb (force) [N]
-FT = 0.3048  #: 1 ft [m]
-INCH = 0.0254  #: 1 in [m]
-SLUG = 14.593902937206364  #: 1 slug [kg]
+from ..common.profiles import PROFILES
+from ..common.units import G0, TABLE1_POUND_FORCE, UNITS, Unit
 
+#: The study's three truck designs (docs/model.md §3.1)
 TRUCK_DESIGNS = ("conventional", "self_steered", "forced_steered")
-PROFILES = ("new_aar", "heumann")
 
-# ---------------------------------------------------------------- units
-#: unit string -> (factor to SI, dimension). The one conversion table (STYLE.md §10).
-UNITS: dict[str, tuple[float, str]] = {
-    "-": (1.0, "dimensionless"),
-    "m": (1.0, "length"),
-    "mm": (1.0e-3, "length"),
-    "ft": (FT, "length"),
-    "in": (INCH, "length"),
-    "N": (1.0, "force"),
-    "kN": (1.0e3, "force"),
-    "lb": (LBF, "force"),
-    "kg": (1.0, "mass"),
-    "slug": (SLUG, "mass"),
-    "kg*m^2": (1.0, "inertia"),
-    "slug*ft^2": (SLUG * FT**2, "inertia"),
-    "N/m": (1.0, "stiffness"),
-    "lb/ft": (LBF / FT, "stiffness"),
-    "lb/in": (LBF / INCH, "stiffness"),
-    "N*s/m": (1.0, "damping"),
-    "lb*s/ft": (LBF / FT, "damping"),
-    "N*m/rad": (1.0, "rot_stiffness"),
-    "ft*lb/rad": (LBF * FT, "rot_stiffness"),
-    "N*m*s/rad": (1.0, "rot_damping"),
-    "ft*lb*s/rad": (LBF * FT, "rot_damping"),
-    "N*m": (1.0, "torque"),
-    "ft*lb": (LBF * FT, "torque"),
-}
+
+def unit_of(text: Any, dimension: str) -> Unit | None:
+    """The unit ``text`` names for a value of ``dimension``, or None.
+
+    A spelling of :data:`UNITS` of that dimension, or one of Table 1's pound-force
+    spellings (``"lb/ft"`` for ``"lbf/ft"``, :data:`TABLE1_POUND_FORCE`).
+    """
+    if not isinstance(text, str):
+        return None
+    for spelling in (text, TABLE1_POUND_FORCE.get(text)):
+        unit = UNITS.get(spelling) if spelling is not None else None
+        if unit is not None and unit.dimension == dimension:
+            return unit
+    return None
+
+
+def units_of(dimension: str) -> list[str]:
+    """Every spelling accepted for a value of ``dimension``."""
+    return [u for u in (*UNITS, *TABLE1_POUND_FORCE) if unit_of(u, dimension) is not None]
 
 
 class VehicleParameterError(ValueError):
@@ -211,18 +202,20 @@ _FIELD_OF_WEIGHT = {"W_w": "m_w", "W_T": "m_T", "W_c": "m_c"}
 
 def _check_value(where: str, key: str, raw: Any, unit: Any) -> float | tuple[float, ...]:
     spec = SCHEMA[key]
-    allowed_units = ", ".join(u for u, (_, d) in UNITS.items() if d == spec.dimension)
-    if not isinstance(unit, str) or unit not in UNITS:
+    allowed_units = ", ".join(units_of(spec.dimension))
+    known = unit_of(unit, spec.dimension)
+    if known is None:
+        other = UNITS.get(TABLE1_POUND_FORCE.get(unit, unit)) if isinstance(unit, str) else None
+        if other is None:
+            raise VehicleParameterError(
+                f"{where}: {key}.unit = {unit!r} is not a known unit; allowed for {key} "
+                f"({spec.dimension}): {allowed_units}"
+            )
         raise VehicleParameterError(
-            f"{where}: {key}.unit = {unit!r} is not a known unit; allowed for {key} "
-            f"({spec.dimension}): {allowed_units}"
+            f"{where}: {key}.unit = {unit!r} is a {other.dimension}; {key} needs a "
+            f"{spec.dimension} (allowed: {allowed_units})"
         )
-    factor, dim = UNITS[unit]
-    if dim != spec.dimension:
-        raise VehicleParameterError(
-            f"{where}: {key}.unit = {unit!r} is a {dim}; {key} needs a {spec.dimension} "
-            f"(allowed: {allowed_units})"
-        )
+    factor = known.factor
     values = raw if spec.is_list else [raw]
     if spec.is_list and not isinstance(raw, list):
         raise VehicleParameterError(f"{where}: {key}.value = {raw!r}; allowed: a list of numbers")

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..common import jit
+from ..common.parameters import ParameterError
 from ..common.slave_base import FmuInputError, ModelSlave
 from . import vehicle_kernels as kernels
 from .vehicle_eom import (
@@ -34,14 +35,9 @@ from .vehicle_eom import (
     track_frame_terms,
     with_contact_terms,
 )
-from .vehicle_integrator import band_step_limit, rk4_advance_prepared
-from .vehicle_interface import N_STATIONS, N_WHEELSETS, VARIABLES
-from .vehicle_params import (
-    VehicleParameterError,
-    load_design,
-    load_params,
-    parse_override,
-)
+from .vehicle_integrator import rk4_advance_prepared
+from .vehicle_interface import N_WHEELSETS, VARIABLES
+from .vehicle_parameters import vehicle_from_values
 
 
 class VehicleSlave(ModelSlave):
@@ -94,41 +90,14 @@ class VehicleSlave(ModelSlave):
 
     # ------------------------------------------------------------------ configure
     def configure(self) -> None:
-        v = self.v
-        for name, built in (("n_wheelsets", N_WHEELSETS), ("n_stations", N_STATIONS)):
-            if int(v[name]) != built:
-                raise FmuInputError(f"{name} = {int(v[name])}; allowed: {built} (structural)")
-        speed, h_sub = float(v["speed"]), float(v["h_sub"])
-        if not speed > 0.0:
-            raise FmuInputError(f"speed = {speed!r} m/s; allowed: > 0")
         try:
-            file = str(v["param_file"].item())
-            overrides = parse_override(str(v["overrides"].item()))
-            gain_ok = bool(v["allow_gain_override"])
-            if file:
-                self.params = load_params(file, overrides, allow_gain_override=gain_ok)
-            else:
-                self.params = load_design(str(v["truck_design"].item()),
-                                          str(v["profile"].item()), overrides,
-                                          allow_gain_override=gain_ok)
-        except VehicleParameterError as exc:
+            setup = vehicle_from_values(self.v)
+        except ParameterError as exc:
             raise FmuInputError(str(exc)) from exc
-        if file and self.params.truck_design != str(v["truck_design"].item()):
-            raise FmuInputError(
-                f"param_file {file!r} is for truck_design = {self.params.truck_design!r}, "
-                f"parameter truck_design = {str(v['truck_design'].item())!r}; allowed: the same"
-            )
-        limit = band_step_limit(self.params)
-        if not (h_sub > 0.0 and h_sub <= limit):
-            raise FmuInputError(
-                f"h_sub = {h_sub!r} s; allowed: > 0 and <= {limit:.4g} s (RK4 stability in "
-                "the yaw damper's viscous band, 2.785*I_Tz/c_o; model.md V-22)"
-            )
-        f11 = float(v["creep_f11_estimate"])
-        if not f11 >= 0.0:
-            raise FmuInputError(f"creep_f11_estimate = {f11!r} N; allowed: >= 0")
+        self.params = setup.params
         # (V-19b) creep damping of the spin used when the contact gives no derivative
-        self.spin_damping_estimate = -2.0 * f11 * self.params.r_o**2 / speed
+        self.spin_damping_estimate = setup.spin_damping_estimate
+        speed, h_sub = setup.speed, setup.h_sub
         self.speed, self.h_sub = speed, h_sub
         self._stations_at_zero = station_positions(self.params, 0.0)  # (V-1), s_lead = 0
         # the compiled kernels (vehicle_kernels.py) when numba is available and the

@@ -1,19 +1,24 @@
-"""Variable table of WheelRail.fmu (docs/interfaces.md is generated from it; model.md §2)."""
+"""Variable table of WheelRail.fmu (docs/interfaces.md is generated from it; model.md §2).
+
+The parameters are the rows of ``wheelrail_parameters.py``; the rail inputs start
+at the rail rows' defaults (``common/rails.py``).
+"""
 
 from __future__ import annotations
 
+from ..common.rails import C_RAIL, K_RAIL
+from ..common.units import FT, IN, LBF
 from ..common.variables import Var
+from .wheelrail_parameters import N_WHEELSETS, PARAMETERS
 
-N_WHEELSETS = 4  #: wheelsets the built FMU serves (structural: fixed at build)
 _W = N_WHEELSETS
-FT = 0.3048
 
 INPUTS = ("V", "y_ws", "vy_ws", "psi_ws", "dpsi_ws", "omega_ws", "Q_L", "Q_R",
           "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R", "kappa_ws", "phi_se_ws",
           "y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R")
 _DEP = tuple(i for i in INPUTS if i != "phi_se_ws")
 _V0 = 45.0 * FT
-_Q0 = 0.25 * (70190 + 2 * 4697 + 4 * 4054) / 4 * 4.4482216152605  # static wheel load
+_Q0 = 0.25 * (70190 + 2 * 4697 + 4 * 4054) / 4 * LBF  # static wheel load
 
 
 def _out(name: str, unit: str, desc: str, type_: str = "Real") -> Var:
@@ -37,22 +42,7 @@ def _patch_outputs() -> list[Var]:
 
 VARIABLES: tuple[Var, ...] = (
     # ---------------------------------------------------------------- parameters
-    Var("profile_pair", "parameter", type="String", start="new_aar",
-        description="built-in geometry table bundled in resources: 'new_aar' (new AAR "
-        "wheel / worn rail, two-point) or 'heumann' (Heumann wheel / worn rail); ignored "
-        "when table_file is set"),
-    Var("table_file", "parameter", type="String", start="",
-        description="path of a contact-geometry table CSV written by `railcosim "
-        "contact-table` (empty: use profile_pair)"),
-    Var("mu", "parameter", "1", 0.3, "wheel/rail friction coefficient (0, 1]"),
-    Var("creep_law", "parameter", type="String", start="kalker_cubic",
-        description="creep law: 'kalker_cubic' (Kalker's linear law, cubic saturation) or "
-        "'fastsim' (Kalker's simplified theory, FASTSIM)"),
-    Var("young", "parameter", "Pa", 2.1e11, "Young's modulus of wheel and rail steel"),
-    Var("poisson", "parameter", "1", 0.28, "Poisson's ratio [0, 0.5] (Kalker table range)"),
-    Var("shear", "parameter", "Pa", 8.2e10, "shear modulus G_m in Kalker's coefficients"),
-    Var("n_wheelsets", "parameter", type="Integer", start=_W,
-        description=f"number of wheelsets (structural; this build: {_W})"),
+    *(p.var() for p in PARAMETERS),
     # ---------------------------------------------------------------- inputs
     Var("V", "input", "m/s", _V0, "forward speed of the vehicle (>= 0)"),
     Var("y_ws", "input", "m", 0.0, "wheelset lateral displacement from the centreline",
@@ -61,19 +51,19 @@ VARIABLES: tuple[Var, ...] = (
     Var("psi_ws", "input", "rad", 0.0, "wheelset yaw from the local tangent", size=_W),
     Var("dpsi_ws", "input", "rad/s", 0.0, "wheelset yaw rate relative to the track frame",
         size=_W),
-    Var("omega_ws", "input", "rad/s", _V0 / (14.0 * 0.0254),
+    Var("omega_ws", "input", "rad/s", _V0 / (14.0 * IN),
         "wheelset spin speed about +y (> 0 rolling forward)", size=_W),
     Var("Q_L", "input", "N", _Q0, "track-normal load of the left wheel on its rail (> 0)",
         size=_W),
     Var("Q_R", "input", "N", _Q0, "track-normal load of the right wheel on its rail (> 0)",
         size=_W),
-    Var("k_rail_L", "input", "N/m", 1.0e7 * 4.4482216152605 / FT,
+    Var("k_rail_L", "input", "N/m", K_RAIL.default,
         "lateral stiffness of the left rail", size=_W),
-    Var("k_rail_R", "input", "N/m", 1.0e7 * 4.4482216152605 / FT,
+    Var("k_rail_R", "input", "N/m", K_RAIL.default,
         "lateral stiffness of the right rail", size=_W),
-    Var("c_rail_L", "input", "N.s/m", 1.0e4 * 4.4482216152605 / FT,
+    Var("c_rail_L", "input", "N.s/m", C_RAIL.default,
         "lateral damping of the left rail", size=_W),
-    Var("c_rail_R", "input", "N.s/m", 1.0e4 * 4.4482216152605 / FT,
+    Var("c_rail_R", "input", "N.s/m", C_RAIL.default,
         "lateral damping of the right rail", size=_W),
     Var("kappa_ws", "input", "1/m", 0.0, "track curvature at each wheelset", size=_W),
     Var("phi_se_ws", "input", "rad", 0.0,

@@ -24,16 +24,10 @@ from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave
 from .wheelrail_interface import N_WHEELSETS, VARIABLES
 from .wheelrail_kernels import KIN_FIELDS, CompiledContact
-from .wheelrail_normal import (
-    CREEP_LAWS,
-    PATCHES,
-    ContactInputError,
-    ContactParams,
-    Kinematics,
-    evaluate_contact,
-)
+from .wheelrail_normal import PATCHES, ContactInputError, Kinematics, evaluate_contact
+from .wheelrail_parameters import contact_from_values
 from .wheelrail_rails import RailSolution, rail_step, rail_velocity, solve_rail_velocity
-from .wheelrail_table import DATA_DIR, Materials, RuntimeTable, TableError, load_table
+from .wheelrail_table import DATA_DIR
 
 #: the outputs that are the rails' state and velocity, not a contact result
 RAIL_OUTPUTS = ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R")
@@ -83,18 +77,6 @@ class WheelRailSlave(ModelSlave):
 
     def configure(self) -> None:
         v = self.v
-        if int(v["n_wheelsets"]) != N_WHEELSETS:
-            raise FmuInputError(f"n_wheelsets = {int(v['n_wheelsets'])}; allowed: "
-                                f"{N_WHEELSETS} (structural size of this build)")
-        mu = float(v["mu"])
-        if not 0.0 < mu <= 1.0:
-            raise FmuInputError(f"mu = {mu!r}; allowed (0, 1]")
-        young, nu, shear = float(v["young"]), float(v["poisson"]), float(v["shear"])
-        for name, val, ok in (("young", young, young > 0), ("shear", shear, shear > 0),
-                              ("poisson", nu, 0.0 <= nu <= 0.5)):
-            if not ok:
-                raise FmuInputError(f"{name} = {val!r}; allowed "
-                                    + ("[0, 0.5]" if name == "poisson" else "> 0"))
         # The data of *this* instance's resources: FMUs loaded in one process share the
         # module (sys.modules), whose __file__ may point to another instance's folder.
         data_dir = DATA_DIR
@@ -103,15 +85,10 @@ class WheelRailSlave(ModelSlave):
             if cand.is_dir():
                 data_dir = cand
         try:
-            table = load_table(str(v["profile_pair"].item()), str(v["table_file"].item()),
-                               data_dir)
-            self.table = RuntimeTable.from_table(table, Materials(young, nu, shear))
-        except (TableError, ValueError) as exc:
+            model = contact_from_values(v, data_dir)
+        except ValueError as exc:  # a refused parameter or a table that cannot be read
             raise FmuInputError(str(exc)) from exc
-        law = str(v["creep_law"].item())
-        if law not in CREEP_LAWS:
-            raise FmuInputError(f"creep_law = {law!r}; allowed: {', '.join(CREEP_LAWS)}")
-        self.params = ContactParams(mu=mu, creep_law=law)
+        self.table, self.params = model.table, model.params
         # the compiled kernel (wheelrail_kernels.py) when numba is available (common/jit.py)
         self._compiled = None
         if jit.enabled():
@@ -123,7 +100,7 @@ class WheelRailSlave(ModelSlave):
                     "numpy (numba not importable or RAILCOSIM_JIT=0)"))
         self.modes = np.zeros(N_WHEELSETS, dtype=np.int64)
         self.oor = np.zeros(N_WHEELSETS, dtype=bool)
-        self.y_el[...] = 0.0  # the rails start unstrained (MODEL.md §9, centred start)
+        self.y_el[...] = 0.0  # the rails start unstrained, the run centred (model.md §1.2)
         self.v_guess[...] = 0.0
         self.slope_guess[...] = 0.0
         self.v_hist[...] = 0.0

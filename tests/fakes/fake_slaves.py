@@ -20,7 +20,7 @@ _B, _LS = 1.143, 7.239
 OFFSETS = np.array([0.0, 2 * _B, 2 * _LS, 2 * _LS + 2 * _B, _B, 2 * _LS + _B, _LS])
 
 VEHICLE_VARS = (
-    Var("V0", "parameter", "m/s", 13.716, "speed"),
+    Var("speed", "parameter", "m/s", 13.716, "speed"),
     Var("s0", "parameter", "m", 50.0, "position of the leading wheelset at t = 0"),
     Var("y_rate", "parameter", "m/s", -0.1, "lateral rate of every wheelset"),
     Var("delay", "parameter", "s", 0.05, "delay between wheelsets"),
@@ -54,7 +54,8 @@ VEHICLE_VARS = (
 WHEELRAIL_VARS = (
     Var("y_fc", "parameter", "m", 0.008128, "flange clearance"),
     Var("k_c", "parameter", "N/m", 1.0e6, "contact stiffness"),
-    Var("profile", "parameter", type="String", start="new_aar", description="profile"),
+    Var("profile_pair", "parameter", type="String", start="new_aar",
+        description="profile"),
     Var("mu", "parameter", "1", 0.3, "friction coefficient"),
     Var("c_creep", "parameter", "N.s/m", 0.0,
         "creep damping against the rail velocity: F_rail += c_creep (vy - v_rail)"),
@@ -113,15 +114,15 @@ class FakeVehicleSlave(ModelSlave):
 
     def update_outputs(self) -> None:
         v, t = self.v, self.t
-        v["V"][...] = v["V0"]
-        v["s_station"][...] = float(v["s0"]) + float(v["V0"]) * t - OFFSETS
+        v["V"][...] = v["speed"]
+        v["s_station"][...] = float(v["s0"]) + float(v["speed"]) * t - OFFSETS
         start = np.arange(W) * float(v["delay"])
         moving = t > start
         v["y_ws"][...] = np.where(moving, float(v["y_rate"]) * (t - start), 0.0)
         v["vy_ws"][...] = np.where(moving, float(v["y_rate"]), 0.0)
         v["psi_ws"][...] = 1e-9 * self.p
         v["dpsi_ws"][...] = 1e-9 * v["Fy_ws"]
-        v["omega_ws"][...] = float(v["V0"]) / 0.3556
+        v["omega_ws"][...] = float(v["speed"]) / 0.3556
         v["Q_L"][...] = 5.0e4
         v["Q_R"][...] = 5.0e4
         v["t_internal"][...] = t

@@ -172,7 +172,7 @@ def test_bad_inputs_give_an_error_and_the_host_survives(fmu_path):
 
 
 @pytest.mark.parametrize("params, match", [
-    ({"mu": 0.0}, r"mu = 0.0; allowed \(0, 1\]"),
+    ({"mu": 0.0}, "mu = 0.0; allowed: > 0 and <= 1"),
     ({"profile_pair": "s1002"}, "profile_pair = 's1002'; allowed: new_aar, heumann"),
     ({"table_file": "/nonexistent/t.csv"}, "no such file"),
     ({"n_wheelsets": 6}, "n_wheelsets = 6; allowed: 4"),

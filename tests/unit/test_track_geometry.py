@@ -8,8 +8,6 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.track.track_geometry import (
-    FT,
-    IN,
     TrackLayout,
     TrackParameterError,
     balance_speed,
@@ -17,6 +15,7 @@ from railcosim.fmus.track.track_geometry import (
 )
 
 G = 9.80665
+FT, IN = 0.3048, 0.0254
 
 
 def paper_layout(**kw) -> TrackLayout:
@@ -112,15 +111,17 @@ def test_balance_speed_formula(degrees):
     (dict(spiral_length=-3.0), "spiral_length = -3.0 m; allowed: > 0"),
     (dict(spiral_length=0.0), "spiral_length = 0.0 m; allowed: > 0"),
     (dict(tangent_length=-1.0), "tangent_length = -1.0 m; allowed: >= 0"),
-    (dict(radius=-10.0), "curve_radius = -10.0 m; allowed: > 0"),
+    (dict(radius=-10.0), "curve_radius = -10.0 m; allowed: > 10 and <= 1e[+]06 m"),
     (dict(radius=0.0), "curve_radius"),
     (dict(superelevation=0.5), r"superelevation = 0.5 m; allowed: <= 0\.3499 m"),
     (dict(superelevation=-0.1), "superelevation = -0.1 m; allowed: >= 0"),
-    (dict(hand="up"), "hand = 'up'; allowed: 'left', 'right'"),
+    (dict(hand="up"), "hand = 'up'; allowed: left, right"),
     (dict(kind="zigzag"), "layout = 'zigzag'"),
     (dict(track_length=50.0), "longer than track_length = 50.0 m"),
     (dict(spiral_length=float("nan")), "spiral_length = nan"),
-    (dict(radius=10.0, spiral_length=100.0), r"allowed: <= pi\*R"),
+    (dict(radius=20.0, spiral_length=100.0), r"spiral_length = 100.0 m; allowed: <= pi\*R"),
+    (dict(radius=20.0, exit_spiral_length=100.0), r"exit_spiral_length = 100.0 m; allowed: "
+     r"<= pi\*R = 62.8 m"),
 ])
 def test_bad_layouts_are_rejected_with_the_parameter_named(kw, match):
     with pytest.raises(TrackParameterError, match=match):

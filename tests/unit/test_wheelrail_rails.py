@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from railcosim.fmus.common.rails import RailParameterError, check_rail
+from railcosim.fmus.common.rails import C_RAIL, K_RAIL
 from railcosim.fmus.wheelrail.wheelrail_rails import rail_step, solve_rail_velocity
 
 K = 1.459e8  # N/m (1e7 lb/ft)
@@ -39,11 +39,13 @@ def test_held_force_stepping_is_exact_for_any_step(h):
     assert y[0] == pytest.approx(analytic(n * h, force, y0), rel=1e-10, abs=1e-15)
 
 
-@pytest.mark.parametrize("k, c, match", [(0.0, C, "k_rail = 0.0"), (K, 0.0, "c_rail = 0.0"),
-                                          (-K, C, "k_rail"), (float("inf"), C, "k_rail")])
-def test_bad_rail_parameters(k, c, match):
-    with pytest.raises(RailParameterError, match=match):
-        check_rail(k, c)
+@pytest.mark.parametrize("row, value, match", [
+    (K_RAIL, 0.0, "k_rail = 0.0 N/m; allowed: > 0"), (C_RAIL, 0.0, "c_rail = 0.0 N.s/m; allowed"),
+    (K_RAIL, -K, "k_rail"), (K_RAIL, float("inf"), "k_rail = inf")])
+def test_bad_rail_parameters(row, value, match):
+    # a massless rail needs stiffness and damping > 0 (T-7)
+    assert row.accepts(K if row is K_RAIL else C)
+    assert match in row.problem(value)
 
 
 # ---------------------------------------------------------------- the rail-velocity solve
