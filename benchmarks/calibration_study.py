@@ -57,7 +57,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
-from railcosim.fmus.common.units import IN, LBF
+from railcosim.fmus.common.units import FT, IN, LBF
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -419,7 +419,7 @@ def describe(m: ReferenceModel, t: float, X: np.ndarray, modes: np.ndarray, res:
     row["aoa2"] = -X[5] * 1e3
     row["Y2"] = res.Y_R[1] / LBF
     row["W2"] = (res.work["R1"][1] + res.work["R2"][1]) / LBF
-    row["M_b2"] = ef["M_b2"][0] / (LBF * 0.3048)
+    row["M_b2"] = ef["M_b2"][0] / (LBF * FT)
     row["modes"] = float(int("".join(str(int(k)) for k in modes)))
     row["flange_t_in"] = info.get("flange_thickness_in", math.nan)
     row["conicity"] = info.get("equivalent_conicity_1mm") or math.nan

@@ -467,6 +467,8 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
         layout_from_values(binding.track_parameters(track))
     except TrackParameterError as exc:
         key = binding.scenario_key("track", exc.name or "") or "track"
+        if key == "track.radius" and "degrees" in raw_track:
+            key = "track.degrees"  # the radius resolved from the degrees given
         raise ScenarioError(f"{label}: {key}: {exc}") from exc
     is_balance = speed == "balance"
     if is_balance:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.units import IN
 from .wheelrail_geometry import PairSetup, carrying, rolling_radius_difference
 from .wheelrail_table import ContactTable
 
@@ -85,7 +86,7 @@ def plot_table(table: ContactTable, setup: PairSetup, path: str | Path,
     fc = m.get("flange_clearance_m", {}).get("left")
     fig.suptitle(f"{m.get('wheel')} / {m.get('rail')}: tread conicity {lam:.4f}; equivalent "
                  f"conicity {eqs};\nflange clearance "
-                 + (f"{fc * 1e3:.2f} mm ({fc / 0.0254:.3f} in)" if fc else "-")
+                 + (f"{fc * 1e3:.2f} mm ({fc / IN:.3f} in)" if fc else "-")
                  + ("; two-point" if m.get("onsets", {}).get("left") else "; single-point")
                  + (f"; flange back {m['flange_back_offset_m'] * 1e3:.2f} mm from the wheel "
                     "profile origin" if "flange_back_offset_m" in m else ""),

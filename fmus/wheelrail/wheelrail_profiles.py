@@ -29,7 +29,8 @@ from typing import Literal
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-IN = 0.0254  #: inch [m]
+from ..common.units import IN
+
 Kind = Literal["wheel", "rail"]
 
 
@@ -489,7 +490,7 @@ def new_aar_wheel(
       flange thickness measured from the flange back at ``thickness_height``
       above the tape-line radius is ``flange_thickness`` (C-2).
 
-    Defaults: 1:20 taper and flange height 1 in (MODEL.md §5), 75 deg flange
+    Defaults: 1:20 taper and flange height 1 in (model.md §2.1), 75 deg flange
     angle, 5/8 in throat radius (typical North American contour). The flange
     thickness is the one adjusted dimension: the quoted 1 5/32 in gives a flange
     clearance of 0.46 in on :func:`worn_rail` at 56.5 in gauge and 53 3/8 in
@@ -533,7 +534,7 @@ def heumann_wheel(
 ) -> Profile:
     """Heumann-type wheel: arc tread, throat arc larger than the rail corner (C-1, C-2).
 
-    Heumann's idea (MODEL.md §5): every part of the contour from tread to flange is
+    Heumann's idea (model.md §2.1): every part of the contour from tread to flange is
     slightly less curved than the part of the rail head it meets, so the contact
     point moves continuously from tread to flange (single-point contact). Built
     from the tape line (slope ``tape_slope``) in both directions:
@@ -603,7 +604,7 @@ def worn_rail(
     of the gauge corner is represented by its radius (3/4 in against about 1/2 in
     for a new North American head) and a 10 in crown. The head is then rotated
     about the crown top by ``atan(inclination)`` so that its top faces the track
-    centre (1:40 is the North American cant, MODEL.md §5). Rail coordinates: origin
+    centre (1:40 is the North American cant, model.md §2.1). Rail coordinates: origin
     at the crown top, ``y`` toward the field side, ``z`` up.
     """
     for nm, val in (("crown_radius", crown_radius), ("corner_radius", corner_radius),

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.profiles import PROFILES
 from .wheelrail_hertz import effective_modulus, hertz_shape
 from .wheelrail_kalker import hermite, kalker_coefficients, pchip_slopes
 
@@ -36,7 +37,7 @@ POINT_FIELDS = ("contact_angle_rad", "rolling_radius_m", "rail_contact_y_m",
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 #: built-in profile pairs (tables generated at FMU build time into ``data/``)
-BUILTIN_PAIRS = ("new_aar", "heumann")
+BUILTIN_PAIRS = PROFILES
 
 
 class TableError(ValueError):
@@ -193,7 +194,7 @@ def _read_meta(csv_path: Path) -> dict:
 class Materials:
     """Material constants (steel on steel by default).
 
-    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m of MODEL.md §11);
+    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m of model.md §2.3);
     min_ratio_b: lower bound of B/A (conformal contacts), documented in model.md §2.3.
     """
 
