@@ -223,3 +223,11 @@ def test_container_with_a_parameter_out_of_range_says_which(container, tmp_path)
     assert proc.returncode != 0
     assert "track: exit initialization mode: spiral_length = -3.0 m; allowed: > 0" \
         in proc.stderr
+    # the scenario file says the same, from the same table row (docs/interfaces.md)
+    from railcosim.orchestrator.errors import ScenarioError
+    from railcosim.orchestrator.scenario import load_scenario
+
+    allowed = "allowed: > 0 and <= 2000 m"
+    assert allowed in proc.stderr
+    with pytest.raises(ScenarioError, match=allowed):
+        load_scenario(_sc.source, {"track.spiral": '"-3 m"'})
