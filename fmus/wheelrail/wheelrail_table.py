@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.profiles import PROFILES
 from .wheelrail_hertz import effective_modulus, hertz_shape
 from .wheelrail_kalker import hermite, kalker_coefficients, pchip_slopes
 
@@ -37,7 +38,7 @@ POINT_FIELDS = ("contact_angle_rad", "rolling_radius_m", "rail_contact_y_m",
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 #: built-in profile pairs (tables generated at FMU build time into ``data/``)
-BUILTIN_PAIRS = ("new_aar", "heumann")
+BUILTIN_PAIRS = PROFILES
 
 
 class TableError(ValueError):
@@ -195,8 +196,7 @@ def _read_meta(csv_path: Path) -> dict:
 class Materials:
     """Material constants (steel on steel by default).
 
-    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m in Kalker's coefficients, model.md
-    §2.3);
+    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m of model.md §2.3);
     min_ratio_b: lower bound of B/A (conformal contacts), documented in model.md §2.3.
     """
 

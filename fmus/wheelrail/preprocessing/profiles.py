@@ -29,7 +29,8 @@ from typing import Literal
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-IN = 0.0254  #: inch [m]
+from ...common.units import IN
+
 Kind = Literal["wheel", "rail"]
 
 
