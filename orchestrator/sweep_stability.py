@@ -170,17 +170,23 @@ def with_vehicle_overrides(sc_overrides: Mapping[str, str], base: Scenario,
 
 
 def vehicle_problem(sc: Scenario, fmu_dir: str | None) -> str | None:
-    """The Vehicle FMU's own complaint about ``sc``'s vehicle parameters, or None."""
-    from railcosim.fmus.common.slave_base import FmuInputError
-    from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
+    """The Vehicle FMU's own complaint about ``sc``'s vehicle parameters, or None.
 
-    from .reference_solver import _configured
+    The values go through the Vehicle's parameter table and ``vehicle_from_values``,
+    the pure functions its ``configure`` runs. The speed is left out: a stability point
+    sets it in the linear model, over a range the run's bound does not cover."""
+    from railcosim.fmus.common.parameters import ParameterError, defaults
+    from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS, vehicle_from_values
+
     from .stability_run import tangent_system
 
     system = tangent_system(sc, fmu_dir=None if fmu_dir is None else Path(fmu_dir))
+    values = defaults(PARAMETERS)
+    values.update({k: v for k, v in system.components["vehicle"].parameters.items()
+                   if k in values and k != "speed"})
     try:
-        _configured(VehicleSlave, "vehicle", system.components["vehicle"].parameters)
-    except (FmuInputError, RailcosimError) as exc:
+        vehicle_from_values(values)
+    except (ParameterError, RailcosimError, ValueError) as exc:
         return str(exc)
     return None
 

@@ -196,7 +196,7 @@ def test_cli_table_note_and_a_failed_point_is_a_row(fmu_dir, cluster, tmp_path):
     (["--vary", "friction=0.2,0.3"], "--saturated-tangent"),
     (["--vary", "vehicle.k_pxx=1lb/ft"], "did you mean 'vehicle.k_px'"),
     (["--vary", "vehicle.k_px=-1lb/ft"], "--vary vehicle.k_px=-1lb/ft: override: k_px = -1.0"),
-    (["--vary", "vehicle.k_px=1e5 lbf/ft"], "allowed for k_px (stiffness): N/m, lb/ft, lb/in"),
+    (["--vary", "vehicle.k_px=1e5 kg"], "k_px needs a stiffness (allowed: N/m, lbf/ft, lbf/in, lb/ft, lb/in)"),
     (["--vary", "nope=1"], "unknown key 'nope'"),
     (["--vary", "speed=30m/s", "--vary", "vehicle.speed=40m/s"], "already varied"),
     (["--vary", "truck=conventional", "--speeds", "250..20 mph"], "empty"),
