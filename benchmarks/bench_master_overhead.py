@@ -73,15 +73,17 @@ def main() -> None:
         full = (time.perf_counter() - t0) / n
         transfer = per_call(m.transfer, n)
 
+        ex = m.execution
+
         def snap() -> None:
-            s = m._take(1, m.t_ns)
-            m._free(s)
+            s = ex.save(1, m.t_ns)
+            ex.free(s)
 
         snapshot = per_call(snap, n)
         state = {"t": m.t_ns}
 
         def dostep() -> None:
-            for inst in m._order:
+            for inst in ex.instances.values():
                 inst.do_step(state["t"] * 1e-9, h * 1e-9)
             state["t"] += h
 
@@ -100,13 +102,10 @@ def main() -> None:
             if "/orchestrator/" in file:
                 own += tt
         prof_total = sum(v[2] for v in st.stats.values())
-        loop = m._loop
-        loop_info = (f"{loop.iterations / max(loop.solves, 1):.2f} loop iterations per transfer"
-                     if loop is not None else "no algebraic loop solved")
         m.close()
     what = (f"{args.fmu_dir} (real, demo scenario from t = {args.t0} s)" if args.real
             else "fake Vehicle/WheelRail + Track.fmu")
-    print(f"FMUs: {what}; {loop_info}")
+    print(f"FMUs: {what}")
     print(f"steps timed: {n}, h = 0.75 ms")
     print(f"  whole communication step      {full * 1e6:8.1f} us  (RTF {0.75e-3 / full:.2f})")
     print(f"  transfer (gets/sets, modes)   {transfer * 1e6:8.1f} us")

@@ -78,10 +78,10 @@ def _check_wiring(scenario: Path | None) -> int:
 
     from .errors import RailcosimError
     from .fmu_instance import rows_of
-    from .master import algebraic_loops, describe_loop, feedthrough_of
     from .runner import build_system
     from .scenario import load_scenario
     from .system import default_system
+    from .transfer_plan import algebraic_loops, describe_loop, feedthrough_of
 
     try:
         system = (default_system(DEFAULT_FMU_DIR) if scenario is None

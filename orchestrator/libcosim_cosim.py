@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from .errors import CoSimulationError
+from .execution import libcosim_seconds
 from .fmu_instance import Row, rows_of
 from .master import Master
 from .step_policies import (
@@ -44,13 +45,7 @@ class LibcosimStepMaster(Master):
     where railcosim passes ``h/1e9``. With it the Jacobi histories equal libcosim's
     bit for bit; without, they differ by rounding amplified by the unsolved loop."""
 
-    def _do_step(self, t_ns: int, h_ns: int) -> np.ndarray:
-        t = t_ns / 1e9
-        h = (t_ns + h_ns) / 1e9 - t
-        for inst in self._order:
-            inst.do_step(t, h)
-        self._t_transfer_ns = t_ns + h_ns
-        return self.transfer()
+    step_seconds = staticmethod(libcosim_seconds)
 
 
 def jacobi_master(system: SystemDescription, step_s: float = 0.5e-3, *,
@@ -159,9 +154,7 @@ def run_jacobi(master: Master, t_end_s: float, columns: Sequence[tuple[str, str,
                record_every: int = 1) -> dict[str, Any]:
     """Run a set-up :func:`jacobi_master` to ``t_end_s``, recording ``columns``."""
     rec = _BufferRecorder(columns, record_every)
-    master.observers.append(rec)
-    master._cb["on_start"].append(rec.on_start)
-    master._cb["on_step"].append(rec.on_step)
+    master.add_observer(rec)
     error = ""
     try:
         master.run(t_end_s)

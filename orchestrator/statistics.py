@@ -66,6 +66,14 @@ class Statistics:
         if h_s > self.max_step_s:
             self.max_step_s = h_s
 
+    def note_rejection(self, rejection: Rejection) -> None:
+        self.rejected += 1
+        if rejection.reason == "mode":
+            self.rejected_mode += 1
+        else:
+            self.rejected_error += 1
+        self.rejections.append(rejection)
+
     def as_dict(self) -> dict:
         """The ``steps`` block of summary.json."""
         return {

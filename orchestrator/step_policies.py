@@ -5,9 +5,10 @@ integer nanoseconds. Call order, per communication step of the master:
 
 1. ``h = policy.propose(t_ns, modes)`` : the step to try from ``t_ns`` given the
    contact modes at ``t_ns`` (the master clips it to the end time);
-2. for policies with ``error_control = True`` the master takes the step once
-   whole and once as two halves and calls ``policy.judge(err, h)`` with the
-   scaled error norm (accept when ``err <= 1``); it returns ``(accept, h_next)``;
+2. for policies with ``error_control = True`` (:class:`ErrorControlledPolicy`) the
+   master takes the step once whole and once as two halves, asks
+   ``policy.error_norm(y_whole, y_halves)`` for the scaled error norm and calls
+   ``policy.judge(err, h)`` (accept when ``err <= 1``), which returns ``(accept, h_next)``;
 3. ``policy.get_state()`` / ``policy.set_state(s)`` around every step, so a
    rejected step leaves the policy as it was.
 
@@ -19,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -48,6 +49,13 @@ class StepPolicy(Protocol):
     def get_state(self) -> Any: ...
 
     def set_state(self, state: Any) -> None: ...
+
+
+@runtime_checkable
+class ErrorControlledPolicy(StepPolicy, Protocol):
+    """A policy with ``error_control = True``: it also scales the step-doubling error."""
+
+    def error_norm(self, y_whole: np.ndarray, y_halves: np.ndarray) -> float: ...
 
 
 class _Stateless:
@@ -173,6 +181,12 @@ class StepDoublingPolicy:
 
     def propose(self, t_ns: int, modes: np.ndarray) -> int:
         return self._h
+
+    def error_norm(self, y_whole: np.ndarray, y_halves: np.ndarray) -> float:
+        """``max |y_h - y_h/2| / (atol + rtol |y_h/2|)`` (0 for no error rows)."""
+        p = self.params
+        scale = p.atol + p.rtol * np.abs(y_halves)
+        return float(np.max(np.abs(y_whole - y_halves) / scale)) if y_halves.size else 0.0
 
     def judge(self, err: float, h_ns: int) -> tuple[bool, int]:
         p = self.params

@@ -6,7 +6,7 @@ import pytest
 from conftest import SWITCH_TIMES
 
 from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS
-from railcosim.orchestrator.master import Master, jacobi_plan
+from railcosim.orchestrator.master import Master
 from railcosim.orchestrator.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
@@ -14,6 +14,7 @@ from railcosim.orchestrator.step_policies import (
     SwitchLocatorParams,
 )
 from railcosim.orchestrator.system import ROLES, default_system
+from railcosim.orchestrator.transfer_plan import Copy, Read, Write, jacobi_plan
 
 PARAMS = {"track": {"curve_degrees": 10.0, "tangent_length": 50.0}, "vehicle": {}}
 H = 0.5e-3
@@ -43,10 +44,9 @@ def test_without_rollback_every_step_is_accepted_and_switches_end_a_step(fake_fm
 
 def test_jacobi_plan_reads_everything_before_setting_anything():
     plan = jacobi_plan(DEFAULT_CONNECTIONS, ROLES)
-    kinds = [k for k, _r, _rows in plan]
-    assert kinds == ["get"] * 3 + ["copy"] + ["set"] * 3
+    assert [type(op) for op in plan] == [Read] * 3 + [Copy] + [Write] * 3
     assert {c.output for c in DEFAULT_CONNECTIONS if c.source == "wheelrail"} == set(
-        next(rows for k, r, rows in plan if k == "get" and r == "wheelrail"))
+        next(op.rows for op in plan if isinstance(op, Read) and op.role == "wheelrail"))
 
 
 def test_unknown_transfer_mode_is_refused(fake_fmus):

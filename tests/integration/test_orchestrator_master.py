@@ -83,10 +83,10 @@ class RestoreChecker(Observer):
         self.checked = 0
 
     def on_start(self, master):
-        self.at[master.t_ns] = (all_outputs(master), [b.copy() for b in master._buffers])
+        self.at[master.t_ns] = (all_outputs(master), [b.copy() for b in master.execution.buffers])
 
     def on_step(self, master, t_ns, h_ns):
-        self.at = {t_ns: (all_outputs(master), [b.copy() for b in master._buffers])}
+        self.at = {t_ns: (all_outputs(master), [b.copy() for b in master.execution.buffers])}
 
     def on_restore(self, master, t_ns):
         outs, bufs = self.at[t_ns]
@@ -94,7 +94,7 @@ class RestoreChecker(Observer):
         assert now.keys() == outs.keys()
         for k in outs:
             assert np.array_equal(now[k], outs[k]), k  # bit for bit
-        for a, b in zip(master._buffers, bufs, strict=True):
+        for a, b in zip(master.execution.buffers, bufs, strict=True):
             assert np.array_equal(a, b)
         self.checked += 1
 
@@ -112,13 +112,14 @@ def test_restore_then_restep_is_identical(fake_fmus):
         m.setup()
         m.run(0.05)
         t = m.t_ns
-        snap = m._take(1, t)
-        m._do_step(t, 750_000)
+        ex = m.execution
+        snap = ex.save(1, t)
+        ex.step(t, 750_000)
         first = all_outputs(m)
-        m._restore(snap)
-        m._do_step(t, 750_000)
+        ex.restore(snap)
+        ex.step(t, 750_000)
         second = all_outputs(m)
-        m._free(snap)
+        ex.free(snap)
     for k in first:
         assert np.array_equal(first[k], second[k]), k
 
@@ -240,7 +241,7 @@ DERIVATIVES = ("dFy_dvy_ws", "dFy_dy_ws", "dMz_ddpsi_ws", "dTspin_domega_ws")
 
 def test_contact_derivatives_estimated_when_the_contact_does_not_give_them(fake_fmus):
     from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS
-    from railcosim.orchestrator.master import JacobianParams
+    from railcosim.orchestrator.manipulators import JacobianParams
     from railcosim.orchestrator.system import SystemDescription
 
     params = {**PARAMS, "wheelrail": {"c_fy": 3.0e5, "c_t": 2.0e4}}
@@ -278,7 +279,7 @@ def test_the_built_fmus_pass_their_role_checks_and_take_the_scenario(fmu_path):
         m.setup()  # raises InterfaceError naming every mismatch
         # every contact derivative reaches the Vehicle: from WheelRail or estimated
         given = {c.input for c in system.connections if c.target == "vehicle"}
-        estimated = {r[2] for r in m._jac.rows} if m._jac is not None else set()
+        estimated = {r[2] for r in m.jacobian.rows} if m.jacobian is not None else set()
         assert {"dFy_dvy_ws", "dTspin_domega_ws", "dMz_ddpsi_ws"} <= given | estimated
         assert list(m.modes) == [0, 0, 0, 0]
 
@@ -293,7 +294,7 @@ def test_contact_derivatives_from_the_contact_fmu_are_not_estimated(fake_fmus):
         Connection("wheelrail", d, "vehicle", d) for d in DERIVATIVES)
     with Master(SystemDescription(base.components, conns)) as m:
         m.setup()
-        assert m._jac is None or not m._jac.active
+        assert m.jacobian is None or not m.jacobian.active
         m.run(0.01)
         ve = m.instances["vehicle"]
         np.testing.assert_array_equal(ve.get("dFy_dvy_ws"), -3.0e5)

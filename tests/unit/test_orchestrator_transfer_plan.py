@@ -7,7 +7,7 @@ import pytest
 
 from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS, Connection
 from railcosim.orchestrator.errors import InterfaceError
-from railcosim.orchestrator.master import algebraic_loops, transfer_plan
+from railcosim.orchestrator.transfer_plan import Copy, Read, Write, algebraic_loops, transfer_plan
 
 ROLES = ("vehicle", "track", "wheelrail")
 WR_INPUTS = {c.input for c in DEFAULT_CONNECTIONS if c.target == "wheelrail"}
@@ -21,32 +21,32 @@ DEPS = {
 
 
 def index(plan, kind, role, row):
-    for k, (kd, r, rows) in enumerate(plan):
-        if kd == kind and r == role and row in rows:
+    for k, op in enumerate(plan):
+        if isinstance(op, kind) and op.role == role and row in op.rows:
             return k
-    raise AssertionError(f"{kind} {role}.{row} not in plan")
+    raise AssertionError(f"{kind.__name__} {role}.{row} not in plan")
 
 
 def test_default_plan_order():
     plan = transfer_plan(DEFAULT_CONNECTIONS, DEPS, ROLES)
     # the station positions reach the track before its geometry is read
-    assert index(plan, "get", "vehicle", "s_station") < index(plan, "set", "track", "s_station")
-    assert index(plan, "set", "track", "s_station") < index(plan, "get", "track", "kappa")
+    assert index(plan, Read, "vehicle", "s_station") < index(plan, Write, "track", "s_station")
+    assert index(plan, Write, "track", "s_station") < index(plan, Read, "track", "kappa")
     # the contact FMU gets all its inputs before its outputs are read
-    first_wr_get = index(plan, "get", "wheelrail", "Fy_ws")
+    first_wr_get = index(plan, Read, "wheelrail", "Fy_ws")
     for row in WR_INPUTS:
-        assert index(plan, "set", "wheelrail", row) < first_wr_get
+        assert index(plan, Write, "wheelrail", row) < first_wr_get
     # its outputs go to the vehicle at the end
-    assert index(plan, "set", "vehicle", "Fy_ws") > first_wr_get
+    assert index(plan, Write, "vehicle", "Fy_ws") > first_wr_get
     # every connection is copied exactly once
-    copied = [c for kd, _, rows in plan if kd == "copy" for c in rows]
+    copied = [c for op in plan if isinstance(op, Copy) for c in op.connections]
     assert sorted(map(repr, copied)) == sorted(map(repr, DEFAULT_CONNECTIONS))
 
 
 def test_plan_is_small():
     plan = transfer_plan(DEFAULT_CONNECTIONS, DEPS, ROLES)
-    gets = [p[1] for p in plan if p[0] == "get"]
-    sets = [p[1] for p in plan if p[0] == "set"]
+    gets = [op.role for op in plan if isinstance(op, Read)]
+    sets = [op.role for op in plan if isinstance(op, Write)]
     # each FMU is read once, each set once: stations, contact inputs, contact forces
     assert gets == ["vehicle", "track", "wheelrail"]
     assert sets == ["track", "wheelrail", "vehicle"]
@@ -56,10 +56,10 @@ def test_reads_merge_within_their_slack_with_vehicle_feedthrough():
     geom = {"kappa", "dkappa_ds", "phi_se", "dphi_se_ds"}
     deps = {**DEPS, "vehicle": {"Q_L": geom, "Q_R": geom}}  # as Vehicle.fmu declares
     plan = transfer_plan(DEFAULT_CONNECTIONS, deps, ROLES)
-    gets = [(p[1], tuple(p[2])) for p in plan if p[0] == "get"]
+    gets = [(op.role, op.rows) for op in plan if isinstance(op, Read)]
     assert [g[0] for g in gets] == ["vehicle", "track", "vehicle", "wheelrail"]
     assert set(gets[2][1]) >= {"Q_L", "Q_R"}  # the loads after the geometry is set
-    assert index(plan, "set", "vehicle", "kappa") < index(plan, "get", "vehicle", "Q_L")
+    assert index(plan, Write, "vehicle", "kappa") < index(plan, Read, "vehicle", "Q_L")
 
 
 def test_the_default_wiring_has_no_algebraic_loop():
@@ -110,4 +110,4 @@ def test_non_loop_dependency_is_respected():
     conns = (Connection("vehicle", "x", "track", "u"), Connection("track", "y", "wheelrail", "v"))
     deps = {"track": {"y": {"u"}}}
     plan = transfer_plan(conns, deps, ROLES)
-    assert [p[0] for p in plan] == ["get", "copy", "set", "get", "copy", "set"]
+    assert [type(op) for op in plan] == [Read, Copy, Write, Read, Copy, Write]
