@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import time
 
-from railcosim.orchestrator.cli_run import DEMO_SCENARIO
-from railcosim.orchestrator.runner import REPO_ROOT, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.cli.run import DEMO_SCENARIO
+from railcosim.orchestrator.study.runner import REPO_ROOT, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 LB, FTLB_PER_FT = 4.4482216152605, 4.4482216152605  # N per lb; (J/m) per (ft*lb/ft)
 REPEAT = 2  #: runs per law, alternating; the best wall time of each is compared

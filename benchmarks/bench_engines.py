@@ -56,7 +56,7 @@ H = 0.5e-3
 
 
 def _scenario(t_end: float):
-    from railcosim.orchestrator.scenario import load_scenario
+    from railcosim.orchestrator.study.scenario import load_scenario
 
     return load_scenario(SCENARIO).with_updates(t_end_s=t_end)
 
@@ -85,14 +85,14 @@ class _Track:
 
 
 def _fixed_master(t_end: float, transfer: str = "ordered"):
-    from railcosim.orchestrator.master import Master
-    from railcosim.orchestrator.runner import build_system
-    from railcosim.orchestrator.step_policies import (
+    from railcosim.orchestrator.engine.master import Master
+    from railcosim.orchestrator.engine.step_policies import (
         FixedPolicy,
         FixedPolicyParams,
         SwitchLocator,
         SwitchLocatorParams,
     )
+    from railcosim.orchestrator.study.runner import build_system
 
     track = _Track()
     m = Master(build_system(_scenario(t_end)), policy=FixedPolicy(FixedPolicyParams(H)),
@@ -114,7 +114,7 @@ def _fixed_master(t_end: float, transfer: str = "ordered"):
 def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
     """One engine, in this process; returns its figures."""
     if engine in ("a", "a0"):
-        from railcosim.orchestrator.runner import run_scenario
+        from railcosim.orchestrator.study.runner import run_scenario
 
         sc = _scenario(t_end)
         prof = None
@@ -140,8 +140,8 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
     if engine in ("b", "bj"):
         return _fixed_master(t_end, transfer="jacobi" if engine == "bj" else "ordered")
     if engine == "c":
-        from railcosim.orchestrator.reference_solver import ReferenceParams, run_reference
-        from railcosim.orchestrator.runner import build_system
+        from railcosim.orchestrator.engines.reference_solver import ReferenceParams, run_reference
+        from railcosim.orchestrator.study.runner import build_system
 
         ref = run_reference(build_system(_scenario(t_end)), t_end, ReferenceParams())
         cols = ref.columns
@@ -155,12 +155,12 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
         out["v_rail_jitter_m_s"] = None  # RK4 stages: not a communication-step signal
         return out
     if engine == "d":
-        from railcosim.orchestrator.libcosim_cosim import (
+        from railcosim.orchestrator.engines.libcosim_cosim import (
             jacobi_master,
             libcosim_spec,
             run_libcosim,
         )
-        from railcosim.orchestrator.runner import build_system
+        from railcosim.orchestrator.study.runner import build_system
 
         m = jacobi_master(build_system(_scenario(t_end)), H)
         with m:

@@ -48,13 +48,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=2000)
     args = ap.parse_args()
 
-    from railcosim.orchestrator.master import Master
-    from railcosim.orchestrator.system import default_system
+    from railcosim.orchestrator.engine.master import Master
+    from railcosim.orchestrator.engine.system import default_system
 
     with tempfile.TemporaryDirectory() as tmp:
         if args.real:
-            from railcosim.orchestrator.runner import build_system
-            from railcosim.orchestrator.scenario import load_scenario
+            from railcosim.orchestrator.study.runner import build_system
+            from railcosim.orchestrator.study.scenario import load_scenario
 
             sc = load_scenario(REPO / "scenarios" / "paper" / "conventional_new_aar.toml")
             m = Master(build_system(sc, args.fmu_dir))

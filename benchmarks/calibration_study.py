@@ -94,9 +94,9 @@ from railcosim.fmus.wheelrail.wheelrail_profiles import (  # noqa: E402
     worn_rail,
 )
 from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable  # noqa: E402
-from railcosim.orchestrator.reference_solver import ReferenceModel  # noqa: E402
-from railcosim.orchestrator.runner import build_system  # noqa: E402
-from railcosim.orchestrator.scenario import load_scenario  # noqa: E402
+from railcosim.orchestrator.engines.reference_solver import ReferenceModel  # noqa: E402
+from railcosim.orchestrator.study.runner import build_system  # noqa: E402
+from railcosim.orchestrator.study.scenario import load_scenario  # noqa: E402
 
 
 # ------------------------------------------------------------------------- variants

@@ -38,9 +38,9 @@ def run_container(sc, workdir: Path):
     """Export, ``fmpy simulate`` in a fresh interpreter, and summarise the record."""
     import csv
 
-    from railcosim.orchestrator.container_export import STEP_S, export_container
-    from railcosim.orchestrator.libcosim_cosim import as_result
-    from railcosim.orchestrator.runner import PEAK_ROWS, build_system
+    from railcosim.orchestrator.engines.container_export import STEP_S, export_container
+    from railcosim.orchestrator.engines.libcosim_cosim import as_result
+    from railcosim.orchestrator.study.runner import PEAK_ROWS, build_system
 
     fmu = export_container(sc, workdir / "system.fmu")
     columns = [(role, row, i) for role, row in SUMMARY_ROWS for i in range(4)]
@@ -71,9 +71,9 @@ def main() -> None:
     ap.add_argument("--layout", default=None, choices=("curve", "tangent"))
     args = ap.parse_args()
 
-    from railcosim.orchestrator.libcosim_engine import run_libcosim_scenario
-    from railcosim.orchestrator.runner import run_scenario
-    from railcosim.orchestrator.scenario import load_scenario
+    from railcosim.orchestrator.engines.libcosim_engine import run_libcosim_scenario
+    from railcosim.orchestrator.study.runner import run_scenario
+    from railcosim.orchestrator.study.scenario import load_scenario
 
     overrides = {}
     if args.t_end is not None:

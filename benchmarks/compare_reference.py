@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
-from railcosim.orchestrator.reference_solver import ReferenceParams, run_reference
-from railcosim.orchestrator.runner import build_system, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
-from railcosim.orchestrator.step_policies import make_policy
+from railcosim.orchestrator.engine.step_policies import make_policy
+from railcosim.orchestrator.engines.reference_solver import ReferenceParams, run_reference
+from railcosim.orchestrator.study.runner import build_system, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 
 def figures(cols: dict, outer: str, changes: list[tuple[float, int]]) -> dict[str, float]:

@@ -47,8 +47,8 @@ C_HOST_FMUS = ("Track", "WheelRail", "Vehicle")
 _CLI = "from railcosim.orchestrator.cli import app; app()"
 _SCRIPT = """
 import sys
-from railcosim.orchestrator.runner import run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.study.runner import run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 sc = load_scenario(sys.argv[1], {"run.t_end": sys.argv[2] + " s"})
 result = run_scenario(sc)
 print("script done")

@@ -16,9 +16,9 @@ from __future__ import annotations
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from railcosim.orchestrator.paper_targets import n_to_lb, paper_row, work_si_to_paper
-from railcosim.orchestrator.runner import REPO_ROOT, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.report.paper_targets import n_to_lb, paper_row, work_si_to_paper
+from railcosim.orchestrator.study.runner import REPO_ROOT, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 TRUCKS = ("conventional", "self_steered", "forced_steered")
 PROFILES = ("new_aar", "heumann")

@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from railcosim.orchestrator.runner import REPO_ROOT, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.study.runner import REPO_ROOT, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 TANGENT_M = 30.0  # the leading wheelset's start (the track's tangent length)
 

@@ -16,10 +16,10 @@ import argparse
 import time
 from pathlib import Path
 
-from railcosim.orchestrator.runner import REPO_ROOT
-from railcosim.orchestrator.scenario import load_scenario
-from railcosim.orchestrator.stability import DAMPER_READINGS
-from railcosim.orchestrator.stability_run import MPH, run_stability, speed_grid
+from railcosim.orchestrator.study.runner import REPO_ROOT
+from railcosim.orchestrator.study.scenario import load_scenario
+from railcosim.orchestrator.study.stability import DAMPER_READINGS
+from railcosim.orchestrator.study.stability_run import MPH, run_stability, speed_grid
 
 FT_LB_PER_RAD = 1.3558179483314004  #: N·m/rad per ft·lb/rad
 VEHICLES = ("conventional_new_aar", "self_steered_new_aar", "forced_steered_new_aar",

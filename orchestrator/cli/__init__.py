@@ -33,15 +33,15 @@ def _options(
 
 # Subcommands are defined in their own modules and registered here, one line each.
 # --- subcommand registration (keep one import per line) ---
-from . import cli_fmus  # noqa: E402,F401  build, validate, docs-interfaces
-from . import cli_track_demo  # noqa: E402,F401  track-demo
-from . import cli_run  # noqa: E402,F401  run, demo
-from . import cli_sweep  # noqa: E402,F401  sweep
-from . import cli_reproduce  # noqa: E402,F401  reproduce
-from . import cli_contact_table  # noqa: E402,F401  contact-table
-from . import cli_ssp  # noqa: E402,F401  export-ssp
-from . import cli_export_fmu  # noqa: E402,F401  export-fmu
-from . import cli_stability  # noqa: E402,F401  stability
+from . import fmus  # noqa: E402,F401  build, validate, docs-interfaces
+from . import track_demo  # noqa: E402,F401  track-demo
+from . import run  # noqa: E402,F401  run, demo
+from . import sweep  # noqa: E402,F401  sweep
+from . import reproduce  # noqa: E402,F401  reproduce
+from . import contact_table  # noqa: E402,F401  contact-table
+from . import ssp  # noqa: E402,F401  export-ssp
+from . import export_fmu  # noqa: E402,F401  export-fmu
+from . import stability  # noqa: E402,F401  stability
 
 
 def main() -> None:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from .cli import app
+from . import app
 
 IN_MM = 25.4
 
@@ -48,7 +48,7 @@ def contact_table(
     )
     from railcosim.fmus.wheelrail.wheelrail_table import TableError, meta_path
 
-    from .errors import RailcosimError
+    from ..errors import RailcosimError
     from .output_check import output_file
 
     png_path = plot or output.with_suffix(".png")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from .cli import app
+from . import app
 
 
 @app.command("export-fmu")
@@ -22,11 +22,11 @@ def export_fmu_cmd(
 
     Run it with `fmpy simulate system.fmu`; its parameters are the scenario's
     values under `<role>.<name>`, its outputs every FMU output as `<role>.<name>`."""
-    from .cli_common import parse_sets
-    from .container_export import STEP_S, export_container, exposed_names
-    from .errors import RailcosimError
+    from ..engines.container_export import STEP_S, export_container, exposed_names
+    from ..errors import RailcosimError
+    from ..study.scenario import load_scenario
+    from .common import parse_sets
     from .output_check import output_file
-    from .scenario import load_scenario
 
     overrides = parse_sets(set_)
     try:

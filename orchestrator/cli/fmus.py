@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from .cli import app
+from . import app
 
 DEFAULT_FMU_DIR = Path("build/fmus")
 
@@ -21,7 +21,7 @@ def build(
     """Build the FMUs (Track, TrackIrregular, WheelRail, Vehicle) into build/fmus/."""
     from railcosim.fmus.fmu_build import FmuBuildError, build_all
 
-    from .errors import RailcosimError
+    from ..errors import RailcosimError
     from .output_check import output_dir
 
     try:
@@ -32,7 +32,7 @@ def build(
         raise typer.Exit(2) from exc
     from fmpy import read_model_description
 
-    from .fmu_unpack import remove_stale_unpacked
+    from ..engine.fmu_unpack import remove_stale_unpacked
 
     for p in paths:
         remove_stale_unpacked(p, read_model_description(str(p)).guid)
@@ -76,12 +76,12 @@ def _check_wiring(scenario: Path | None) -> int:
     ``scenario`` is None); 1 if it closes an algebraic loop or cannot be read, else 0."""
     from fmpy import read_model_description
 
-    from .errors import RailcosimError
-    from .fmu_instance import rows_of
-    from .runner import build_system
-    from .scenario import load_scenario
-    from .system import default_system
-    from .transfer_plan import algebraic_loops, describe_loop, feedthrough_of
+    from ..engine.fmu_instance import rows_of
+    from ..engine.system import default_system
+    from ..engine.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
+    from ..errors import RailcosimError
+    from ..study.runner import build_system
+    from ..study.scenario import load_scenario
 
     try:
         system = (default_system(DEFAULT_FMU_DIR) if scenario is None
@@ -112,8 +112,8 @@ def docs_interfaces(
     path: Path = typer.Option(Path("docs/interfaces.md"), help="document to update"),
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
-    from .errors import RailcosimError
-    from .interfaces_doc import update
+    from ..engine.interfaces_doc import update
+    from ..errors import RailcosimError
     from .output_check import output_file
 
     if not path.is_file():

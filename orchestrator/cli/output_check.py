@@ -15,7 +15,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .errors import RailcosimError
+from ..errors import RailcosimError
 
 
 class OutputError(RailcosimError):

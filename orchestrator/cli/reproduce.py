@@ -14,10 +14,10 @@ from pathlib import Path
 
 import typer
 
-from .cli import app
-from .cli_common import fail as _fail
-from .cli_sweep import check_cluster_options, print_totals, progress_display
-from .interrupt import EXIT_INTERRUPTED, SigintGuard
+from ..interrupt import EXIT_INTERRUPTED, SigintGuard
+from . import app
+from .common import fail as _fail
+from .sweep import check_cluster_options, print_totals, progress_display
 
 
 @app.command()
@@ -36,12 +36,12 @@ def reproduce(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress output"),
 ) -> None:
     """Run the paper's studies and write OUT/report.md and OUT/report.html."""
-    from .errors import RailcosimError
+    from ..errors import RailcosimError
+    from ..report.scoring import collect_runs, main_values, score, target_rows, write_report
+    from ..study.reproduce import paper_dir, read_meta, select
+    from ..study.reproduce import reproduce as run_all
+    from ..study.sweep import BatchInterrupted
     from .output_check import output_dir
-    from .report import collect_runs, main_values, score, target_rows, write_report
-    from .reproduce import paper_dir, read_meta, select
-    from .reproduce import reproduce as run_all
-    from .sweep import BatchInterrupted
 
     check_cluster_options(workers, scheduler)
     try:

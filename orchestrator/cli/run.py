@@ -17,8 +17,8 @@ from types import SimpleNamespace
 
 import typer
 
-from .cli import app
-from .cli_common import fail, parse_sets
+from . import app
+from .common import fail, parse_sets
 
 LBF = 4.4482216152605  #: N per lbf (also J/m per ft*lbf/ft)
 DEMO_SCENARIO = Path("scenarios/paper/conventional_new_aar.toml")
@@ -39,14 +39,14 @@ _fail = fail
 def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet: bool,
          plots: bool):
     """Load, check the output folder, run under a SIGINT guard, write; see :func:`run`."""
-    from . import interrupt
-    from .errors import RailcosimError, ScenarioError
-    from .interrupt import SigintGuard
-    from .observers import Progress, ProgressLines
+    from .. import interrupt
+    from ..engine.observers import Progress, ProgressLines
+    from ..errors import RailcosimError, ScenarioError
+    from ..interrupt import SigintGuard
+    from ..report.results import clear_results, write_results
+    from ..study.runner import run_scenario
+    from ..study.scenario import load_scenario
     from .output_check import output_dir
-    from .results import clear_results, write_results
-    from .runner import run_scenario
-    from .scenario import load_scenario
 
     overrides = parse_sets(sets, "vehicle.speed='40 ft/s'")
     system = None
@@ -56,7 +56,7 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
             import shutil
             import tempfile
 
-            from .ssp import load_ssp_run
+            from ..study.ssp import load_ssp_run
 
             workdir = Path(tempfile.mkdtemp(prefix="railcosim_ssp_"))
             atexit.register(shutil.rmtree, workdir, True)
@@ -111,7 +111,7 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
 
 
 def _report(result, out: Path) -> None:
-    from .results import STEADY_WINDOW_S
+    from ..report.results import STEADY_WINDOW_S
 
     s = result.summary
     st = s["steps"]
@@ -148,7 +148,7 @@ def _report(result, out: Path) -> None:
 
 def _finish(result, out: Path) -> None:
     """Exit 130 after a Ctrl-C (partial results written), 1 after a failed run."""
-    from .interrupt import EXIT_INTERRUPTED, requested
+    from ..interrupt import EXIT_INTERRUPTED, requested
 
     if result.interrupted:
         raise _fail(f"{result.error}; partial results in {out}/", EXIT_INTERRUPTED)
@@ -161,7 +161,7 @@ def _finish(result, out: Path) -> None:
 
 def _second_interrupt() -> typer.Exit:
     """A ``KeyboardInterrupt`` escaped: a second Ctrl-C, or one before the guard was set."""
-    from .interrupt import EXIT_INTERRUPTED, requested
+    from ..interrupt import EXIT_INTERRUPTED, requested
 
     if requested():
         return _fail("interrupted twice: stopped at once, results not written",
@@ -185,7 +185,7 @@ def run(
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
 ) -> None:
     """Run one scenario; writes timeseries.parquet, summary.json, events.json, plots."""
-    from .interrupt import SigintGuard
+    from ..interrupt import SigintGuard
 
     try:
         with SigintGuard():  # from the start: a Ctrl-C while loading also stops cleanly
@@ -239,10 +239,10 @@ def demo(
     """Run the paper's conventional / new AAR / 10 deg case and compare with the paper."""
     from rich.console import Console
 
-    from .runner import REPO_ROOT
+    from ..study.runner import REPO_ROOT
 
     path = DEMO_SCENARIO if DEMO_SCENARIO.is_file() else REPO_ROOT / DEMO_SCENARIO
-    from .interrupt import SigintGuard
+    from ..interrupt import SigintGuard
 
     try:
         with SigintGuard():

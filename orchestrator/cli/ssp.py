@@ -1,4 +1,4 @@
-"""``railcosim export-ssp``: a scenario's system as an SSP 1.0 package (orchestrator/ssp.py)."""
+"""``railcosim export-ssp``: a scenario's system as an SSP 1.0 package (study/ssp.py)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from .cli import app
+from . import app
 
 
 @app.command("export-ssp")
@@ -21,11 +21,11 @@ def export_ssp_cmd(
     """Write SystemStructure.ssd, one SSV per FMU and the FMUs into one .ssp (zip).
 
     `railcosim run system.ssp --out DIR` runs it with railcosim's master."""
-    from .cli_common import parse_sets
-    from .errors import RailcosimError
+    from ..errors import RailcosimError
+    from ..study.scenario import load_scenario
+    from ..study.ssp import export_ssp, validate_ssp
+    from .common import parse_sets
     from .output_check import output_file
-    from .scenario import load_scenario
-    from .ssp import export_ssp, validate_ssp
 
     overrides = parse_sets(set_)
     try:

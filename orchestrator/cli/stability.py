@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from .cli import app
+from . import app
 
 
 class Reading(enum.StrEnum):
@@ -79,17 +79,17 @@ def stability(
                                  "(default build/fmus; only their parameter names are read)"),
 ) -> None:
     """Linear stability on tangent track: eigenvalues, mode shapes, critical speed."""
-    from .errors import RailcosimError
-    from .output_check import output_dir
-    from .scenario import load_scenario
-    from .stability import DAMPER_READINGS
-    from .stability_run import (
+    from ..errors import RailcosimError
+    from ..study.scenario import load_scenario
+    from ..study.stability import DAMPER_READINGS
+    from ..study.stability_run import (
         parse_speed_range,
         run_stability,
         speed_grid,
         summary_lines,
         write_outputs,
     )
+    from .output_check import output_dir
 
     try:
         output_dir(out, "--out")  # before any work: a bad output location is one line

@@ -15,10 +15,10 @@ from pathlib import Path
 
 import typer
 
-from .cli import app
-from .cli_common import fail
-from .cli_common import parse_sets as parse_common_sets
-from .interrupt import EXIT_INTERRUPTED, SigintGuard
+from ..interrupt import EXIT_INTERRUPTED, SigintGuard
+from . import app
+from .common import fail
+from .common import parse_sets as parse_common_sets
 
 _fail = fail
 
@@ -71,7 +71,7 @@ def progress_display(total: int, quiet: bool):
 
 
 def print_totals(records: list[dict], elapsed_s: float) -> None:
-    from .sweep import summarize_records
+    from ..study.sweep import summarize_records
 
     s = summarize_records(records)
     typer.echo(f"{s['ok']} of {s['total']} run(s) complete, {s['failed']} failed, "
@@ -101,9 +101,9 @@ def sweep(
     """Run a grid of scenario variants on Dask; one row per run in OUT/sweep.parquet/.csv."""
     import time
 
-    from .errors import RailcosimError
+    from ..errors import RailcosimError
+    from ..study.sweep import BatchInterrupted, build_grid, execute
     from .output_check import output_dir
-    from .sweep import BatchInterrupted, build_grid, execute
 
     check_cluster_options(workers, scheduler)
     sets = parse_sets(set_)

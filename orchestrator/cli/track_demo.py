@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from .cli import app
+from . import app
 
 FT, IN = 0.3048, 0.0254
 
@@ -20,8 +20,8 @@ def track_demo(
     from rich.console import Console
     from rich.table import Table
 
-    from .errors import RailcosimError
-    from .fmu_instance import FmuInstance
+    from ..engine.fmu_instance import FmuInstance
+    from ..errors import RailcosimError
 
     speed, h, t_end = 45.0 * FT, 5.0e-4, 4.0
     params = {"tangent_length": 10.0, "spiral_length": 150 * FT, "curve_degrees": 10.0,

@@ -29,7 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .errors import CoSimulationError
+from ..errors import CoSimulationError
 from .execution import Snapshot
 from .statistics import ModeChange, Rejection
 from .step_policies import ErrorControlledPolicy, StepPolicy, SwitchLocator, to_s

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CoSimulationError
+from ..errors import CoSimulationError
 from .fmu_unpack import shared_unpack
 
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")

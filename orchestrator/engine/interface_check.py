@@ -15,8 +15,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+from ..errors import InterfaceError
 from .connections import DEFAULT_CONNECTIONS, Connection
-from .errors import InterfaceError
 from .fmu_instance import Row
 
 N_WHEELSETS = 4

@@ -33,9 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from . import interrupt
+from .. import interrupt
+from ..errors import InterfaceError
 from .algorithm import StepAlgorithm
-from .errors import InterfaceError
 from .execution import Execution, StepSeconds, feedthrough, fmi_seconds, load_instances
 from .fmu_instance import FmuInstance
 from .interface_check import ROLE_EXTRAS, check_parameters, interface_problems, role_interface

@@ -15,8 +15,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from ..errors import ScenarioError
 from .connections import DEFAULT_CONNECTIONS, Connection
-from .errors import ScenarioError
 
 ROLES: tuple[str, ...] = ("vehicle", "track", "wheelrail")
 #: FMU file stem of each role in the default build.

@@ -25,8 +25,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..errors import InterfaceError
 from .connections import Connection
-from .errors import InterfaceError
 
 #: ``deps[role][output]``: the inputs of ``role`` that ``output`` depends on at the
 #: same instant (:func:`feedthrough_of`)

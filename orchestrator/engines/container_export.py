@@ -34,11 +34,11 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from .connections import Connection
-from .errors import ScenarioError
-from .scenario import Scenario
-from .ssp import value_text
-from .system import ROLES, SystemDescription
+from ..engine.connections import Connection
+from ..engine.system import ROLES, SystemDescription
+from ..errors import ScenarioError
+from ..study.scenario import Scenario
+from ..study.ssp import value_text
 
 #: The container's fixed internal step and the DefaultExperiment's step [s].
 STEP_S = 0.5e-3
@@ -194,7 +194,7 @@ def export_container(scenario: Scenario, out: Path, *, fmu_dir: Path | None = No
     """Write the scenario's system as one co-simulation FMU to ``out`` (module docstring)."""
     from fmpy.container_fmu.cli import create_container_fmu
 
-    from .runner import build_system
+    from ..study.runner import build_system
 
     system = build_system(scenario, fmu_dir)
     missing = [f"{role}: FMU file {c.path} does not exist (run `railcosim build`)"

@@ -22,18 +22,18 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CoSimulationError
-from .execution import libcosim_seconds
-from .fmu_instance import Row, rows_of
-from .master import Master
-from .step_policies import (
+from ..engine.execution import libcosim_seconds
+from ..engine.fmu_instance import Row, rows_of
+from ..engine.master import Master
+from ..engine.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
     SwitchLocator,
     SwitchLocatorParams,
     to_ns,
 )
-from .system import SystemDescription
+from ..engine.system import SystemDescription
+from ..errors import CoSimulationError
 
 DRIVER = Path(__file__).with_name("libcosim_driver.py")
 
@@ -169,7 +169,7 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
                  workdir: Path | None = None, timeout: float = 600.0) -> dict[str, Any]:
     """Run the driver in this process (``python=None``) or in another interpreter."""
     if python is None:
-        from .fmu_instance import count_instances
+        from ..engine.fmu_instance import count_instances
 
         count_instances(len(spec.get("fmus", ())) or 3)  # pythonfmu FMUs in this process
         sys.path.insert(0, str(DRIVER.parent))
@@ -177,7 +177,7 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
             from . import libcosim_driver
         finally:
             sys.path.pop(0)
-        from . import interrupt
+        from .. import interrupt
 
         return libcosim_driver.run(spec, should_stop=interrupt.requested)
     import tempfile
@@ -217,8 +217,8 @@ def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, 
     ``peak_rows`` come from every step (as railcosim's :class:`Recorder` keeps them)
     and the columns keep every ``decimation``-th step, each mode change and the end.
     """
-    from .results import Result, summarize
-    from .statistics import ModeChange, Statistics
+    from ..engine.statistics import ModeChange, Statistics
+    from ..report.results import Result, summarize
 
     system = source if isinstance(source, SystemDescription) else source.system
     tables = row_tables(source)
@@ -256,7 +256,7 @@ def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, 
     cols: dict[str, np.ndarray] = {"t_s": t[keep], "h_s": np.full(int(keep.sum()), h)}
     cols.update({name: y[keep] for name, y in full.items()})
     error = str(out.get("error") or "") or None
-    from .column_units import system_columns
+    from ..engine.column_units import system_columns
 
     result = Result(scenario=scenario, columns=cols, stats=stats, peaks=peaks,
                     complete=error is None, error=error,

@@ -19,11 +19,11 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from .errors import CoSimulationError
-from .results import Result
-from .scenario import Scenario
-from .step_policies import to_ns
-from .system import SystemDescription
+from ..engine.step_policies import to_ns
+from ..engine.system import SystemDescription
+from ..errors import CoSimulationError
+from ..report.results import Result
+from ..study.scenario import Scenario
 
 #: libcosim's communication step unless the scenario's policy is ``fixed`` [s]
 DEFAULT_STEP_S = 0.5e-3
@@ -63,7 +63,7 @@ def preload_models(system: SystemDescription) -> None:
     ``build/fmus/.<FMU>.<GUID>/``, where the cache is kept) makes libcosim's
     instances run that module and its cached machine code.
     """
-    from .fmu_instance import FmuInstance
+    from ..engine.fmu_instance import FmuInstance
 
     for role, comp in system.components.items():
         with FmuInstance(Path(comp.path), f"{role}_preload"):
@@ -80,10 +80,10 @@ def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | Non
     ``python``: run the driver in that interpreter (it needs only libcosimpy and
     numpy) instead of in this process.
     """
-    from . import interrupt
+    from .. import interrupt
+    from ..study.runner import PEAK_ROWS, build_system
+    from ..study.ssp import export_ssp
     from .libcosim_cosim import as_result, output_columns, run_libcosim
-    from .runner import PEAK_ROWS, build_system
-    from .ssp import export_ssp
 
     tmp = Path(tempfile.mkdtemp(prefix="railcosim_libcosim_"))
     try:

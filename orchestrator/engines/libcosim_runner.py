@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from .connections import Connection
-from .errors import CoSimulationError
-from .fmu_instance import Row, rows_of
+from ..engine.connections import Connection
+from ..engine.fmu_instance import Row, rows_of
+from ..errors import CoSimulationError
 
 
 class LibcosimSystem:

@@ -59,11 +59,11 @@ from railcosim.fmus.wheelrail.wheelrail_normal import Kinematics, evaluate_conta
 from railcosim.fmus.wheelrail.wheelrail_rails import solve_rail_velocity
 from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
 
-from . import interrupt
-from .errors import CoSimulationError
-from .system import SystemDescription
+from .. import interrupt
+from ..engine.system import SystemDescription
+from ..errors import CoSimulationError
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 
 N_WS = 4
 N_RAIL = 2 * N_WS

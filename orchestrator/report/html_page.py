@@ -11,7 +11,7 @@ import html
 import re
 from pathlib import Path
 
-from .report_blocks import Bullets, Code, Document, Figure, Heading, Para, Table
+from .blocks import Bullets, Code, Document, Figure, Heading, Para, Table
 
 _CSS = """
 body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;

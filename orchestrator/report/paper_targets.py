@@ -167,7 +167,7 @@ def within_tolerance(ours: float | None, paper: float | None,
 
 def csv_path(repo_root: Path | None = None) -> Path:
     if repo_root is None:
-        repo_root = Path(__file__).resolve().parents[1]
+        repo_root = Path(__file__).resolve().parents[2]
     return (repo_root / CSV_RELATIVE).resolve()
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from . import paper_targets as pt
-from .report_blocks import Bullets, Code, Document, Figure, Heading, Para, Table, render_markdown
+from .blocks import Bullets, Code, Document, Figure, Heading, Para, Table, render_markdown
 
 FORCE, WORK = pt.QUANTITIES
 MAIN_SPIRAL_FT = 150.0
@@ -72,7 +72,7 @@ class RunData:
 # ---------------------------------------------------------------------- collecting
 def collect_runs(out_dir: Path) -> dict[str, RunData]:
     """Every run folder under ``out_dir/runs``, by id."""
-    from .sweep import read_record, read_summary
+    from ..study.sweep import read_record, read_summary
 
     runs = {}
     base = Path(out_dir) / "runs"
@@ -352,7 +352,7 @@ RUN_PLOTS = (("lateral.png", "wheelset lateral excursions"),
 def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                    meta: Mapping[str, Any] | None = None) -> Document:
     """The report of the runs in ``out_dir`` (figures written to ``out_dir/figures``)."""
-    from . import report_figures as rf
+    from . import figures as rf
 
     out = Path(out_dir)
     runs = collect_runs(out) if runs is None else runs
@@ -390,7 +390,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
         f"{len(runs)} run(s) found, {len(runs) - len(failed)} complete, "
         f"{len(failed)} failed or incomplete"
         + (": " + ", ".join(r.run_id for r in failed) if failed else "") + ".",
-        f"Paper values: encoded in `orchestrator/paper_targets.py`, {csv_text}.",
+        f"Paper values: encoded in `orchestrator/report/paper_targets.py`, {csv_text}.",
     ]))
     if meta.get("elapsed_s") is not None:
         kept = meta.get("kept") or []
@@ -409,7 +409,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                  "converted from the SI summary (/ 4.4482216152605). Diff = (ours - paper) / "
                  "paper; increase = (peak - steady) / steady. Pass within 20 %. Rows marked "
                  "† are misprinted in the paper (docs/reproduce.md, \"The two misprints\"; "
-                 "orchestrator/paper_targets.py): the printed row is shown but "
+                 "orchestrator/report/paper_targets.py): the printed row is shown but "
                  "not judged; the chosen consistent reading is judged, the other one shown."))
     for profile in pt.PROFILES:
         table_rows = []
@@ -446,7 +446,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                   [[c.name, c.ours, c.paper, c.detail] for c in checks],
                   caption="n/a: a run needed for the check is missing or failed."))
 
-    from .report_stability import stability_blocks  # -- linear stability (model.md §5)
+    from .stability_section import stability_blocks  # -- linear stability (model.md §5)
 
     doc.add(*stability_blocks(out))
 
@@ -579,7 +579,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
 def write_report(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                  meta: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` into ``out_dir``; returns their paths."""
-    from .report_html import render_html
+    from .html_page import render_html
     from .results import _atomic_write
 
     out = Path(out_dir)

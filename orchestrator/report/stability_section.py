@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .report_blocks import Heading, Para, Table
+from .blocks import Heading, Para, Table
 
 FILE = "stability_vehicles.json"
 READING = "damper_removed"
@@ -25,9 +25,9 @@ MPH = 0.44704
 
 def write_stability(out_dir: Path, n_speeds: int = 24) -> Path:
     """Critical speed, frequency and mode of each paper vehicle; ``OUT/stability_vehicles.json``."""
-    from .reproduce import paper_dir
-    from .scenario import load_scenario
-    from .stability_run import parse_speed_range, run_stability, speed_grid
+    from ..study.reproduce import paper_dir
+    from ..study.scenario import load_scenario
+    from ..study.stability_run import parse_speed_range, run_stability, speed_grid
 
     wall = time.perf_counter()
     grid = speed_grid(*parse_speed_range("20..250 mph"), n_speeds)

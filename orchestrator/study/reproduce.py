@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import ScenarioError, SweepError
+from ..errors import ScenarioError, SweepError
 from .sweep import RunFn, RunTask, default_workers, execute, inputs_digest
 
 PAPER_DIR = Path("scenarios") / "paper"
@@ -80,7 +80,7 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
               run_fn: RunFn | None = None,
               on_record: Callable[[dict, int, int], None] | None = None) -> Reproduction:
     """Run the paper's scenarios (those not already complete) and write the report."""
-    from .report import write_report
+    from ..report.scoring import write_report
 
     out = Path(out_dir)
     files = select(scenario_dir or paper_dir(), only)
@@ -95,11 +95,11 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
                             "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                             "runs": [r["run_id"] for r in records],
                             "kept": [r["run_id"] for r in records if r.get("resumed")]}
-    from .results import write_json
+    from ..report.results import write_json
 
     write_json(out / "reproduce.json", meta)
     if run_fn is None:  # the real model: the six vehicles' linear stability (model.md §5)
-        from .report_stability import write_stability
+        from ..report.stability_section import write_stability
 
         write_stability(out)
     md, page = write_report(out, meta=meta)

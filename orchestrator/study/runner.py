@@ -15,16 +15,16 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from . import interrupt
-from .errors import CoSimulationError, InterfaceError, RailcosimError
-from .master import Master
-from .observers import Recorder
-from .results import Result, summarize
+from .. import interrupt
+from ..engine.master import Master
+from ..engine.observers import Recorder
+from ..engine.step_policies import StepPolicy, SwitchLocator, SwitchLocatorParams, make_policy
+from ..engine.system import DEFAULT_FMU_FILES, SystemDescription, default_system
+from ..errors import CoSimulationError, InterfaceError, RailcosimError
+from ..report.results import Result, summarize
 from .scenario import Scenario
-from .step_policies import StepPolicy, SwitchLocator, SwitchLocatorParams, make_policy
-from .system import DEFAULT_FMU_FILES, SystemDescription, default_system
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 
 #: Scenario value -> FMU parameter: (scenario attribute, ((role, candidate names)...),
 #: required). The value is set on every role that has one of the candidate names
@@ -141,7 +141,7 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
                                  "an SSP system runs with engine 'cosim' or 'libcosim'")
         return run_reference_scenario(scenario, fmu_dir=fmu_dir, observers=observers)
     if scenario.engine == "libcosim":
-        from .libcosim_engine import run_libcosim_scenario
+        from ..engines.libcosim_engine import run_libcosim_scenario
 
         return run_libcosim_scenario(scenario, system=system, fmu_dir=fmu_dir)
     if scenario.engine != "cosim":
@@ -183,9 +183,9 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
     with an ``on_time(t_s)`` method are called after every step (progress lines);
     a Ctrl-C stops the run after the current step, as in :func:`run_scenario`.
     """
-    from .column_units import system_columns
-    from .reference_solver import ReferenceParams, run_reference
-    from .statistics import ModeChange, Statistics
+    from ..engine.column_units import system_columns
+    from ..engine.statistics import ModeChange, Statistics
+    from ..engines.reference_solver import ReferenceParams, run_reference
 
     system = build_system(scenario, fmu_dir)
     params = params or ReferenceParams(h=float(scenario.policy_params.get("reference_step",

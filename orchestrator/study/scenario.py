@@ -34,7 +34,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from .errors import ScenarioError
+from ..errors import ScenarioError
 
 FT = 0.3048
 IN = 0.0254

@@ -38,9 +38,9 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from .connections import Connection
-from .errors import ScenarioError
-from .system import ROLES, Component, SystemDescription
+from ..engine.connections import Connection
+from ..engine.system import ROLES, Component, SystemDescription
+from ..errors import ScenarioError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"

@@ -42,9 +42,9 @@ from railcosim.fmus.vehicle.vehicle_eom import (
 )
 from railcosim.fmus.vehicle.vehicle_params import VehicleParams
 
-from .errors import RailcosimError
-from .reference_solver import N_RAIL, N_WS, N_X, ReferenceModel
-from .system import SystemDescription
+from ..engine.system import SystemDescription
+from ..engines.reference_solver import N_RAIL, N_WS, N_X, ReferenceModel
+from ..errors import RailcosimError
 
 #: Friction coefficient that makes the creep law linear at small creepages.
 LINEAR_MU = 1.0e12

@@ -25,7 +25,7 @@ from railcosim.fmus.vehicle.vehicle_analysis import LinearContact
 from railcosim.fmus.vehicle.vehicle_eom import N_STATES, VehicleInputs, derivatives, initial_state
 from railcosim.fmus.vehicle.vehicle_params import VehicleParams
 
-from .reference_solver import N_WS
+from ..engines.reference_solver import N_WS
 from .stability import (
     DEFAULT_EPS,
     STATE_SCALE,

@@ -28,9 +28,9 @@ from railcosim.fmus.vehicle.vehicle_eom import (
 )
 from railcosim.fmus.wheelrail.wheelrail_normal import ContactInputError
 
-from .reference_solver import N_WS, N_X
+from ..engine.system import SystemDescription
+from ..engines.reference_solver import N_WS, N_X
 from .stability import TangentModel
-from .system import SystemDescription
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..engine.system import SystemDescription
 from .scenario import Scenario, ureg
 from .stability import (
     DAMPER_READINGS,
@@ -29,7 +30,6 @@ from .stability import (
     scan_to_json,
     speed_grid,
 )
-from .system import SystemDescription
 
 MPH = 0.44704  #: m/s per mph
 _RANGE = re.compile(r"^\s*([-+0-9.eE]+)\s*\.\.\s*([-+0-9.eE]+)\s*(.*)$")

@@ -44,8 +44,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import interrupt
-from .errors import RailcosimError, ScenarioError, SweepError
+from .. import interrupt
+from ..errors import RailcosimError, ScenarioError, SweepError
 
 #: Shorthands accepted by ``--vary`` besides ``section.key`` and unique bare keys.
 KEY_ALIASES = {
@@ -210,9 +210,9 @@ def inputs_digest(scenario_path: Path | str, overrides: Mapping[str, str]) -> st
 
     A kept result whose digest differs (scenario edited, FMUs rebuilt) is run again.
     """
+    from ..engine.system import DEFAULT_FMU_FILES
     from .runner import default_fmu_dir
     from .scenario import load_scenario
-    from .system import DEFAULT_FMU_FILES
 
     h = hashlib.sha1()
     path = Path(scenario_path)
@@ -283,7 +283,7 @@ def build_grid(scenario: Path | str, vary: Sequence[str], out_dir: Path | str,
 # ---------------------------------------------------------------------- one run
 def run_and_write(scenario: Any, out_dir: Path) -> Mapping[str, Any]:
     """The default run function: :func:`run_scenario`, then write every result file."""
-    from .results import clear_results, write_results
+    from ..report.results import clear_results, write_results
     from .runner import run_scenario
 
     clear_results(out_dir)
@@ -324,7 +324,7 @@ def execute_task(task: RunTask, run_fn: RunFn | None = None) -> dict[str, Any]:
     is a failed run, returned as a record. Any other exception escapes so that
     Dask retries the task once (``retries=1``).
     """
-    from .results import write_json
+    from ..report.results import write_json
     from .scenario import load_scenario
 
     out = Path(task.out_dir)
@@ -353,7 +353,7 @@ def execute_task(task: RunTask, run_fn: RunFn | None = None) -> dict[str, Any]:
 # ---------------------------------------------------------------------- reading back
 def read_summary(out: Path) -> dict | None:
     """The run's summary.json if it exists and is schema-valid, else None."""
-    from .results import validate_summary
+    from ..report.results import validate_summary
 
     p = Path(out) / "summary.json"
     try:
@@ -430,7 +430,7 @@ def write_table(records: Iterable[Mapping[str, Any]], out_dir: Path, name: str) 
     """``<name>.parquet`` and ``<name>.csv``, one row per run, written atomically."""
     import pandas as pd
 
-    from .results import _atomic_write
+    from ..report.results import _atomic_write
 
     rows = [table_row(r) for r in records]
     df = pd.DataFrame(rows) if rows else pd.DataFrame(columns=list(TABLE_COLUMNS))
@@ -529,7 +529,7 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
         except Exception as exc:  # escaped the run: recorded, others go on
             rec = _failure_record(task, exc, worker_died=False)
         if rec["status"] == STATUS_FAILED and not read_record(Path(task.out_dir)) == rec:
-            from .results import write_json
+            from ..report.results import write_json
 
             write_json(Path(task.out_dir) / RUN_RECORD, rec)
         records[task.run_id] = rec

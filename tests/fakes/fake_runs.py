@@ -1,9 +1,9 @@
 """Fake run functions and summaries for the sweep and report tests (no FMUs).
 
 :func:`fake_summary` builds a summary.json that validates against
-``orchestrator/summary.schema.json`` from values in the paper's units.
+``orchestrator/report/summary.schema.json`` from values in the paper's units.
 :func:`fake_run` is a picklable run function for
-:func:`railcosim.orchestrator.sweep.execute` (``run_fn(scenario, out_dir)``):
+:func:`railcosim.orchestrator.study.sweep.execute` (``run_fn(scenario, out_dir)``):
 it writes that summary for the scenario, or fails on purpose, chosen by the
 scenario's friction coefficient (see :data:`BEHAVIOUR`). Each call is counted
 in ``<out_dir>/fake_calls`` so tests can see which runs were executed.

@@ -74,8 +74,8 @@ def test_archive_without_resources_is_a_logged_error(host_exe, fmu_path, tmp_pat
 
 
 def test_archive_without_resources_in_the_master(fmu_path, tmp_path):
+    from railcosim.orchestrator.engine.fmu_instance import FmuInstance
     from railcosim.orchestrator.errors import CoSimulationError
-    from railcosim.orchestrator.fmu_instance import FmuInstance
 
     bad = _malformed(fmu_path("Track"), tmp_path, "resources/")
     with pytest.raises(CoSimulationError, match=r"incomplete: no resources/slavemodule.txt"):
@@ -333,7 +333,7 @@ def test_stock_binary_exits_cleanly_with_the_host_step(host_exe, stock_track, tm
 def test_master_with_the_stock_binary_exits_normally(stock_track, tmp_path):
     """FmuInstance.close calls the stock binary's finalizePythonInterpreter(); the
     process then ends by the interpreter's own teardown, exit code 0."""
-    code = ("import sys; from railcosim.orchestrator.fmu_instance import FmuInstance\n"
+    code = ("import sys; from railcosim.orchestrator.engine.fmu_instance import FmuInstance\n"
             "with FmuInstance(sys.argv[1], 'track') as inst:\n"
             "    inst.setup({})\n"
             "    for k in range(50):\n"

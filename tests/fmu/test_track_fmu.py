@@ -9,9 +9,9 @@ import pytest
 
 from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.track.track_geometry import TrackLayout, radius_from_degrees
+from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
-from railcosim.orchestrator.fmu_instance import FmuInstance
-from railcosim.orchestrator.libcosim_runner import LibcosimSystem
 
 PARAMS = {"spiral_length": 45.72, "curve_degrees": 10.0, "tangent_length": 20.0,
           "k_rail": 1.459e8, "c_rail": 1.459e5}

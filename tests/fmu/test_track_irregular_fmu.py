@@ -10,10 +10,10 @@ import pytest
 
 from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.track.track_irregularity import RunIn, csv_irregularity, psd_irregularity
+from railcosim.orchestrator.engine.fmu_instance import FmuInstance, rows_of
+from railcosim.orchestrator.engine.interface_check import check_interface, role_interface
+from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
-from railcosim.orchestrator.fmu_instance import FmuInstance, rows_of
-from railcosim.orchestrator.interface_check import check_interface, role_interface
-from railcosim.orchestrator.libcosim_runner import LibcosimSystem
 
 K, C = 1.459e8, 1.459e5
 PARAMS = {"spiral_length": 45.72, "curve_degrees": 10.0, "tangent_length": 20.0,
@@ -229,7 +229,7 @@ def test_loads_after_a_freed_track_fmu_in_the_same_process(fmu_path):
 
     script = (
         "import sys\n"
-        "from railcosim.orchestrator.fmu_instance import FmuInstance\n"
+        "from railcosim.orchestrator.engine.fmu_instance import FmuInstance\n"
         "for path in sys.argv[1:]:\n"
         "    with FmuInstance(path, 'x') as inst:\n"
         "        inst.setup({})\n"

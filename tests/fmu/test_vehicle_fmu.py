@@ -12,9 +12,9 @@ from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.vehicle.vehicle_eom import VehicleInputs, initial_state
 from railcosim.fmus.vehicle.vehicle_integrator import rk4_advance
 from railcosim.fmus.vehicle.vehicle_params import load_design
+from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
-from railcosim.orchestrator.fmu_instance import FmuInstance
-from railcosim.orchestrator.libcosim_runner import LibcosimSystem
 
 V = 13.716
 LBF, FT = 4.4482216152605, 0.3048

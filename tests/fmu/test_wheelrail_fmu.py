@@ -11,9 +11,9 @@ from railcosim.fmus.fmu_validate import validate
 from railcosim.fmus.wheelrail.wheelrail_normal import ContactParams, Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.wheelrail_prebuild import builtin_table
 from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
+from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
-from railcosim.orchestrator.fmu_instance import FmuInstance
-from railcosim.orchestrator.libcosim_runner import LibcosimSystem
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5
 OUTPUTS = ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "N_L1", "N_L2", "LV_L",

@@ -11,7 +11,7 @@ from conftest import SWITCH_TIMES
 from typer.testing import CliRunner
 
 from railcosim.orchestrator.cli import app
-from railcosim.orchestrator.results import load_schema, validate_summary
+from railcosim.orchestrator.report.results import load_schema, validate_summary
 
 runner = CliRunner()
 

@@ -19,7 +19,7 @@ from conftest import SWITCH_TIMES
 from typer.testing import CliRunner
 
 from railcosim.orchestrator.cli import app
-from railcosim.orchestrator.results import load_schema, validate_summary
+from railcosim.orchestrator.report.results import load_schema, validate_summary
 
 H = 0.5e-3  # libcosim's step (the scenario's policy is not 'fixed')
 
@@ -89,9 +89,9 @@ def test_an_fmu_failing_mid_run_gives_incomplete_results_and_its_message(
 def test_the_demo_under_libcosim_writes_a_summary_that_validates(fmu_path, tmp_path):
     from pathlib import Path
 
-    from railcosim.orchestrator.results import write_results
-    from railcosim.orchestrator.runner import run_scenario
-    from railcosim.orchestrator.scenario import load_scenario
+    from railcosim.orchestrator.report.results import write_results
+    from railcosim.orchestrator.study.runner import run_scenario
+    from railcosim.orchestrator.study.scenario import load_scenario
 
     repo = Path(__file__).resolve().parents[2]
     sc = load_scenario(repo / "scenarios/paper/conventional_new_aar.toml",

@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.results import lateral_force_column, outer_side
-from railcosim.orchestrator.runner import run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.report.results import lateral_force_column, outer_side
+from railcosim.orchestrator.study.runner import run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 
@@ -71,7 +71,7 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
 # ------------------------------------------------------------------ libcosim
 @pytest.fixture(scope="module")
 def first_2s(fmu_path):
-    from railcosim.orchestrator.libcosim_engine import run_libcosim_scenario
+    from railcosim.orchestrator.engines.libcosim_engine import run_libcosim_scenario
 
     sc = _scenario(fmu_path, **{"run.t_end": '"2 s"'})
     return sc, run_scenario(sc), run_libcosim_scenario(sc)
@@ -121,7 +121,7 @@ LEAD_OUTPUTS = ["wheelrail.Y_L[1]", "wheelrail.Y_R[1]", "wheelrail.mode[1]",
 
 @pytest.fixture(scope="module")
 def container(fmu_path, tmp_path_factory):
-    from railcosim.orchestrator.container_export import export_container
+    from railcosim.orchestrator.engines.container_export import export_container
 
     sc = _scenario(fmu_path, **{"run.t_end": '"0.5 s"'})
     fmu = export_container(sc, tmp_path_factory.mktemp("container") / "system.fmu")
@@ -152,7 +152,7 @@ def test_container_exposes_the_scenario_and_validates(container):
     import json
     import zipfile
 
-    from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS
+    from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS
 
     with zipfile.ZipFile(fmu) as zf:
         conf = json.loads(zf.read("resources/container.json"))
@@ -194,7 +194,7 @@ def _centred(y_ws: list[np.ndarray], y_l: np.ndarray, y_r: np.ndarray) -> None:
 
 
 def test_tangent_track_stays_centred_under_libcosim(fmu_path):
-    from railcosim.orchestrator.libcosim_engine import run_libcosim_scenario
+    from railcosim.orchestrator.engines.libcosim_engine import run_libcosim_scenario
 
     sc = _scenario(fmu_path, **{"track.layout": '"tangent"', "run.t_end": '"0.5 s"'})
     cols = run_libcosim_scenario(sc).columns
@@ -203,7 +203,7 @@ def test_tangent_track_stays_centred_under_libcosim(fmu_path):
 
 
 def test_tangent_track_stays_centred_in_the_container(fmu_path, tmp_path):
-    from railcosim.orchestrator.container_export import export_container
+    from railcosim.orchestrator.engines.container_export import export_container
 
     sc = _scenario(fmu_path, **{"track.layout": '"tangent"', "run.t_end": '"0.5 s"'})
     fmu = export_container(sc, tmp_path / "tangent.fmu")

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from railcosim.orchestrator.runner import build_system, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.study.runner import build_system, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 SCENARIO = (Path(__file__).resolve().parents[2] / "scenarios" / "variants"
             / "conventional_new_aar_irregular.toml")

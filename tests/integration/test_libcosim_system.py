@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.libcosim_cosim import (
+from railcosim.orchestrator.engines.libcosim_cosim import (
     as_result,
     ensure_libcosim_venv,
     jacobi_master,
@@ -27,8 +27,8 @@ from railcosim.orchestrator.libcosim_cosim import (
     run_jacobi,
     run_libcosim,
 )
-from railcosim.orchestrator.runner import build_system, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.study.runner import build_system, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios/paper/conventional_new_aar.toml"

@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from railcosim.orchestrator.errors import InterfaceError
-from railcosim.orchestrator.fmu_instance import rows_of
-from railcosim.orchestrator.interface_check import (
+from railcosim.orchestrator.engine.fmu_instance import rows_of
+from railcosim.orchestrator.engine.interface_check import (
     check_interface,
     interface_problems,
     role_interface,
 )
-from railcosim.orchestrator.master import Master
-from railcosim.orchestrator.runner import build_system
-from railcosim.orchestrator.scenario import load_scenario
-from railcosim.orchestrator.system import default_system
+from railcosim.orchestrator.engine.master import Master
+from railcosim.orchestrator.engine.system import default_system
+from railcosim.orchestrator.errors import InterfaceError
+from railcosim.orchestrator.study.runner import build_system
+from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 BUILD = REPO / "examples/minimal_track/build.py"

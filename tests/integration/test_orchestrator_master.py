@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from conftest import SWITCH_TIMES
 
-from railcosim.orchestrator.errors import CoSimulationError, InterfaceError
-from railcosim.orchestrator.master import Master
-from railcosim.orchestrator.observers import Log, Observer, Recorder
-from railcosim.orchestrator.step_policies import (
+from railcosim.orchestrator.engine.master import Master
+from railcosim.orchestrator.engine.observers import Log, Observer, Recorder
+from railcosim.orchestrator.engine.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
     StepDoublingParams,
@@ -17,7 +16,8 @@ from railcosim.orchestrator.step_policies import (
     SwitchLocator,
     SwitchLocatorParams,
 )
-from railcosim.orchestrator.system import default_system
+from railcosim.orchestrator.engine.system import default_system
+from railcosim.orchestrator.errors import CoSimulationError, InterfaceError
 
 PARAMS = {"track": {"curve_degrees": 10.0, "tangent_length": 50.0}, "vehicle": {}}
 
@@ -240,9 +240,9 @@ DERIVATIVES = ("dFy_dvy_ws", "dFy_dy_ws", "dMz_ddpsi_ws", "dTspin_domega_ws")
 
 
 def test_contact_derivatives_estimated_when_the_contact_does_not_give_them(fake_fmus):
-    from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS
-    from railcosim.orchestrator.manipulators import JacobianParams
-    from railcosim.orchestrator.system import SystemDescription
+    from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS
+    from railcosim.orchestrator.engine.manipulators import JacobianParams
+    from railcosim.orchestrator.engine.system import SystemDescription
 
     params = {**PARAMS, "wheelrail": {"c_fy": 3.0e5, "c_t": 2.0e4}}
     base = default_system(paths=fake_fmus, parameters=params)
@@ -263,8 +263,8 @@ def test_the_built_fmus_pass_their_role_checks_and_take_the_scenario(fmu_path):
     """The real Track, WheelRail and Vehicle FMUs against the role interfaces."""
     from pathlib import Path
 
-    from railcosim.orchestrator.runner import build_system
-    from railcosim.orchestrator.scenario import load_scenario
+    from railcosim.orchestrator.study.runner import build_system
+    from railcosim.orchestrator.study.scenario import load_scenario
 
     paper = Path(__file__).resolve().parents[2] / "scenarios" / "paper"
     sc = load_scenario(paper / "conventional_new_aar.toml")
@@ -285,8 +285,8 @@ def test_the_built_fmus_pass_their_role_checks_and_take_the_scenario(fmu_path):
 
 
 def test_contact_derivatives_from_the_contact_fmu_are_not_estimated(fake_fmus):
-    from railcosim.orchestrator.connections import Connection
-    from railcosim.orchestrator.system import SystemDescription
+    from railcosim.orchestrator.engine.connections import Connection
+    from railcosim.orchestrator.engine.system import SystemDescription
 
     params = {**PARAMS, "wheelrail": {"c_fy": 3.0e5, "c_t": 2.0e4}}
     base = default_system(paths=fake_fmus, parameters=params)

@@ -15,11 +15,11 @@ import pytest
 from typer.testing import CliRunner
 
 from railcosim.orchestrator.cli import app
-from railcosim.orchestrator.reference_solver import ReferenceParams, run_reference
-from railcosim.orchestrator.results import validate_summary
-from railcosim.orchestrator.runner import build_system, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
-from railcosim.orchestrator.step_policies import make_policy
+from railcosim.orchestrator.engine.step_policies import make_policy
+from railcosim.orchestrator.engines.reference_solver import ReferenceParams, run_reference
+from railcosim.orchestrator.report.results import validate_summary
+from railcosim.orchestrator.study.runner import build_system, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 DEMO = REPO / "scenarios" / "paper" / "conventional_new_aar.toml"

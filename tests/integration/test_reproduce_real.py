@@ -48,8 +48,8 @@ def test_paper_orderings_hold_on_the_main_runs(tmp_path):
     """Issue 6 target: the paper's orderings on the six main runs (a physics acceptance test)."""
     if not all((FMUS / f"{n}.fmu").is_file() for n in ("Track", "WheelRail", "Vehicle")):
         pytest.skip("build/fmus/ has not all three FMUs (make build)")
-    from railcosim.orchestrator.report import collect_runs, main_values, ordering_checks
-    from railcosim.orchestrator.reproduce import reproduce
+    from railcosim.orchestrator.report.scoring import collect_runs, main_values, ordering_checks
+    from railcosim.orchestrator.study.reproduce import reproduce
 
     out = tmp_path / "main"
     rep = reproduce(out, only=MAIN_RUNS)

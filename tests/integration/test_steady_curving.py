@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.vehicle.vehicle_eom import N_POS, N_STATES, SL_OMEGA
-from railcosim.orchestrator.reference_solver import N_X, ReferenceModel
-from railcosim.orchestrator.results import steady_mean
-from railcosim.orchestrator.runner import build_system, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.engines.reference_solver import N_X, ReferenceModel
+from railcosim.orchestrator.report.results import steady_mean
+from railcosim.orchestrator.study.runner import build_system, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "scenarios" / "paper"

@@ -20,9 +20,9 @@ import pytest
 from typer.testing import CliRunner
 
 from railcosim.orchestrator.cli import app
-from railcosim.orchestrator.reproduce import reproduce
-from railcosim.orchestrator.results import validate_summary
-from railcosim.orchestrator.sweep import build_grid, execute, run_id
+from railcosim.orchestrator.report.results import validate_summary
+from railcosim.orchestrator.study.reproduce import reproduce
+from railcosim.orchestrator.study.sweep import build_grid, execute, run_id
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = REPO / "scenarios" / "paper" / "spiral_25ft.toml"

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.vehicle.vehicle_params import load_design, load_params
-from railcosim.orchestrator.runner import build_system, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.study.runner import build_system, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = REPO / "scenarios/paper/conventional_new_aar.toml"

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
+from railcosim.orchestrator.engine.fmu_instance import FmuInstance, Row, ValueBlock
 from railcosim.orchestrator.errors import CoSimulationError
-from railcosim.orchestrator.fmu_instance import FmuInstance, Row, ValueBlock
 
 STATUS_ERROR = 3
 

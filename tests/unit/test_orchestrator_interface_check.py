@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS
-from railcosim.orchestrator.errors import InterfaceError
-from railcosim.orchestrator.fmu_instance import Row
-from railcosim.orchestrator.interface_check import (
+from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS
+from railcosim.orchestrator.engine.fmu_instance import Row
+from railcosim.orchestrator.engine.interface_check import (
     check_interface,
     interface_table,
     role_interface,
 )
+from railcosim.orchestrator.errors import InterfaceError
 
 
 def rows_for(required):

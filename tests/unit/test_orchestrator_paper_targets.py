@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from railcosim.orchestrator import paper_targets as pt
+from railcosim.orchestrator.report import paper_targets as pt
 
 
 def test_encoded_table_matches_the_csv(shared_dir):

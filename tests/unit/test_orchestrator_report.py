@@ -21,9 +21,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fakes"))
 
 from fake_runs import LBF_N, fake_summary, write_summary  # noqa: E402
 
-from railcosim.orchestrator import paper_targets as pt  # noqa: E402
-from railcosim.orchestrator import report  # noqa: E402
-from railcosim.orchestrator.results import validate_summary  # noqa: E402
+from railcosim.orchestrator.report import paper_targets as pt  # noqa: E402
+from railcosim.orchestrator.report import scoring as report  # noqa: E402
+from railcosim.orchestrator.report.results import validate_summary  # noqa: E402
 
 FT = 0.3048
 PNG_1x1 = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.results import (
+from railcosim.orchestrator.engine.statistics import ModeChange, Statistics
+from railcosim.orchestrator.report.results import (
     Result,
     _atomic_write,
     load_schema,
@@ -20,8 +21,7 @@ from railcosim.orchestrator.results import (
     validate_summary,
     write_results,
 )
-from railcosim.orchestrator.scenario import scenario_from_dict
-from railcosim.orchestrator.statistics import ModeChange, Statistics
+from railcosim.orchestrator.study.scenario import scenario_from_dict
 
 
 def scenario(hand="left"):
@@ -156,7 +156,7 @@ def test_write_results(tmp_path: Path):
 
 
 def test_lateral_force_prefers_the_wheel_force_row():
-    from railcosim.orchestrator.results import lateral_force_column
+    from railcosim.orchestrator.report.results import lateral_force_column
 
     cols = {"wheelrail.Y_R[1]": 0, "wheelrail.F_rail_R[1]": 0, "wheelrail.F_rail_L[1]": 0}
     assert lateral_force_column(cols, "R") == ("wheelrail.Y_R[1]", 1.0)  # toward centre
@@ -168,7 +168,7 @@ def test_lateral_force_prefers_the_wheel_force_row():
 
 def test_steady_drift_of_an_exponential_settling():
     """y = c + a exp(-t/tau): the two window means in closed form."""
-    from railcosim.orchestrator.results import steady_drift
+    from railcosim.orchestrator.report.results import steady_drift
 
     c, a, tau, w = 10.0, 2.0, 1.5, 0.5
     t = np.linspace(0.0, 6.0, 60001)

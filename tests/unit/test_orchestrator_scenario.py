@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from railcosim.orchestrator.errors import ScenarioError
-from railcosim.orchestrator.scenario import (
+from railcosim.orchestrator.study.scenario import (
     auto_end_time,
     load_scenario,
     parse_quantity,

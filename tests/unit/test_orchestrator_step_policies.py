@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.step_policies import (
+from railcosim.orchestrator.engine.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
     PaperPolicy,

@@ -5,9 +5,15 @@ from __future__ import annotations
 
 import pytest
 
-from railcosim.orchestrator.connections import DEFAULT_CONNECTIONS, Connection
+from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS, Connection
+from railcosim.orchestrator.engine.transfer_plan import (
+    Copy,
+    Read,
+    Write,
+    algebraic_loops,
+    transfer_plan,
+)
 from railcosim.orchestrator.errors import InterfaceError
-from railcosim.orchestrator.transfer_plan import Copy, Read, Write, algebraic_loops, transfer_plan
 
 ROLES = ("vehicle", "track", "wheelrail")
 WR_INPUTS = {c.input for c in DEFAULT_CONNECTIONS if c.target == "wheelrail"}

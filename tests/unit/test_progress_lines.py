@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from railcosim.orchestrator.observers import ProgressLines
+from railcosim.orchestrator.engine.observers import ProgressLines
 
 
 def test_one_line_per_tenth_whatever_the_step():

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from railcosim.orchestrator.report_blocks import Document, Para, Table, render_markdown
-from railcosim.orchestrator.report_stability import FILE, stability_blocks
+from railcosim.orchestrator.report.blocks import Document, Para, Table, render_markdown
+from railcosim.orchestrator.report.stability_section import FILE, stability_blocks
 
 
 def test_section_lists_each_vehicle_and_names_the_damper_reading(tmp_path):

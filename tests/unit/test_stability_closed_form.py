@@ -1,7 +1,7 @@
 """The stability analysis against closed forms (model.md §5.5).
 
 The linearisation (central differences), the eigen-analysis and the critical-speed
-search of ``orchestrator/stability.py`` applied to wheelset 1 of the vehicle model
+search of ``orchestrator/study/stability.py`` applied to wheelset 1 of the vehicle model
 on its primary springs to a fixed truck, with the linear stand-in contact
 (Kalker linear creep, a cone, no gravitational stiffness): Wickens' restrained
 wheelset and Klingel's free wheelset are exact closed forms of that system.
@@ -16,8 +16,8 @@ import pytest
 
 from railcosim.fmus.vehicle.vehicle_analysis import LinearContact
 from railcosim.fmus.vehicle.vehicle_params import load_design
-from railcosim.orchestrator.stability import StabilityError, scan, speed_grid
-from railcosim.orchestrator.stability_checks import (
+from railcosim.orchestrator.study.stability import StabilityError, scan, speed_grid
+from railcosim.orchestrator.study.stability_checks import (
     RestrainedWheelset,
     klingel_frequency,
     wickens_restrained,
