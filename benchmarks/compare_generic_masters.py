@@ -71,7 +71,6 @@ def main() -> None:
     ap.add_argument("--layout", default=None, choices=("curve", "tangent"))
     args = ap.parse_args()
 
-    from railcosim.orchestrator.engines.libcosim_engine import run_libcosim_scenario
     from railcosim.orchestrator.study.runner import run_scenario
     from railcosim.orchestrator.study.scenario import load_scenario
 
@@ -85,7 +84,8 @@ def main() -> None:
     wall0 = time.perf_counter()
     results["railcosim master"] = (run_scenario(sc), time.perf_counter() - wall0)
     wall0 = time.perf_counter()
-    results["libcosim (0.5 ms)"] = (run_libcosim_scenario(sc), time.perf_counter() - wall0)
+    results["libcosim (0.5 ms)"] = (run_scenario(sc.with_updates(engine="libcosim")),
+                                    time.perf_counter() - wall0)
     with tempfile.TemporaryDirectory() as tmp:
         results["container FMU (0.5 ms)"] = run_container(sc, Path(tmp))
     keys = (("lateral_force_steady_N", "N"), ("lateral_force_peak_N", "N"),

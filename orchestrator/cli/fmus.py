@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from . import app
+from .app import app
 
 DEFAULT_FMU_DIR = Path("build/fmus")
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import typer
 
 from ..interrupt import EXIT_INTERRUPTED, SigintGuard
-from . import app
+from .app import app
 from .common import fail as _fail
 from .sweep import check_cluster_options, print_totals, progress_display
 
@@ -37,7 +37,8 @@ def reproduce(
 ) -> None:
     """Run the paper's studies and write OUT/report.md and OUT/report.html."""
     from ..errors import RailcosimError
-    from ..report.scoring import collect_runs, main_values, score, target_rows, write_report
+    from ..report.document import write_report
+    from ..report.scoring import collect_runs, main_values, score, target_rows
     from ..study.reproduce import paper_dir, read_meta, select
     from ..study.reproduce import reproduce as run_all
     from ..study.sweep import BatchInterrupted

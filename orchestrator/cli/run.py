@@ -17,7 +17,7 @@ from types import SimpleNamespace
 
 import typer
 
-from . import app
+from .app import app
 from .common import fail, parse_sets
 
 LBF = 4.4482216152605  #: N per lbf (also J/m per ft*lbf/ft)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from . import app
+from .app import app
 
 
 @app.command("export-ssp")
@@ -22,6 +22,7 @@ def export_ssp_cmd(
 
     `railcosim run system.ssp --out DIR` runs it with railcosim's master."""
     from ..errors import RailcosimError
+    from ..study.runner import build_system
     from ..study.scenario import load_scenario
     from ..study.ssp import export_ssp, validate_ssp
     from .common import parse_sets
@@ -31,7 +32,7 @@ def export_ssp_cmd(
     try:
         sc = load_scenario(scenario, overrides)
         output_file(out, "--out")
-        path = export_ssp(sc, out, overrides=overrides)
+        path = export_ssp(sc, build_system(sc), out, overrides=overrides)
     except RailcosimError as exc:
         typer.echo(f"railcosim: {exc}", err=True)
         raise typer.Exit(2) from exc

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from . import app
+from .app import app
 
 
 class Reading(enum.StrEnum):

@@ -16,7 +16,7 @@ from pathlib import Path
 import typer
 
 from ..interrupt import EXIT_INTERRUPTED, SigintGuard
-from . import app
+from .app import app
 from .common import fail
 from .common import parse_sets as parse_common_sets
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from . import app
+from .app import app
 
 FT, IN = 0.3048, 0.0254
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -70,32 +71,34 @@ def preload_models(system: SystemDescription) -> None:
             pass
 
 
-def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | None = None,
-                          fmu_dir: Path | None = None,
+def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
+                          from_ssp: bool = False, peak_rows: Sequence[tuple[str, str]] = (),
                           python: str | Path | None = None) -> Result:
-    """Run ``scenario`` under libcosim (module docstring).
+    """Run ``scenario``'s ``system`` under libcosim (module docstring); ``railcosim run
+    --engine libcosim`` and :func:`~railcosim.orchestrator.study.runner.run_scenario`
+    with ``engine = "libcosim"`` come here.
 
-    ``system``: the system of the ``.ssp`` the scenario came from (``scenario.source``,
-    :func:`~railcosim.orchestrator.ssp.load_ssp_run`); that package is run as it is.
+    ``from_ssp``: ``system`` was read from the ``.ssp`` the scenario came from
+    (``scenario.source``, :func:`~railcosim.orchestrator.study.ssp.load_ssp_run`) and
+    that package is run as it is; else ``system`` is exported to a temporary one.
+    ``peak_rows``: the rows whose peaks the summary takes from every step.
     ``python``: run the driver in that interpreter (it needs only libcosimpy and
     numpy) instead of in this process.
     """
     from .. import interrupt
-    from ..study.runner import PEAK_ROWS, build_system
     from ..study.ssp import export_ssp
     from .libcosim_cosim import as_result, output_columns, run_libcosim
 
     tmp = Path(tempfile.mkdtemp(prefix="railcosim_libcosim_"))
     try:
-        if system is not None:
+        if from_ssp:
             source = Path(scenario.source) if scenario.source is not None else None
             if source is None or source.suffix.lower() != ".ssp" or not source.is_file():
                 raise CoSimulationError("engine 'libcosim' runs an SSP package; the given "
                                         "system has none (scenario.source is not an .ssp)")
             ssp = source
         else:
-            system = build_system(scenario, fmu_dir)
-            ssp = export_ssp(scenario, tmp / f"{scenario.name}.ssp", fmu_dir=fmu_dir)
+            ssp = export_ssp(scenario, system, tmp / f"{scenario.name}.ssp")
         columns = output_columns(system)
         spec = ssp_spec(ssp, system, scenario, columns)
         with interrupt.SigintGuard():  # Ctrl-C: stop between libcosim's steps
@@ -109,6 +112,6 @@ def run_libcosim_scenario(scenario: Scenario, *, system: SystemDescription | Non
         raise CoSimulationError(f"libcosim: no step completed: {out['error'] or 'no record'}")
     out["step_s"] = libcosim_step_s(scenario)
     result = as_result(scenario, system, out, columns, decimation=max(1, scenario.decimation),
-                       peak_rows=PEAK_ROWS)
+                       peak_rows=peak_rows)
     result.interrupted = stopped
     return result

@@ -19,9 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .columns import lateral_force_column, outer_side, work_columns
+from .files import atomic_write
 from .paper_targets import LBF_N, PROFILE_LABEL, TRUCK_LABEL
 from .plots import second_axis
-from .results import _atomic_write, lateral_force_column, outer_side, work_columns
 
 
 def _plt():
@@ -36,7 +37,7 @@ def _plt():
 def _save(fig, path: Path) -> Path:
     plt = _plt()
     try:
-        return _atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"))
+        return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"))
     finally:
         plt.close(fig)
 

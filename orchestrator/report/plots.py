@@ -19,13 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from .results import (
-    N_WHEELSETS,
-    _atomic_write,
-    lateral_force_column,
-    outer_side,
-    work_columns,
-)
+from .columns import N_WHEELSETS, lateral_force_column, outer_side, work_columns
+from .files import atomic_write
 
 _MODE_NAMES = {0: "single-point", 1: "two-point left", 2: "two-point right"}
 LBF_N = 4.4482216152605  #: N per lbf (and J/m per ft*lbf/ft: the ft cancels)
@@ -65,7 +60,7 @@ def _save(plt: Any, fig: Any, path: Path) -> Path:
     def w(tmp: Path) -> None:
         fig.savefig(tmp, format="png")
     try:
-        return _atomic_write(path, w)
+        return atomic_write(path, w)
     finally:
         plt.close(fig)
 

@@ -15,7 +15,7 @@ written last:
 ``events.json``
     every contact-mode change and rejected step;
 ``*.png``
-    the plots of :mod:`~railcosim.orchestrator.plots`;
+    the plots of :mod:`~railcosim.orchestrator.report.plots`;
 ``summary.json``
     the keys of ``summary.schema.json`` (:func:`validate_summary`), with
     ``complete: false``, ``error`` and ``t_reached_s`` when the run stopped early,
@@ -44,8 +44,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,36 +51,11 @@ from typing import Any
 
 import numpy as np
 
+from .columns import N_WHEELSETS, lateral_force_column, outer_side, work_columns
+from .files import atomic_write, write_json
+
 SCHEMA_PATH = Path(__file__).resolve().parent / "summary.schema.json"
 STEADY_WINDOW_S = 0.5
-N_WHEELSETS = 4
-
-#: Candidate names of the per-patch contact work rows of the wheelrail role, per
-#: wheel side; the first family whose columns exist is used (summed per wheel).
-WORK_FAMILIES: tuple[tuple[str, ...], ...] = (
-    ("work_tread_{s}", "work_flange_{s}"),
-    ("W_tread_{s}", "W_flange_{s}"),
-    ("work_{s}",),
-    ("W_{s}",),
-)
-#: Per-wheel lateral force rows of the wheelrail role, first present used, with the sign
-#: that makes a flanging force on the outer wheel positive: ``Y_s`` is the force of the
-#: rail on the wheel, positive toward the track centre; ``F_rail_s`` the force of the
-#: wheel on its rail, +y (outward for the right rail, so its sign flips there).
-LATERAL_FORCE_ROWS: tuple[tuple[str, str], ...] = (("Y_{s}", "toward_centre"),
-                                                  ("F_rail_{s}", "plus_y"))
-
-
-def lateral_force_column(columns: Mapping[str, Any], side: str,
-                         ws: int = 1) -> tuple[str | None, float]:
-    """(column, sign) of the lateral force of one wheel, outward-on-rail positive."""
-    for pattern, kind in LATERAL_FORCE_ROWS:
-        name = f"wheelrail.{pattern.format(s=side)}[{ws}]"
-        if name in columns:
-            sign = 1.0 if kind == "toward_centre" else (-1.0 if side == "R" else 1.0)
-            return name, sign
-    return None, 1.0
-
 
 @dataclass
 class Result:
@@ -106,11 +79,6 @@ class Result:
 
 
 # ---------------------------------------------------------------------- helpers
-def outer_side(hand: str) -> str:
-    """'R' for a left-hand curve (outer rail on the -y side), 'L' for a right-hand one."""
-    return "R" if hand == "left" else "L"
-
-
 def steady_mean(t: np.ndarray, y: np.ndarray, window: float = STEADY_WINDOW_S) -> float | None:
     """Time-weighted (trapezoidal) mean of ``y`` over the last ``window`` seconds."""
     if t.size == 0:
@@ -143,15 +111,6 @@ def peak_abs(t: np.ndarray, y: np.ndarray) -> tuple[float | None, float | None]:
         return None, None
     k = int(np.argmax(np.abs(y)))
     return float(abs(y[k])), float(t[k])
-
-
-def work_columns(columns: Mapping[str, Any], side: str, ws: int) -> list[str] | None:
-    """The columns whose sum is the contact work of one wheel, or None."""
-    for family in WORK_FAMILIES:
-        names = [f"wheelrail.{pat.format(s=side)}[{ws}]" for pat in family]
-        if all(n in columns for n in names):
-            return names
-    return None
 
 
 def _num(x: Any) -> float | None:
@@ -324,41 +283,6 @@ def validate_summary(summary: Mapping[str, Any]) -> list[str]:
 
 
 # ---------------------------------------------------------------------- writing
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _atomic_write(path: Path, write: Any) -> Path:
-    """Call ``write(tmp_path)`` then move the temporary file onto ``path``, with the
-    mode a plain ``open`` would give (``0o666`` less the umask; ``mkstemp`` makes it
-    owner-only)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp: str | None = None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-        os.close(fd)
-        write(Path(tmp))
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def write_json(path: Path, data: Any) -> Path:
-    def w(tmp: Path) -> None:
-        with open(tmp, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=2, allow_nan=False)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
-    return _atomic_write(path, w)
-
-
 def timeseries_table(columns: Mapping[str, np.ndarray],
                      column_info: Mapping[str, tuple[str, str]] | None = None) -> Any:
     """The Arrow table of ``columns``, each field with ``unit`` and ``description``
@@ -387,7 +311,7 @@ def write_timeseries(path: Path, columns: Mapping[str, np.ndarray],
 
     def w(tmp: Path) -> None:
         pq.write_table(table, tmp, compression="zstd")
-    return _atomic_write(path, w)
+    return atomic_write(path, w)
 
 
 def clear_results(out_dir: Path) -> None:

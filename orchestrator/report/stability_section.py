@@ -1,8 +1,9 @@
 """The reproduce report's stability section: the six vehicles' linear critical speeds.
 
-:func:`write_stability` (called by ``railcosim reproduce`` after the runs) computes
-them on tangent track with the paper's reading of the yaw friction damper
-(removed, model.md §5.6), 20 … 250 mph, and writes ``OUT/stability_vehicles.json``;
+:func:`~railcosim.orchestrator.study.reproduce.write_stability` (called by
+``railcosim reproduce`` after the runs) computes them on tangent track with the
+paper's reading of the yaw friction damper (removed, docs/model.md §5.6), 20 … 250
+mph, and writes ``OUT/stability_vehicles.json`` (:data:`FILE`);
 :func:`stability_blocks` turns that file into the report's blocks (a paragraph
 saying how to make it when it is absent).
 """
@@ -10,7 +11,6 @@ saying how to make it when it is absent).
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 from typing import Any
 
@@ -18,39 +18,7 @@ from .blocks import Heading, Para, Table
 
 FILE = "stability_vehicles.json"
 READING = "damper_removed"
-VEHICLES = ("conventional_new_aar", "self_steered_new_aar", "forced_steered_new_aar",
-            "conventional_heumann", "self_steered_heumann", "forced_steered_heumann")
 MPH = 0.44704
-
-
-def write_stability(out_dir: Path, n_speeds: int = 24) -> Path:
-    """Critical speed, frequency and mode of each paper vehicle; ``OUT/stability_vehicles.json``."""
-    from ..study.reproduce import paper_dir
-    from ..study.scenario import load_scenario
-    from ..study.stability_run import parse_speed_range, run_stability, speed_grid
-
-    wall = time.perf_counter()
-    grid = speed_grid(*parse_speed_range("20..250 mph"), n_speeds)
-    vehicles: dict[str, Any] = {}
-    for name in VEHICLES:
-        try:
-            run = run_stability(load_scenario(paper_dir() / f"{name}.toml"), grid,
-                                readings=(READING,))
-        except Exception as exc:  # the section states the failure; the report still builds
-            vehicles[name] = {"error": f"{type(exc).__name__}: {exc}"}
-            continue
-        sc = run.scans[READING]
-        m = sc.critical_mode
-        vehicles[name] = {"critical_speed_m_s": sc.critical_speed,
-                          "frequency_Hz": None if m is None else m.frequency_Hz,
-                          "mode": None if m is None else m.label(3),
-                          "unstable_at_every_speed": sc.unstable_everywhere}
-    data = {"reading": READING, "speeds_m_s": [float(grid[0]), float(grid[-1])],
-            "n_speeds": n_speeds, "creep": "linear", "track": "tangent",
-            "wall_time_s": time.perf_counter() - wall, "vehicles": vehicles}
-    path = Path(out_dir) / FILE
-    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-    return path
 
 
 def _speed(v: dict) -> str:

@@ -1,10 +1,11 @@
 """Reproduce the paper: every scenario of ``scenarios/paper/`` as one batch, then the report.
 
 :func:`reproduce` loads (validates) every selected scenario, runs them through
-:func:`~railcosim.orchestrator.sweep.execute` (Dask: parallel, resumable,
+:func:`~railcosim.orchestrator.study.sweep.execute` (Dask: parallel, resumable,
 failures recorded), writes ``<out>/runs.parquet``/``.csv``, ``<out>/reproduce.json``
-(wall time, cluster) and the report (:mod:`~railcosim.orchestrator.report`).
-Run ids are the scenario file stems.
+(wall time, cluster), the six vehicles' linear stability (:func:`write_stability`)
+and the report (:mod:`~railcosim.orchestrator.report.document`). Run ids are the
+scenario file stems.
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ from .sweep import RunFn, RunTask, default_workers, execute, inputs_digest
 
 PAPER_DIR = Path("scenarios") / "paper"
 TABLE = "runs"
+#: the vehicles of the report's stability section (:func:`write_stability`)
+STABILITY_VEHICLES = ("conventional_new_aar", "self_steered_new_aar",
+                      "forced_steered_new_aar", "conventional_heumann",
+                      "self_steered_heumann", "forced_steered_heumann")
 
 
 def paper_dir() -> Path:
@@ -80,7 +85,7 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
               run_fn: RunFn | None = None,
               on_record: Callable[[dict, int, int], None] | None = None) -> Reproduction:
     """Run the paper's scenarios (those not already complete) and write the report."""
-    from ..report.scoring import write_report
+    from ..report.document import write_report
 
     out = Path(out_dir)
     files = select(scenario_dir or paper_dir(), only)
@@ -95,12 +100,10 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
                             "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                             "runs": [r["run_id"] for r in records],
                             "kept": [r["run_id"] for r in records if r.get("resumed")]}
-    from ..report.results import write_json
+    from ..report.files import write_json
 
     write_json(out / "reproduce.json", meta)
     if run_fn is None:  # the real model: the six vehicles' linear stability (model.md §5)
-        from ..report.stability_section import write_stability
-
         write_stability(out)
     md, page = write_report(out, meta=meta)
     return Reproduction(records, md, page, elapsed, cluster)
@@ -111,3 +114,33 @@ def read_meta(out_dir: Path) -> dict:
         return json.loads((Path(out_dir) / "reproduce.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return {}
+
+
+def write_stability(out_dir: Path, n_speeds: int = 24) -> Path:
+    """Critical speed, frequency and mode of each paper vehicle; ``OUT/stability_vehicles.json``."""
+    from ..report.stability_section import FILE, READING
+    from .scenario import load_scenario
+    from .stability_run import parse_speed_range, run_stability, speed_grid
+
+    wall = time.perf_counter()
+    grid = speed_grid(*parse_speed_range("20..250 mph"), n_speeds)
+    vehicles: dict[str, Any] = {}
+    for name in STABILITY_VEHICLES:
+        try:
+            run = run_stability(load_scenario(paper_dir() / f"{name}.toml"), grid,
+                                readings=(READING,))
+        except Exception as exc:  # the section states the failure; the report still builds
+            vehicles[name] = {"error": f"{type(exc).__name__}: {exc}"}
+            continue
+        sc = run.scans[READING]
+        m = sc.critical_mode
+        vehicles[name] = {"critical_speed_m_s": sc.critical_speed,
+                          "frequency_Hz": None if m is None else m.frequency_Hz,
+                          "mode": None if m is None else m.label(3),
+                          "unstable_at_every_speed": sc.unstable_everywhere}
+    data = {"reading": READING, "speeds_m_s": [float(grid[0]), float(grid[-1])],
+            "n_speeds": n_speeds, "creep": "linear", "track": "tangent",
+            "wall_time_s": time.perf_counter() - wall, "vehicles": vehicles}
+    path = Path(out_dir) / FILE
+    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    return path

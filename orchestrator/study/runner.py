@@ -143,7 +143,9 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
     if scenario.engine == "libcosim":
         from ..engines.libcosim_engine import run_libcosim_scenario
 
-        return run_libcosim_scenario(scenario, system=system, fmu_dir=fmu_dir)
+        return run_libcosim_scenario(
+            scenario, system if system is not None else build_system(scenario, fmu_dir),
+            from_ssp=system is not None, peak_rows=PEAK_ROWS)
     if scenario.engine != "cosim":
         raise RailcosimError(f"engine {scenario.engine!r}; allowed: 'cosim', 'reference', "
                              "'libcosim'")

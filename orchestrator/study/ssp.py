@@ -150,13 +150,11 @@ def _xml(root: ET.Element) -> bytes:
     return buf.getvalue()
 
 
-def export_ssp(scenario: Any, out: Path, *, fmu_dir: Path | None = None,
+def export_ssp(scenario: Any, system: SystemDescription, out: Path, *,
                overrides: Mapping[str, str] | None = None) -> Path:
-    """Write the SSP of ``scenario``'s system (see the module docstring) to ``out``;
-    ``overrides``: the ``--set`` values ``scenario`` was loaded with (kept for the run)."""
-    from .runner import build_system
-
-    system = build_system(scenario, fmu_dir)
+    """Write the SSP of ``scenario``'s ``system`` (:func:`~.runner.build_system`; see the
+    module docstring) to ``out``; ``overrides``: the ``--set`` values ``scenario`` was
+    loaded with (kept for the run)."""
     problems = [f"{role}: FMU file {c.path} does not exist (run `railcosim build`)"
                 for role, c in system.components.items() if not Path(c.path).is_file()]
     if problems:

@@ -324,7 +324,7 @@ def execute_task(task: RunTask, run_fn: RunFn | None = None) -> dict[str, Any]:
     is a failed run, returned as a record. Any other exception escapes so that
     Dask retries the task once (``retries=1``).
     """
-    from ..report.results import write_json
+    from ..report.files import write_json
     from .scenario import load_scenario
 
     out = Path(task.out_dir)
@@ -430,7 +430,7 @@ def write_table(records: Iterable[Mapping[str, Any]], out_dir: Path, name: str) 
     """``<name>.parquet`` and ``<name>.csv``, one row per run, written atomically."""
     import pandas as pd
 
-    from ..report.results import _atomic_write
+    from ..report.files import atomic_write
 
     rows = [table_row(r) for r in records]
     df = pd.DataFrame(rows) if rows else pd.DataFrame(columns=list(TABLE_COLUMNS))
@@ -439,8 +439,8 @@ def write_table(records: Iterable[Mapping[str, Any]], out_dir: Path, name: str) 
             df[col] = df[col].map(lambda x: None if x is None or (isinstance(x, float)
                                                                  and math.isnan(x)) else str(x))
     out = Path(out_dir)
-    return [_atomic_write(out / f"{name}.parquet", lambda p: df.to_parquet(p, index=False)),
-            _atomic_write(out / f"{name}.csv", lambda p: df.to_csv(p, index=False))]
+    return [atomic_write(out / f"{name}.parquet", lambda p: df.to_parquet(p, index=False)),
+            atomic_write(out / f"{name}.csv", lambda p: df.to_csv(p, index=False))]
 
 
 # ---------------------------------------------------------------------- execution
@@ -529,7 +529,7 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
         except Exception as exc:  # escaped the run: recorded, others go on
             rec = _failure_record(task, exc, worker_died=False)
         if rec["status"] == STATUS_FAILED and not read_record(Path(task.out_dir)) == rec:
-            from ..report.results import write_json
+            from ..report.files import write_json
 
             write_json(Path(task.out_dir) / RUN_RECORD, rec)
         records[task.run_id] = rec

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.report.results import lateral_force_column, outer_side
+from railcosim.orchestrator.report.columns import lateral_force_column, outer_side
 from railcosim.orchestrator.study.runner import run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 
@@ -71,10 +71,8 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
 # ------------------------------------------------------------------ libcosim
 @pytest.fixture(scope="module")
 def first_2s(fmu_path):
-    from railcosim.orchestrator.engines.libcosim_engine import run_libcosim_scenario
-
     sc = _scenario(fmu_path, **{"run.t_end": '"2 s"'})
-    return sc, run_scenario(sc), run_libcosim_scenario(sc)
+    return sc, run_scenario(sc), run_scenario(sc.with_updates(engine="libcosim"))
 
 
 def test_libcosim_runs_the_demo_from_its_ssp_package(first_2s):
@@ -194,10 +192,8 @@ def _centred(y_ws: list[np.ndarray], y_l: np.ndarray, y_r: np.ndarray) -> None:
 
 
 def test_tangent_track_stays_centred_under_libcosim(fmu_path):
-    from railcosim.orchestrator.engines.libcosim_engine import run_libcosim_scenario
-
     sc = _scenario(fmu_path, **{"track.layout": '"tangent"', "run.t_end": '"0.5 s"'})
-    cols = run_libcosim_scenario(sc).columns
+    cols = run_scenario(sc.with_updates(engine="libcosim")).columns
     _centred([cols[f"vehicle.y_ws[{i}]"] for i in range(1, 5)], cols["wheelrail.Y_L[1]"],
              cols["wheelrail.Y_R[1]"])
 

@@ -36,8 +36,8 @@ def scenario(fmu_path):
 
 @pytest.fixture(scope="module")
 def ssp(scenario, tmp_path_factory) -> Path:
-    return export_ssp(scenario, tmp_path_factory.mktemp("ssp") / "demo.ssp",
-                      overrides=OVERRIDES)
+    return export_ssp(scenario, build_system(scenario),
+                      tmp_path_factory.mktemp("ssp") / "demo.ssp", overrides=OVERRIDES)
 
 
 def test_package_is_valid_ssp_1_0_and_fmpy_reads_it(ssp, scenario):

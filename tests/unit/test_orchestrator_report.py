@@ -21,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fakes"))
 
 from fake_runs import LBF_N, fake_summary, write_summary  # noqa: E402
 
+from railcosim.orchestrator.report import document  # noqa: E402
 from railcosim.orchestrator.report import paper_targets as pt  # noqa: E402
 from railcosim.orchestrator.report import scoring as report  # noqa: E402
 from railcosim.orchestrator.report.results import validate_summary  # noqa: E402
@@ -183,7 +184,7 @@ def test_ordering_checks_are_na_when_a_run_is_missing(fixture_dir):
 
 
 def test_report_files(fixture_dir):
-    md_path, html_path = report.write_report(fixture_dir, meta={"elapsed_s": 123.4,
+    md_path, html_path = document.write_report(fixture_dir, meta={"elapsed_s": 123.4,
                                                                 "cluster": "LocalCluster, 2"})
     md = md_path.read_text()
     assert "**22 of 24** published numbers" in md
@@ -216,7 +217,7 @@ def test_report_files(fixture_dir):
 
 
 def test_report_of_an_empty_folder_says_everything_is_missing(tmp_path):
-    md, _ = report.write_report(tmp_path)
+    md, _ = document.write_report(tmp_path)
     text = md.read_text()
     assert "**0 of 24**" in text and "0 run(s) found" in text
     assert "lateral force, steady and peak: no value (run `conventional_new_aar` not run)" in text
@@ -231,7 +232,7 @@ def test_a_failed_main_run_is_named_with_its_error(fixture_dir):
     (d / "summary.json").write_text(json.dumps(s))
     (d / "run.json").write_text(json.dumps({"run_id": "forced_steered_heumann",
                                             "status": "failed", "error": s["error"]}))
-    text = report.write_report(fixture_dir)[0].read_text()
+    text = document.write_report(fixture_dir)[0].read_text()
     assert ("forced-steered, Heumann, contact work, steady and peak: no value (run "
             "`forced_steered_heumann` failed: CoSimulationError: WheelRail fmi2DoStep at "
             "t = 2.1 s)") in text
@@ -252,7 +253,7 @@ def test_a_run_that_ended_unsettled_is_flagged(fixture_dir):
     s = json.loads((d / "summary.json").read_text())
     s["leading_outer_wheel"].update(lateral_force_steady_drift=-0.034, work_steady_drift=0.004)
     (d / "summary.json").write_text(json.dumps(s))
-    text = report.write_report(fixture_dir)[0].read_text()
+    text = document.write_report(fixture_dir)[0].read_text()
     row = next(ln for ln in text.splitlines() if ln.startswith("| self_steered_new_aar |"))
     assert row.endswith("| not settled: steady values still drifting 3.4 % per 0.5 s |")
     settled = next(ln for ln in text.splitlines() if ln.startswith("| conventional_new_aar |"))

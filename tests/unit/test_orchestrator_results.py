@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from railcosim.orchestrator.engine.statistics import ModeChange, Statistics
+from railcosim.orchestrator.report.columns import outer_side
+from railcosim.orchestrator.report.files import atomic_write
 from railcosim.orchestrator.report.results import (
     Result,
-    _atomic_write,
     load_schema,
-    outer_side,
     peak_abs,
     steady_mean,
     summarize,
@@ -140,7 +140,7 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path: Path):
         raise RuntimeError("disk full")
 
     with pytest.raises(RuntimeError):
-        _atomic_write(target, broken)
+        atomic_write(target, broken)
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
 
@@ -156,7 +156,7 @@ def test_write_results(tmp_path: Path):
 
 
 def test_lateral_force_prefers_the_wheel_force_row():
-    from railcosim.orchestrator.report.results import lateral_force_column
+    from railcosim.orchestrator.report.columns import lateral_force_column
 
     cols = {"wheelrail.Y_R[1]": 0, "wheelrail.F_rail_R[1]": 0, "wheelrail.F_rail_L[1]": 0}
     assert lateral_force_column(cols, "R") == ("wheelrail.Y_R[1]", 1.0)  # toward centre

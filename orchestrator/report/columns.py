@@ -1,0 +1,55 @@
+"""Which time-series columns hold a wheel's lateral force and contact work.
+
+The result columns are named ``role.row[i]`` after the FMUs' variables
+(:class:`~railcosim.orchestrator.engine.observers.Recorder`); the summary
+(:mod:`~railcosim.orchestrator.report.results`), the plots and the report's
+figures find the leading outer wheel's force and work through these names
+(docs/orchestrator.md, "Results", definitions).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+N_WHEELSETS = 4
+
+#: Candidate names of the per-patch contact work rows of the wheelrail role, per
+#: wheel side; the first family whose columns exist is used (summed per wheel).
+WORK_FAMILIES: tuple[tuple[str, ...], ...] = (
+    ("work_tread_{s}", "work_flange_{s}"),
+    ("W_tread_{s}", "W_flange_{s}"),
+    ("work_{s}",),
+    ("W_{s}",),
+)
+#: Per-wheel lateral force rows of the wheelrail role, first present used, with the sign
+#: that makes a flanging force on the outer wheel positive: ``Y_s`` is the force of the
+#: rail on the wheel, positive toward the track centre; ``F_rail_s`` the force of the
+#: wheel on its rail, +y (outward for the right rail, so its sign flips there).
+LATERAL_FORCE_ROWS: tuple[tuple[str, str], ...] = (("Y_{s}", "toward_centre"),
+                                                  ("F_rail_{s}", "plus_y"))
+
+
+def lateral_force_column(columns: Mapping[str, Any], side: str,
+                         ws: int = 1) -> tuple[str | None, float]:
+    """(column, sign) of the lateral force of one wheel, outward-on-rail positive."""
+    for pattern, kind in LATERAL_FORCE_ROWS:
+        name = f"wheelrail.{pattern.format(s=side)}[{ws}]"
+        if name in columns:
+            sign = 1.0 if kind == "toward_centre" else (-1.0 if side == "R" else 1.0)
+            return name, sign
+    return None, 1.0
+
+
+def outer_side(hand: str) -> str:
+    """'R' for a left-hand curve (outer rail on the -y side), 'L' for a right-hand one."""
+    return "R" if hand == "left" else "L"
+
+
+def work_columns(columns: Mapping[str, Any], side: str, ws: int) -> list[str] | None:
+    """The columns whose sum is the contact work of one wheel, or None."""
+    for family in WORK_FAMILIES:
+        names = [f"wheelrail.{pat.format(s=side)}[{ws}]" for pat in family]
+        if all(n in columns for n in names):
+            return names
+    return None
