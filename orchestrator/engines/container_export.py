@@ -2,7 +2,7 @@
 
 :func:`export_container` packs the scenario's three FMUs (the default builds or
 the scenario's ``[fmu.<role>]`` ones) and their connections
-(:data:`~railcosim.orchestrator.connections.DEFAULT_CONNECTIONS`, element by
+(:data:`~railcosim.orchestrator.engine.connections.DEFAULT_CONNECTIONS`, element by
 element; an optional connection only where both FMUs have the rows) into one
 FMU with ``fmpy.container_fmu`` (a compiled host shipped with fmpy that steps the
 nested FMUs at a fixed internal step). The container exposes

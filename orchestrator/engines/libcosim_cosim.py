@@ -2,7 +2,7 @@
 
 libcosim's fixed-step algorithm is Jacobi: every FMU is stepped over ``[t, t+h]``
 with the inputs transferred after the previous step, then every connected output
-is read and copied (:mod:`~railcosim.orchestrator.libcosim_driver`). railcosim's
+is read and copied (:mod:`~railcosim.orchestrator.engines.libcosim_driver`). railcosim's
 master runs the same scheme with ``transfer="jacobi"`` and the switch locator off
 (:func:`jacobi_master`); both start from the consistent point railcosim's
 ordered transfer gives at ``t = 0``, which :func:`libcosim_spec` hands to libcosim
@@ -208,7 +208,7 @@ def output_columns(source: Master | SystemDescription) -> list[tuple[str, str, i
 def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, Any],
               columns: Sequence[tuple[str, str, int]], *, decimation: int = 1,
               peak_rows: Sequence[tuple[str, str]] = ()) -> Any:
-    """A :class:`~railcosim.orchestrator.results.Result` (with its summary) from a
+    """A :class:`~railcosim.orchestrator.report.results.Result` (with its summary) from a
     libcosim or Jacobi record of :func:`output_columns`, so the figures of merit are
     computed exactly as for railcosim's own runs; ``source``: the master that was set
     up, or the system run (its FMUs' modelDescriptions name the columns).

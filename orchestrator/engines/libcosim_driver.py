@@ -6,7 +6,7 @@ masters: libcosim")::
 
     python libcosim_driver.py spec.json out.npz
 
-The spec (written by :func:`railcosim.orchestrator.libcosim_cosim.libcosim_spec`)
+The spec (written by :func:`railcosim.orchestrator.engines.libcosim_cosim.libcosim_spec`)
 names value references, never variable names, so the driver needs no XML parsing:
 
 ``step_ns``, ``n_steps``, ``record_every``

@@ -1,14 +1,14 @@
 """Engine ``libcosim``: a scenario run under libcosim's own master, from its SSP package.
 
 ``railcosim run SCENARIO --engine libcosim`` exports the scenario's system as an
-SSP package (:func:`~railcosim.orchestrator.ssp.export_ssp`; an ``.ssp`` given to
+SSP package (:func:`~railcosim.orchestrator.study.ssp.export_ssp`; an ``.ssp`` given to
 ``run`` is used as it is), lets libcosim build the execution from that package
 alone (``CosimExecution.from_ssp_file``: FMUs, parameter sets, connections),
 initialise it and step it at a fixed step with its Jacobi algorithm
-(:mod:`~railcosim.orchestrator.libcosim_driver`), records every output of every
+(:mod:`~railcosim.orchestrator.engines.libcosim_driver`), records every output of every
 FMU at every step, and turns the record into the same
-:class:`~railcosim.orchestrator.results.Result` and summary as railcosim's own
-master (:func:`~railcosim.orchestrator.libcosim_cosim.as_result`).
+:class:`~railcosim.orchestrator.report.results.Result` and summary as railcosim's own
+master (:func:`~railcosim.orchestrator.engines.libcosim_cosim.as_result`).
 docs/orchestrator.md, "Engines", and docs/interfaces.md, "Other masters".
 """
 

@@ -7,8 +7,8 @@ contact-mode changes of wheelset 1 marked. ``spiral_study.png``: peak (and
 steady) flanging-wheel lateral force against spiral length. The report sits
 beside the paper's tables, so its figures use the paper's units on the main
 axis and SI (kN, J/m, m) on a second one (the rule of
-:mod:`~railcosim.orchestrator.plots`). The per-run time
-histories are the PNGs :mod:`~railcosim.orchestrator.plots` writes with each run.
+:mod:`~railcosim.orchestrator.report.plots`). The per-run time
+histories are the PNGs :mod:`~railcosim.orchestrator.report.plots` writes with each run.
 """
 
 from __future__ import annotations

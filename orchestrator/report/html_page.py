@@ -1,4 +1,4 @@
-"""Render a report :class:`~.report_blocks.Document` as one self-contained HTML page.
+"""Render a report :class:`~.blocks.Document` as one self-contained HTML page.
 
 Figures are embedded as base64 PNG (``data:`` URIs), so the page can be mailed
 or archived alone; a figure file that is missing is named in its place.

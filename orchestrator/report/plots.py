@@ -8,7 +8,7 @@ convenient prefixes (mm, mrad, kN, J/m); the paper's units (in, lb, ft*lb/ft) on
 a second axis for the quantities the paper reports, so a value can be read
 beside the paper's without converting. The reproduction report, whose tables
 hold the paper's numbers, uses the paper's units on the main axis and SI on the
-second (:mod:`~railcosim.orchestrator.report_figures`). Each file is written
+second (:mod:`~railcosim.orchestrator.report.figures`). Each file is written
 atomically.
 """
 

@@ -59,7 +59,7 @@ STEADY_WINDOW_S = 0.5
 
 @dataclass
 class Result:
-    """What :func:`~railcosim.orchestrator.runner.run_scenario` returns."""
+    """What :func:`~railcosim.orchestrator.study.runner.run_scenario` returns."""
 
     scenario: Any
     columns: Mapping[str, np.ndarray]
@@ -68,9 +68,9 @@ class Result:
     complete: bool = True
     error: str | None = None
     summary: dict = field(default_factory=dict)
-    #: the run stopped early because of a Ctrl-C (:mod:`.interrupt`)
+    #: the run stopped early because of a Ctrl-C (:mod:`~railcosim.orchestrator.interrupt`)
     interrupted: bool = False
-    #: column -> (unit, description) (:mod:`.column_units`); written into the Parquet
+    #: column -> (unit, description) (:mod:`..engine.column_units`); written into the Parquet
     #: schema and the summary's ``timeseries_units``
     column_info: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 

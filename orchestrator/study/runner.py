@@ -3,7 +3,7 @@
 It builds the system (default FMUs, or the scenario's ``[fmu.<role>]`` paths),
 maps the scenario onto FMU parameters (:data:`PARAMETER_MAP`), makes the step
 policy and switch locator, runs the master with a :class:`Recorder` and the
-caller's observers, and returns a :class:`~railcosim.orchestrator.results.Result`.
+caller's observers, and returns a :class:`~railcosim.orchestrator.report.results.Result`.
 Bad input (scenario, missing FMU, failed interface check) raises before the run;
 an FMU failing mid-run gives a Result with ``complete = False`` and the error,
 holding everything recorded up to the failure.
@@ -133,7 +133,7 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
     """Run ``scenario`` by co-simulation; see the module docstring.
 
     ``system``: run this system instead of :func:`build_system`'s (an SSP package's,
-    :func:`~railcosim.orchestrator.ssp.load_ssp_run`); the scenario gives the run settings.
+    :func:`~railcosim.orchestrator.study.ssp.load_ssp_run`); the scenario gives the run settings.
     """
     if scenario.engine == "reference":
         if system is not None:
