@@ -1,4 +1,4 @@
-"""``railcosim stability``: eigenvalues and critical speed on tangent track (model.md §5).
+"""``railcosim stability``: eigenvalues and critical speed on tangent track (docs/model.md §5).
 
 Exit codes: 0 analysis written (also when no critical speed lies in the range, or
 the vehicle is unstable at every speed of it: both are stated); 2 bad input

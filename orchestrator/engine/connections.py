@@ -35,7 +35,7 @@ def _same(source: str, target: str, names: tuple[str, ...],
 #: Track -> WheelRail: the rails' local stiffness and damping; geometry at the
 #:   wheelset stations (stations 1..4 of the track outputs).
 #: WheelRail -> Vehicle: resultant forces on each wheelset.
-#: The massless rails are WheelRail's own state (model.md §1.2, §4.1): no connection
+#: The massless rails are WheelRail's own state (docs/model.md §1.2, §4.1): no connection
 #: closes an algebraic loop (the rail velocity depends on the rail force, which
 #: depends on the rail velocity, inside one FMU).
 DEFAULT_CONNECTIONS: tuple[Connection, ...] = tuple(
@@ -53,7 +53,7 @@ DEFAULT_CONNECTIONS: tuple[Connection, ...] = tuple(
     ]
     + _same("wheelrail", "vehicle", ("Fy_ws", "Mz_ws", "Tspin_ws"))
     # secant derivatives of the contact resultants w.r.t. the wheelset's own state:
-    # the Vehicle holds F + dF/dx (x - x_ref) over the step (model.md C-36, V-19)
+    # the Vehicle holds F + dF/dx (x - x_ref) over the step (docs/model.md C-36, V-19)
     + _same("wheelrail", "vehicle",
             ("dFy_dvy_ws", "dFy_dy_ws", "dMz_ddpsi_ws", "dTspin_domega_ws"), optional=True)
     # ... and the wheelset state they were evaluated at (the linearisation point x_ref):

@@ -22,7 +22,7 @@ from .fmu_instance import Row
 N_WHEELSETS = 4
 N_STATIONS = 7
 
-#: Unit and size of every coupling row (model.md §0; SI).
+#: Unit and size of every coupling row (docs/model.md §0; SI).
 ROW_INFO: Mapping[str, tuple[str, int]] = {
     "s_station": ("m", N_STATIONS),
     "kappa": ("1/m", N_STATIONS),

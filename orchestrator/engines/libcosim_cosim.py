@@ -7,7 +7,7 @@ master runs the same scheme with ``transfer="jacobi"`` and the switch locator of
 (:func:`jacobi_master`); both start from the consistent point railcosim's
 ordered transfer gives at ``t = 0``, which :func:`libcosim_spec` hands to libcosim
 as initial input values. Their histories agree with each other bit for bit, and,
-since no algebraic loop crosses an FMU boundary (model.md §4.1), with the rollback
+since no algebraic loop crosses an FMU boundary (docs/model.md §4.1), with the rollback
 run to the accuracy of the step (docs/interfaces.md, "Other masters: libcosim").
 """
 

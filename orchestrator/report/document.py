@@ -142,7 +142,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                   [[c.name, c.ours, c.paper, c.detail] for c in checks],
                   caption="n/a: a run needed for the check is missing or failed."))
 
-    from .stability_section import stability_blocks  # -- linear stability (model.md §5)
+    from .stability_section import stability_blocks  # -- linear stability (docs/model.md §5)
 
     doc.add(*stability_blocks(out))
 

@@ -103,7 +103,7 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
     from ..report.files import write_json
 
     write_json(out / "reproduce.json", meta)
-    if run_fn is None:  # the real model: the six vehicles' linear stability (model.md §5)
+    if run_fn is None:  # the real model: the six vehicles' linear stability (docs/model.md §5)
         write_stability(out)
     md, page = write_report(out, meta=meta)
     return Reproduction(records, md, page, elapsed, cluster)

@@ -1,4 +1,4 @@
-"""Linear stability on tangent track: linearisation, eigenvalues, critical speed (model.md §5).
+"""Linear stability on tangent track: linearisation, eigenvalues, critical speed (docs/model.md §5).
 
 The linear system is the Jacobian of the reference solver's own right-hand side
 (``reference_solver.ReferenceModel``: the pure model functions of the three FMU
@@ -13,7 +13,7 @@ central finite differences about centred free rolling on tangent track:
   ``S(beta)/beta = 1 - beta/3 + ...`` differs from 1 by less than 1e-12 at the
   perturbations used; no drive torque (free rolling);
 - the 8 massless rails are kept as first-order states (their velocity is the
-  root of model.md T-17), so the state is the reference solver's 42;
+  root of docs/model.md T-17), so the state is the reference solver's 42;
 - the equilibrium is the centred state with each spin at the rolling speed of
   the centred contact and each rail spread by its wheel's normal force (Newton on
   those 12 states of the full right-hand side).
@@ -144,7 +144,7 @@ class TangentModel(ReferenceModel):
 
     With numba available the contact is evaluated by WheelRail's compiled kernel
     (``wheelrail_kernels.CompiledContact``, equal to ``evaluate_contact`` to 1e-11 of
-    each output's range, model.md §2.5), which makes a Jacobian about 5 times cheaper.
+    each output's range, docs/model.md §2.5), which makes a Jacobian about 5 times cheaper.
     """
 
     def __init__(self, system: SystemDescription) -> None:

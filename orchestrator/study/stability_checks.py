@@ -1,4 +1,4 @@
-"""Closed-form checks of the stability analysis (model.md §5.5).
+"""Closed-form checks of the stability analysis (docs/model.md §5.5).
 
 - Wickens' restrained wheelset: one wheelset on lateral and yaw springs to a fixed
   frame, Kalker linear creep with constant coefficients, a cone of conicity ``λ``
@@ -56,7 +56,7 @@ class Wickens:
 def wickens_restrained(m: float, I: float, k_y: float, k_psi: float, f11: float,
                        f22: float, a: float, r0: float, lam: float) -> Wickens:
     """Hopf boundary of ``m ÿ + 2f22(ẏ/V − ψ) + k_y y = 0``,
-    ``I ψ̈ + 2f11 a(aψ̇/V + λy/r0) + k_ψ ψ = 0`` (model.md §5.5, Wickens 1965).
+    ``I ψ̈ + 2f11 a(aψ̇/V + λy/r0) + k_ψ ψ = 0`` (docs/model.md §5.5, Wickens 1965).
 
     With ``α = 2 f22``, ``β = 2 f11 a²``, ``C = 4 f11 f22 a λ/r0`` the characteristic
     quartic is ``(m s² + α s/V + k_y)(I s² + β s/V + k_ψ) + C``; on ``s = iω`` its

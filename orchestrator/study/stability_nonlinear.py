@@ -1,5 +1,5 @@
 """Nonlinear critical speed: constant-speed runs on tangent track from a large lateral
-disturbance through the reference model (model.md §5.8).
+disturbance through the reference model (docs/model.md §5.8).
 
 At each speed the vehicle starts centred except for every wheelset displaced
 laterally by ``y0``, and is integrated with the reference solver's RK4 at the

@@ -1,4 +1,5 @@
-"""``railcosim stability``: a scenario's vehicle on tangent track over a speed range (model.md §5).
+"""``railcosim stability``: a scenario's vehicle on tangent track over a speed range
+(docs/model.md §5).
 
 Writes ``stability.json`` (one entry per damper reading: critical speed, frequency,
 mode, the eigenvalues at every speed), ``eigenvalues.csv`` and the plots
