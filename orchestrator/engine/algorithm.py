@@ -92,14 +92,14 @@ class StepAlgorithm:
             self._double(t, h)
         elif not self.locator.params.locate:  # no rollback: accept, note any mode change
             self.execution.step(t, h)
-            self._accept(t, h)
+            self.outcome.accepted(t, h)
             if self._switched():
                 self._commit(t, t + h)
         else:
             snap = self._save(0, t)
             self.execution.step(t, h)
             if not self._switched():
-                self._accept(t, h)
+                self.outcome.accepted(t, h)
                 return
             self._reject(t, h, "mode")
             self._locate(snap, t, t + h)
@@ -118,7 +118,7 @@ class StepAlgorithm:
                 self._restore(snap)
             self.execution.step(left, mid - left)
             if not self._switched():
-                self._accept(left, mid - left)
+                self.outcome.accepted(left, mid - left)
                 left = mid
                 if snap.slot != 0:
                     self.execution.free(snap)
@@ -136,7 +136,7 @@ class StepAlgorithm:
         if not at_right:
             self.execution.step(left, right - left)
         self.execution.free(snap)
-        self._accept(left, right - left)
+        self.outcome.accepted(left, right - left)
         self._commit(left, right)
 
     def _double(self, t: int, h: int) -> None:
@@ -162,7 +162,7 @@ class StepAlgorithm:
             self._reject(t + half, h - half, "mode")
             ex.free(snap0)
             self._restore(snap1)
-            self._accept(t, half)
+            self.outcome.accepted(t, half)
             self._locate(snap1, t + half, t + h, at_right=False)
             return
         policy = self._error_policy
@@ -171,7 +171,7 @@ class StepAlgorithm:
         if accept:
             ex.free(snap0)
             ex.free(snap1)
-            self._accept(t, h)
+            self.outcome.accepted(t, h)
             return
         state = policy.get_state()  # keep the reduced step across the restore
         ex.free(snap1)
@@ -194,9 +194,6 @@ class StepAlgorithm:
         self.execution.restore(snap)
         self.policy.set_state(self._policy_at[snap.slot])
         self.outcome.restored(snap.t_ns)
-
-    def _accept(self, t: int, h: int) -> None:
-        self.outcome.accepted(t, h)
 
     def _reject(self, t: int, h: int, reason: str) -> None:
         """Report ``[t, t+h]`` rejected for ``reason`` (``"mode"``: the wheelsets whose

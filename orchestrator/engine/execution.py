@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .fmu_instance import FmuInstance, ValueBlock
-from .step_policies import to_s
+from .step_policies import NS, to_s
 from .system import Component
 from .transfer_plan import Copy, Operation, Read, TransferPlan, Write, feedthrough_of
 
@@ -31,8 +31,8 @@ StepSeconds = Callable[[int, int], tuple[float, float]]
 
 
 def fmi_seconds(t_ns: int, h_ns: int) -> tuple[float, float]:
-    """railcosim's step in seconds: ``t/1e9`` and ``h/1e9``."""
-    return to_s(t_ns), to_s(h_ns)
+    """railcosim's step in seconds: ``t/1e9`` and ``h/1e9`` (:func:`~.step_policies.to_s`)."""
+    return t_ns / NS, h_ns / NS
 
 
 def libcosim_seconds(t_ns: int, h_ns: int) -> tuple[float, float]:
