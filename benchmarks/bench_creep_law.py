@@ -14,9 +14,9 @@ from __future__ import annotations
 import time
 
 from railcosim.fmus.common.units import LBF
-from railcosim.orchestrator.cli_run import DEMO_SCENARIO
-from railcosim.orchestrator.runner import REPO_ROOT, run_scenario
-from railcosim.orchestrator.scenario import load_scenario
+from railcosim.orchestrator.cli.run import DEMO_SCENARIO
+from railcosim.orchestrator.study.runner import REPO_ROOT, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 LB, FTLB_PER_FT = LBF, LBF  # N per lb; (J/m) per (ft*lb/ft)
 REPEAT = 2  #: runs per law, alternating; the best wall time of each is compared

@@ -14,10 +14,10 @@ import pytest
 
 from railcosim.orchestrator import report_stability
 from railcosim.orchestrator.report import write_report
-from railcosim.orchestrator.reproduce import paper_dir
-from railcosim.orchestrator.runner import build_system
-from railcosim.orchestrator.scenario import load_scenario
-from railcosim.orchestrator.stability import StabilityModel
+from railcosim.orchestrator.study.reproduce import paper_dir
+from railcosim.orchestrator.study.runner import build_system
+from railcosim.orchestrator.study.scenario import load_scenario
+from railcosim.orchestrator.study.stability import StabilityModel
 
 MPH = 0.44704
 

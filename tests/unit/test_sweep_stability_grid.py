@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from railcosim.orchestrator.errors import SweepError
-from railcosim.orchestrator.results import KIND_SCHEMAS, load_schema, validate_summary
-from railcosim.orchestrator.scenario import load_scenario
-from railcosim.orchestrator.stability import LinearModel, Mode, SpeedScan
-from railcosim.orchestrator.stability_run import StabilityRun
-from railcosim.orchestrator.sweep import build_grid, run_id
-from railcosim.orchestrator.sweep_stability import (
+from railcosim.orchestrator.report.results import KIND_SCHEMAS, load_schema, validate_summary
+from railcosim.orchestrator.study.scenario import load_scenario
+from railcosim.orchestrator.study.stability import LinearModel, Mode, SpeedScan
+from railcosim.orchestrator.study.stability_run import StabilityRun
+from railcosim.orchestrator.study.sweep import build_grid, run_id
+from railcosim.orchestrator.study.sweep_stability import (
     POINTS,
     SPEED_KEY,
     VEHICLE_OVERRIDES_KEY,

@@ -1,0 +1,129 @@
+"""``railcosim build`` and ``railcosim validate``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from .app import app
+
+DEFAULT_FMU_DIR = Path("build/fmus")
+
+
+@app.command()
+def build(
+    fmu: list[str] = typer.Argument(None, metavar="FMU",
+                                    help="FMU identifiers (default: all)"),
+    out: Path = typer.Option(DEFAULT_FMU_DIR, "--out", "-o", metavar="DIR",
+                             help="destination folder"),
+) -> None:
+    """Build the FMUs (Track, TrackIrregular, WheelRail, Vehicle) into build/fmus/."""
+    from railcosim.fmus.buildtools.fmu_build import FmuBuildError, build_all
+
+    from ..errors import RailcosimError
+    from .output_check import output_dir
+
+    try:
+        output_dir(out, "--out")
+        paths = build_all(out, fmu or None)
+    except (FmuBuildError, RailcosimError) as exc:
+        typer.echo(f"railcosim build: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    from fmpy import read_model_description
+
+    from ..engine.fmu_unpack import remove_stale_unpacked
+
+    for p in paths:
+        remove_stale_unpacked(p, read_model_description(str(p)).guid)
+        typer.echo(f"built {p} ({p.stat().st_size / 1024:.0f} KiB)")
+
+
+@app.command()
+def validate(
+    fmus: list[Path] = typer.Argument(None, help="FMU files (default: build/fmus/*.fmu)"),
+    scenario: Path = typer.Option(None, "--scenario", "-s", help="also check the wiring of "
+                                  "this scenario's system (its FMUs and connections)"),
+) -> None:
+    """Check FMUs with fmpy's validator and railcosim's interface promises, and the
+    wiring of a system (the default one, or --scenario's) for algebraic loops."""
+    from railcosim.fmus.buildtools.fmu_validate import validate as validate_one
+
+    paths = fmus or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
+    if not paths and scenario is None:
+        typer.echo(f"railcosim validate: no FMU given and none in {DEFAULT_FMU_DIR}/ "
+                   "(run `railcosim build`)", err=True)
+        raise typer.Exit(2)
+    failed = 0 if fmus or scenario is not None else _check_wiring(None)
+    for p in paths:
+        verdict = validate_one(p)
+        if verdict.compliant:
+            typer.echo(f"{p.name}: compliant ({verdict.n_variables} variables; "
+                       "fmpy validate: no problems)")
+        else:
+            failed += 1
+            typer.echo(f"{p.name}: NOT compliant, {len(verdict.problems)} problem(s):")
+            for problem in verdict.problems:
+                typer.echo(f"  - {problem}")
+    if scenario is not None:
+        failed += _check_wiring(scenario)
+    if failed:
+        raise typer.Exit(1)
+
+
+def _check_wiring(scenario: Path | None) -> int:
+    """Print the verdict on a system's wiring (the default system of build/fmus/ when
+    ``scenario`` is None); 1 if it closes an algebraic loop or cannot be read, else 0."""
+    from fmpy import read_model_description
+
+    from ..engine.fmu_instance import rows_of
+    from ..engine.system import default_system
+    from ..engine.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
+    from ..errors import RailcosimError
+    from ..study.runner import build_system
+    from ..study.scenario import load_scenario
+
+    try:
+        system = (default_system(DEFAULT_FMU_DIR) if scenario is None
+                  else build_system(load_scenario(scenario)))
+        deps, rows = {}, {}
+        for role, comp in system.components.items():
+            md = read_model_description(str(comp.path))
+            rows[role] = rows_of(md)
+            deps[role] = feedthrough_of(md, rows[role])
+    except (RailcosimError, OSError) as exc:
+        typer.echo(f"railcosim validate: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    conns = [c for c in system.connections if not c.optional
+             or (c.output in rows[c.source] and c.input in rows[c.target])]
+    where = f"system of {scenario}" if scenario is not None else "default system"
+    loops = algebraic_loops(conns, deps)
+    if not loops:
+        typer.echo(f"{where}: {len(conns)} connections, no algebraic loop")
+        return 0
+    typer.echo(f"{where}: {len(loops)} algebraic loop(s) across FMU boundaries:")
+    for lp in loops:
+        typer.echo(f"  - {describe_loop(lp)}")
+    return 1
+
+
+@app.command("docs-interfaces")
+def docs_interfaces(
+    path: Path = typer.Option(Path("docs/interfaces.md"), help="document to update"),
+) -> None:
+    """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
+    from ..engine.interfaces_doc import update
+    from ..errors import RailcosimError
+    from .output_check import output_file
+
+    if not path.is_file():
+        typer.echo(f"railcosim docs-interfaces: --path {path}: no such file (the document "
+                   "whose generated tables are updated in place)", err=True)
+        raise typer.Exit(2)
+    try:
+        output_file(path, "--path")
+    except RailcosimError as exc:
+        typer.echo(f"railcosim docs-interfaces: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    changed = update(path)
+    typer.echo(f"{path}: {'updated' if changed else 'already up to date'}")

@@ -1,0 +1,371 @@
+"""One FMU instance driven through fmpy's ``FMU2Slave``.
+
+Variables are addressed by their table base names; a vector row (``y_ws``) is
+read and written as a numpy array in one FMI call. Every failed FMI call becomes
+a :class:`~railcosim.orchestrator.errors.CoSimulationError` naming the instance,
+the FMI function, the time and the step, with the FMU's own log messages.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import CoSimulationError
+from .fmu_unpack import shared_unpack
+
+_ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")
+_CREATED = [0]  #: FMU instances created in this process
+
+
+def instances_created() -> int:
+    """How many FMU instances this process has created."""
+    return _CREATED[0]
+
+
+def count_instances(n: int) -> None:
+    """Count ``n`` FMU instances another host (libcosim in this process) created."""
+    _CREATED[0] += n
+
+
+@dataclass(frozen=True)
+class Row:
+    """A variable-table row as seen in a modelDescription."""
+
+    name: str
+    type: str
+    causality: str
+    unit: str | None
+    vrs: tuple[int, ...]  # value references in element order
+    vector: bool
+
+
+def rows_of(model_description: Any) -> dict[str, Row]:
+    """Group scalar variables ``x[1]..x[n]`` back into rows."""
+    groups: dict[str, list[tuple[int, Any]]] = {}
+    for var in model_description.modelVariables:
+        m = _ELEMENT.match(var.name)
+        base, idx = (m["base"], int(m["i"])) if m else (var.name, 0)
+        groups.setdefault(base, []).append((idx, var))
+    rows = {}
+    for base, items in groups.items():
+        items.sort(key=lambda t: t[0])
+        first = items[0][1]
+        rows[base] = Row(base, first.type, first.causality, getattr(first, "unit", None),
+                         tuple(v.valueReference for _, v in items), items[0][0] > 0)
+    return rows
+
+
+def _check_archive(path: Path, identifier: str, instance_name: str) -> None:
+    """The FMU holds its Python sources and a binary for this platform, or a clear error."""
+    import zipfile
+
+    from fmpy import platform, sharedLibraryExtension  # FMI 2.0 folder (linux64) and suffix
+
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+    missing = [n for n in ("resources/slavemodule.txt",) if n not in names]
+    if missing:
+        raise CoSimulationError(
+            f"{instance_name}: {path} is incomplete: no {', '.join(missing)} (a railcosim FMU "
+            "carries its slave's Python sources in resources/; rebuild it with "
+            "`railcosim build`)")
+    binary = f"binaries/{platform}/{identifier}{sharedLibraryExtension}"
+    if binary not in names:
+        raise CoSimulationError(f"{instance_name}: {path} has no binary for this platform "
+                                f"({binary} missing)")
+
+
+def _finalize_stock_binary(dll: Any) -> None:
+    """pythonfmu's stock binary frees its interpreter state twice at process exit
+    unless ``finalizePythonInterpreter()`` runs after the instance is freed (safe in
+    a Python host at any time; docs/interfaces.md, "What a host needs"). The
+    railcosim runtime needs nothing."""
+    if hasattr(dll, "railcosimRuntimeInfo") or not hasattr(dll, "finalizePythonInterpreter"):
+        return
+    dll.finalizePythonInterpreter.restype = None
+    dll.finalizePythonInterpreter()
+
+
+class FmuInstance:
+    """An instantiated co-simulation FMU with row-level get/set and state handling."""
+
+    def __init__(self, path: Path, instance_name: str, *, unzip_dir: Path | None = None,
+                 logger: Callable[[str], None] | None = None) -> None:
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.path = Path(path)
+        self.name = instance_name
+        if not self.path.is_file():
+            raise CoSimulationError(f"{instance_name}: FMU file {self.path} does not exist "
+                                    "(run `railcosim build`)")
+        try:
+            self.md = read_model_description(str(self.path))
+        except Exception as exc:
+            raise CoSimulationError(f"{instance_name}: {self.path} is not a readable FMU "
+                                    f"archive: {exc}") from exc
+        self.rows = rows_of(self.md)
+        _check_archive(self.path, self.md.coSimulation.modelIdentifier, instance_name)
+        shared = shared_unpack(self.path, self.md.guid) if unzip_dir is None else None
+        self._unzip = shared or Path(extract(str(self.path), unzipdir=unzip_dir))
+        self._owns_unzip = unzip_dir is None and shared is None
+        self.messages: list[str] = []
+        self._errors: list[str] = []
+        self.failed = False
+        self._logger = logger
+        try:
+            self._fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=str(self._unzip),
+                                  modelIdentifier=self.md.coSimulation.modelIdentifier,
+                                  instanceName=instance_name)
+        except Exception as exc:  # the library does not load (e.g. another platform's)
+            raise CoSimulationError(f"{instance_name}: cannot load the binary of {self.path}: "
+                                    f"{exc}") from exc
+        self._callbacks = self._make_callbacks()
+        # this host reports the FMUs' error messages from their log: no stderr copy
+        os.environ.setdefault("RAILCOSIM_FMU_STDERR", "0")
+        _CREATED[0] += 1
+        try:
+            self._fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+        except Exception as exc:
+            detail = "; ".join(self._errors) or "; ".join(m for m in self.messages[-3:] if m)
+            raise CoSimulationError(f"{instance_name}: fmi2Instantiate of {self.path} failed"
+                                    + (f": {detail}" if detail else f" ({exc})")) from exc
+        self.time = 0.0
+
+    # ------------------------------------------------------------------ logging
+    def _make_callbacks(self) -> Any:
+        """FMI callbacks whose logger keeps the FMU's messages for error reports."""
+        from fmpy import fmi2
+
+        def log(_env: Any, instance: bytes, status: int, category: bytes,
+                message: bytes) -> None:
+            text = message.decode(errors="replace") if message else ""
+            self.messages.append(text)
+            del self.messages[:-50]  # keep the most recent messages only
+            if status >= 3:  # fmi2Error / fmi2Fatal: the call failed even if it returned OK
+                self._errors.append(text)
+            if self._logger is not None:
+                self._logger(f"[{instance.decode(errors='replace') if instance else ''}] {text}")
+
+        cb = fmi2.fmi2CallbackFunctions()
+        cb.logger = fmi2.fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        return cb
+
+    def _call(self, function: str, fn: Callable[..., Any], *args: Any, t: float | None = None,
+              h: float | None = None) -> Any:
+        """Call ``fn``; a non-OK status or an error logged during the call raises.
+
+        railcosim FMUs never return ``fmi2Error`` from setters (their runtime cannot
+        do so safely); they log the error instead, which is caught here.
+        """
+        if self.failed:
+            raise CoSimulationError(f"{self.name}: {function}: instance failed earlier; "
+                                    "not called again")
+        self._errors.clear()
+        failure: Exception | None = None
+        try:
+            result = fn(*args)
+        except Exception as exc:
+            failure = exc
+        if failure is None and not self._errors:
+            return result
+        raise self.failure(function, failure, t=t, h=h) from failure
+
+    def failure(self, function: str, failure: BaseException | None, *, t: float | None = None,
+                h: float | None = None) -> CoSimulationError:
+        """Mark the instance failed; the error naming instance, FMI function, t, h and the
+        FMU's log (``failure``: what the call raised, None if it only logged an error)."""
+        self.failed = True
+        where = f"{self.name}: {function}"
+        if t is not None:
+            where += f" at t = {t:.9g} s"
+        if h is not None:
+            where += f", h = {h:.3g} s"
+        detail = "; ".join(self._errors) or "; ".join(m for m in self.messages[-3:] if m)
+        reason = str(failure) if failure is not None else "error logged by the FMU"
+        return CoSimulationError(f"{where} failed: {reason}"
+                                 + (f" (FMU log: {detail})" if detail else ""))
+
+    # ------------------------------------------------------------------ lifecycle
+    def setup(self, parameters: Mapping[str, Any] | None = None, start_time: float = 0.0) -> None:
+        """Set parameters, enter and leave initialisation."""
+        self._call("fmi2SetupExperiment", lambda: self._fmu.setupExperiment(startTime=start_time))
+        self._call("fmi2EnterInitializationMode", self._fmu.enterInitializationMode)
+        for name, value in (parameters or {}).items():
+            self.set(name, value)
+        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        self.time = start_time
+
+    def row(self, name: str) -> Row:
+        try:
+            return self.rows[name]
+        except KeyError:
+            raise CoSimulationError(
+                f"{self.name}: no variable {name!r}; has: {', '.join(sorted(self.rows))}"
+            ) from None
+
+    def set(self, name: str, value: Any) -> None:
+        """Set a row (scalar or array)."""
+        row = self.row(name)
+        vrs = list(row.vrs)
+        if row.type == "Real":
+            vals = np.broadcast_to(np.asarray(value, dtype=float), (len(vrs),)).tolist()
+            self._call(f"fmi2SetReal({name})", self._fmu.setReal, vrs, vals, t=self.time)
+        elif row.type == "Integer":
+            vals = np.broadcast_to(np.asarray(value, dtype=int), (len(vrs),)).tolist()
+            self._call(f"fmi2SetInteger({name})", self._fmu.setInteger, vrs, vals, t=self.time)
+        elif row.type == "Boolean":
+            vals = np.broadcast_to(np.asarray(value, dtype=bool), (len(vrs),)).tolist()
+            self._call(f"fmi2SetBoolean({name})", self._fmu.setBoolean, vrs, vals, t=self.time)
+        else:
+            vals = [str(value)] * len(vrs)
+            self._call(f"fmi2SetString({name})", self._fmu.setString, vrs, vals, t=self.time)
+
+    def get(self, name: str) -> np.ndarray | float | int | str:
+        """Get a row: a numpy array for vectors, a scalar otherwise."""
+        row = self.row(name)
+        vrs = list(row.vrs)
+        getter = {"Real": self._fmu.getReal, "Integer": self._fmu.getInteger,
+                  "Boolean": self._fmu.getBoolean, "String": self._fmu.getString}[row.type]
+        values = self._call(f"fmi2Get{row.type}({name})", getter, vrs, t=self.time)
+        if row.type == "String":
+            values = [v.decode() if isinstance(v, bytes) else v for v in values]
+            return values if row.vector else values[0]
+        arr = np.asarray(values)
+        return arr if row.vector else arr[0].item()
+
+    def get_many(self, names: list[str]) -> dict[str, Any]:
+        return {n: self.get(n) for n in names}
+
+    def block(self, names: list[str] | tuple[str, ...], kind: str = "get") -> ValueBlock:
+        """A preallocated group of rows of one type for the hot loop (see :class:`ValueBlock`)."""
+        return ValueBlock(self, tuple(names), kind)
+
+    def output_rows(self) -> list[Row]:
+        """Every output row, in modelDescription order."""
+        return [r for r in self.rows.values() if r.causality == "output"]
+
+    def do_step(self, t: float, h: float) -> None:
+        """``fmi2DoStep`` allowing a later rollback to ``t`` (fmpy: no state set before)."""
+        self._call("fmi2DoStep", self._fmu.doStep, t, h, False, t=t, h=h)
+        self.time = t + h
+
+    def get_state(self) -> Any:
+        return self._call("fmi2GetFMUstate", self._fmu.getFMUState, t=self.time)
+
+    def set_state(self, state: Any, time: float) -> None:
+        self._call("fmi2SetFMUstate", self._fmu.setFMUState, state, t=time)
+        self.time = time
+
+    def free_state(self, state: Any) -> None:
+        self._call("fmi2FreeFMUstate", self._fmu.freeFMUState, state, t=self.time)
+
+    def serialize_state(self, state: Any) -> bytes:
+        return bytes(self._call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state))
+
+    def deserialize_state(self, data: bytes) -> Any:
+        return self._call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data)
+
+    def close(self) -> None:
+        """Terminate and free the instance; remove the extracted folder."""
+        try:
+            if not self.failed:
+                self._fmu.terminate()
+        except Exception:
+            pass
+        try:
+            self._fmu.fmi2FreeInstance(self._fmu.component)
+            _finalize_stock_binary(self._fmu.dll)
+            self._fmu.freeLibrary()
+        finally:
+            if self._owns_unzip:
+                shutil.rmtree(self._unzip, ignore_errors=True)
+
+    def __enter__(self) -> FmuInstance:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+_CTYPES = {"Real": "fmi2Real", "Integer": "fmi2Integer", "Boolean": "fmi2Boolean"}
+_DTYPES = {"Real": np.float64, "Integer": np.int32, "Boolean": np.int32}
+
+
+class ValueBlock:
+    """Rows of one FMU and one type read or written by a single FMI call.
+
+    The value-reference and value arrays are ctypes arrays allocated once;
+    :attr:`values` is a numpy view on the value array, so :meth:`get` fills it in
+    place and :meth:`set` sends whatever the caller wrote into it. :meth:`view`
+    gives the slice of one row. No Python objects are allocated per call beyond
+    what ctypes itself needs.
+    """
+
+    def __init__(self, inst: FmuInstance, names: tuple[str, ...], kind: str) -> None:
+        from fmpy import fmi2
+
+        rows = [inst.row(n) for n in names]
+        types = {r.type for r in rows}
+        if len(types) > 1:
+            raise ValueError(f"{inst.name}: block mixes types {sorted(types)}: {names}")
+        self.type = types.pop() if types else "Real"
+        if self.type not in _CTYPES:
+            raise ValueError(f"{inst.name}: block of {self.type} rows is not supported")
+        self.inst = inst
+        self.names = names
+        vrs = [vr for r in rows for vr in r.vrs]
+        self.n = len(vrs)
+        self._vr = (fmi2.fmi2ValueReference * max(self.n, 1))(*vrs)
+        self._val = (getattr(fmi2, _CTYPES[self.type]) * max(self.n, 1))()
+        self.values = np.ctypeslib.as_array(self._val)[: self.n]
+        assert self.values.dtype == _DTYPES[self.type]
+        self.slices: dict[str, slice] = {}
+        pos = 0
+        for r in rows:
+            self.slices[r.name] = slice(pos, pos + len(r.vrs))
+            pos += len(r.vrs)
+        fmu = inst._fmu
+        suffix = self.type
+        self._fn = getattr(fmu, f"fmi2{'Get' if kind == 'get' else 'Set'}{suffix}")
+        self._component = fmu.component
+        self._what = f"fmi2{'Get' if kind == 'get' else 'Set'}{suffix}({', '.join(names)})"
+
+    def view(self, name: str) -> np.ndarray:
+        """The slice of :attr:`values` holding row ``name`` (a view)."""
+        return self.values[self.slices[name]]
+
+    def _transfer(self) -> None:
+        """The FMI call; a failed one (status above warning, or an error the FMU logged)
+        raises :class:`CoSimulationError` and marks the instance failed."""
+        inst = self.inst
+        if inst.failed:
+            raise CoSimulationError(f"{inst.name}: {self._what}: instance failed earlier; "
+                                    "not called again")
+        try:
+            self._fn(self._component, self._vr, self.n, self._val)
+        except Exception as exc:
+            raise inst.failure(self._what, exc, t=inst.time) from exc
+        if inst._errors:
+            raise inst.failure(self._what, None, t=inst.time)
+
+    def get(self) -> np.ndarray:
+        """Read all rows into :attr:`values` (one FMI call) and return it."""
+        if self.n:
+            self._transfer()
+        return self.values
+
+    def set(self) -> None:
+        """Write :attr:`values` to the FMU (one FMI call)."""
+        if self.n:
+            self._transfer()

@@ -1,0 +1,288 @@
+"""The scenario's three FMUs in libcosim's master, and railcosim's master on the same algorithm.
+
+libcosim's fixed-step algorithm is Jacobi: every FMU is stepped over ``[t, t+h]``
+with the inputs transferred after the previous step, then every connected output
+is read and copied (:mod:`~railcosim.orchestrator.engines.libcosim_driver`). railcosim's
+master runs the same scheme with ``transfer="jacobi"`` and the switch locator off
+(:func:`jacobi_master`); both start from the consistent point railcosim's
+ordered transfer gives at ``t = 0``, which :func:`libcosim_spec` hands to libcosim
+as initial input values. Their histories agree with each other bit for bit, and,
+since no algebraic loop crosses an FMU boundary (docs/model.md §4.1), with the rollback
+run to the accuracy of the step (docs/interfaces.md, "Other masters: libcosim").
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..engine.execution import libcosim_seconds
+from ..engine.fmu_instance import Row, rows_of
+from ..engine.master import Master
+from ..engine.step_policies import (
+    FixedPolicy,
+    FixedPolicyParams,
+    SwitchLocator,
+    SwitchLocatorParams,
+    to_ns,
+)
+from ..engine.system import SystemDescription
+from ..errors import CoSimulationError
+
+DRIVER = Path(__file__).with_name("libcosim_driver.py")
+
+
+class LibcosimStepMaster(Master):
+    """A master that hands the FMUs libcosim's step sizes: libcosim keeps time in
+    integer ns like railcosim, but passes ``fmi2DoStep`` the step as the difference
+    of the two time points in seconds, ``(t+h)/1e9 - t/1e9`` (a few ulp off ``h``),
+    where railcosim passes ``h/1e9``. With it the Jacobi histories equal libcosim's
+    bit for bit; without, they differ by rounding amplified by the unsolved loop."""
+
+    step_seconds = staticmethod(libcosim_seconds)
+
+
+def jacobi_master(system: SystemDescription, step_s: float = 0.5e-3, *,
+                  libcosim_steps: bool = False, **kw: Any) -> Master:
+    """railcosim's master configured as libcosim's algorithm: fixed step, Jacobi
+    transfer, no rollback (mode changes recorded at the end of the step);
+    ``libcosim_steps``: pass the FMUs libcosim's step sizes (:class:`LibcosimStepMaster`)."""
+    cls = LibcosimStepMaster if libcosim_steps else Master
+    return cls(system, policy=FixedPolicy(FixedPolicyParams(step_s)),
+               locator=SwitchLocator(SwitchLocatorParams(locate=False)),
+               transfer="jacobi", **kw)
+
+
+def record_columns(master: Master) -> list[tuple[str, str, int]]:
+    """``(role, row, element)`` of every connected output (the transfer's buffers)
+    and of the contact modes: what both masters can record without an extra read."""
+    cols: list[tuple[str, str, int]] = []
+    seen = set()
+    for c in master.system.connections:
+        if (c.source, c.output) in seen:
+            continue
+        seen.add((c.source, c.output))
+        n = len(master.instances[c.source].rows[c.output].vrs)
+        cols.extend((c.source, c.output, i) for i in range(n))
+    role, row = master.system.mode_role, master.system.mode_row
+    cols.extend((role, row, i) for i in range(len(master.instances[role].rows[row].vrs)))
+    return cols
+
+
+def row_tables(source: Master | SystemDescription) -> dict[str, Mapping[str, Row]]:
+    """The variable-table rows of each role: a set-up master's instances', or read
+    from the modelDescriptions of a system's FMUs (nothing instantiated)."""
+    if isinstance(source, SystemDescription):
+        from fmpy import read_model_description
+
+        return {role: rows_of(read_model_description(str(c.path), validate=False))
+                for role, c in source.components.items()}
+    return {role: inst.rows for role, inst in source.instances.items()}
+
+
+def column_name(col: tuple[str, str, int], source: Master | SystemDescription
+                | Mapping[str, Mapping[str, Row]]) -> str:
+    """The recorder's column name of ``(role, row, element)``, e.g. ``wheelrail.Y_L[1]``."""
+    tables = source if isinstance(source, Mapping) else row_tables(source)
+    role, row, i = col
+    return f"{role}.{row}[{i + 1}]" if tables[role][row].vector else f"{role}.{row}"
+
+
+def libcosim_spec(master: Master, t_end_s: float, columns: Sequence[tuple[str, str, int]],
+                  record_every: int = 1) -> dict[str, Any]:
+    """The driver's JSON spec from a master after :meth:`Master.setup` (jacobi)."""
+    h_ns = master.policy.propose(master.t_ns, master.modes_at_t)
+    fmus = []
+    for role, comp in master.system.components.items():
+        inst = master.instances[role]
+        initial: list[list[Any]] = []
+        for name, value in comp.parameters.items():
+            row = inst.rows[name]
+            vals = np.broadcast_to(np.asarray(value, dtype=object), (len(row.vrs),))
+            for vr, v in zip(row.vrs, vals, strict=True):
+                v = v.item() if hasattr(v, "item") else v
+                initial.append([row.type, vr, v])
+        for c in master.system.connections:
+            if c.target != role:
+                continue
+            src = master.value(c.source, c.output)
+            vrs = inst.rows[c.input].vrs
+            for vr, v in zip(vrs, src, strict=False):
+                initial.append(["Real", vr, float(v)])
+        fmus.append({"role": role, "path": str(Path(comp.path).resolve()), "initial": initial})
+    conns = []
+    for c in master.system.connections:
+        svrs = master.instances[c.source].rows[c.output].vrs
+        tvrs = master.instances[c.target].rows[c.input].vrs
+        typ = master.instances[c.source].rows[c.output].type
+        conns.extend([c.source, s, c.target, t, typ] for s, t in zip(svrs, tvrs, strict=False))
+    record = [[role, master.instances[role].rows[row].type,
+               master.instances[role].rows[row].vrs[i]] for role, row, i in columns]
+    return {"step_ns": h_ns, "n_steps": int(round(to_ns(t_end_s) / h_ns)),
+            "record_every": record_every, "fmus": fmus, "connections": conns,
+            "record": record}
+
+
+class _BufferRecorder:
+    """Records the master's transfer buffers (what libcosim's observer sees)."""
+
+    def __init__(self, columns: Sequence[tuple[str, str, int]], every: int) -> None:
+        self.columns, self.every = list(columns), every
+        self.t: list[float] = []
+        self.rows: list[np.ndarray] = []
+        self.n = 0
+
+    def on_start(self, master: Master) -> None:
+        self.views = [(master.modes if (r, w) == (master.system.mode_role,
+                                                  master.system.mode_row)
+                       else master.value(r, w), i) for r, w, i in self.columns]
+
+    def on_step(self, master: Master, t_ns: int, h_ns: int) -> None:
+        self.n += 1
+        if self.n % self.every == 0:
+            self.t.append(t_ns * 1e-9)
+            self.rows.append(np.array([float(v[i]) for v, i in self.views]))
+
+
+def run_jacobi(master: Master, t_end_s: float, columns: Sequence[tuple[str, str, int]],
+               record_every: int = 1) -> dict[str, Any]:
+    """Run a set-up :func:`jacobi_master` to ``t_end_s``, recording ``columns``."""
+    rec = _BufferRecorder(columns, record_every)
+    master.add_observer(rec)
+    error = ""
+    try:
+        master.run(t_end_s)
+    except CoSimulationError as exc:
+        error = str(exc)
+    return {"t": np.asarray(rec.t), "values": np.asarray(rec.rows).reshape(len(rec.rows), -1),
+            "steps": master.stats.accepted, "error": error,
+            "wall_time_s": master.stats.wall_time_s}
+
+
+def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
+                 workdir: Path | None = None, timeout: float = 600.0) -> dict[str, Any]:
+    """Run the driver in this process (``python=None``) or in another interpreter."""
+    if python is None:
+        from ..engine.fmu_instance import count_instances
+
+        count_instances(len(spec.get("fmus", ())) or 3)  # pythonfmu FMUs in this process
+        sys.path.insert(0, str(DRIVER.parent))
+        try:
+            from . import libcosim_driver
+        finally:
+            sys.path.pop(0)
+        from .. import interrupt
+
+        return libcosim_driver.run(spec, should_stop=interrupt.requested)
+    import tempfile
+
+    with tempfile.TemporaryDirectory(dir=workdir) as tmp:
+        spec_path, out_path = Path(tmp) / "spec.json", Path(tmp) / "out.npz"
+        spec_path.write_text(json.dumps(spec))
+        proc = subprocess.run([str(python), str(DRIVER), str(spec_path), str(out_path)],
+                              capture_output=True, text=True, timeout=timeout, cwd=tmp)
+        if not out_path.is_file():
+            raise CoSimulationError(f"libcosim driver under {python} failed "
+                                    f"(exit {proc.returncode}): {proc.stderr[-2000:]}")
+        with np.load(out_path, allow_pickle=False) as z:
+            out = {k: z[k] for k in z.files}
+        out["error"] = str(out["error"])
+        out["steps"] = int(out["steps"])
+        out["stdout"] = proc.stdout
+        return out
+
+
+def output_columns(source: Master | SystemDescription) -> list[tuple[str, str, int]]:
+    """``(role, row, element)`` of every Real and Integer output of every FMU."""
+    return [(role, r.name, i) for role, rows in row_tables(source).items()
+            for r in rows.values() if r.causality == "output"
+            and r.type in ("Real", "Integer") for i in range(len(r.vrs))]
+
+
+def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, Any],
+              columns: Sequence[tuple[str, str, int]], *, decimation: int = 1,
+              peak_rows: Sequence[tuple[str, str]] = ()) -> Any:
+    """A :class:`~railcosim.orchestrator.report.results.Result` (with its summary) from a
+    libcosim or Jacobi record of :func:`output_columns`, so the figures of merit are
+    computed exactly as for railcosim's own runs; ``source``: the master that was set
+    up, or the system run (its FMUs' modelDescriptions name the columns).
+
+    With a record of every step, the contact-mode changes and the peaks of
+    ``peak_rows`` come from every step (as railcosim's :class:`Recorder` keeps them)
+    and the columns keep every ``decimation``-th step, each mode change and the end.
+    """
+    from ..engine.statistics import ModeChange, Statistics
+    from ..report.results import Result, summarize
+
+    system = source if isinstance(source, SystemDescription) else source.system
+    tables = row_tables(source)
+    t = np.asarray(out["t"], dtype=float)
+    vals = np.asarray(out["values"], dtype=float)
+    full: dict[str, np.ndarray] = {}
+    for k, c in enumerate(columns):
+        col = vals[:, k]
+        full[column_name(c, tables)] = (col.astype(np.int64)
+                                        if tables[c[0]][c[1]].type == "Integer" else col)
+    h = float(out.get("step_s") or (t[1] - t[0] if t.size > 1 else 0.0))
+    stats = Statistics(accepted=int(out["steps"]), min_step_s=h, max_step_s=h, t_start_s=0.0,
+                       t_reached_s=float(t[-1]) if t.size else 0.0,
+                       wall_time_s=float(out["wall_time_s"]))
+    keep = np.zeros(t.size, dtype=bool)
+    keep[decimation - 1::decimation] = True
+    keep[-1:] = True
+    role, row = system.mode_role, system.mode_row
+    for i in range(4):
+        m = full.get(f"{role}.{row}[{i + 1}]")
+        if m is None:
+            continue
+        changed = np.flatnonzero(np.diff(m) != 0) + 1
+        keep[changed] = True
+        for k in changed:
+            stats.mode_changes.append(ModeChange(float(t[k]), float(t[k] - h), i + 1,
+                                                 int(m[k - 1]), int(m[k])))
+    stats.mode_changes.sort(key=lambda c: c.t_s)
+    peaks: dict[str, tuple[float, float]] = {}
+    for prole, prow in peak_rows:
+        for name, y in full.items():
+            if name.startswith(f"{prole}.{prow}[") and y.size:
+                k = int(np.argmax(np.abs(y)))
+                peaks[name] = (float(abs(y[k])), float(t[k]))
+    cols: dict[str, np.ndarray] = {"t_s": t[keep], "h_s": np.full(int(keep.sum()), h)}
+    cols.update({name: y[keep] for name, y in full.items()})
+    error = str(out.get("error") or "") or None
+    from ..engine.column_units import system_columns
+
+    result = Result(scenario=scenario, columns=cols, stats=stats, peaks=peaks,
+                    complete=error is None, error=error,
+                    column_info=system_columns({r: c.path for r, c in
+                                                system.components.items()}))
+    result.summary = summarize(result)
+    return result
+
+
+def ensure_libcosim_venv(path: Path) -> Path:
+    """A fresh virtual environment at ``path`` with only libcosimpy and numpy (the
+    versions of this environment), created once; returns its Python."""
+    import importlib.metadata
+    import venv
+
+    python = path / "bin" / "python"
+    marker = path / "railcosim-ok"
+    if marker.is_file() and python.is_file():
+        return python
+    pins = [f"libcosimpy=={importlib.metadata.version('libcosimpy')}",
+            f"numpy=={np.__version__}"]
+    venv.EnvBuilder(with_pip=True, clear=True).create(path)
+    proc = subprocess.run([str(python), "-m", "pip", "install", "-q", *pins],
+                          capture_output=True, text=True, timeout=900)
+    if proc.returncode != 0:
+        raise CoSimulationError(f"cannot install {' '.join(pins)} into {path}: "
+                                f"{proc.stderr[-1500:]}")
+    marker.write_text(" ".join(pins) + "\n")
+    return python
