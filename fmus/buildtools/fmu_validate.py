@@ -1,6 +1,6 @@
 """Compliance checks of a built FMU: fmpy's validator plus railcosim's promises.
 
-Promises checked beyond ``fmpy.validation.validate_fmu`` (ARCHITECTURE.md):
+Promises checked beyond ``fmpy.validation.validate_fmu`` (docs/architecture.md, "Promises"):
 every Real variable carries a unit defined in ``UnitDefinitions``; the FMU can
 get and set its state; ``ModelStructure`` lists ``InitialUnknowns`` when it has
 outputs; every variable has a description.

@@ -1,6 +1,6 @@
 """The reproduce report's stability section computed with the real model (one vehicle).
 
-``report_stability.write_stability`` finds each paper vehicle's critical speed on a
+``study.reproduce.write_stability`` finds each paper vehicle's critical speed on a
 coarse grid refined by Brent's method; checked here against the sign of the
 least-damped real part computed directly on either side of it, and rendered into
 the report.
@@ -12,8 +12,8 @@ import json
 
 import pytest
 
-from railcosim.orchestrator import report_stability
-from railcosim.orchestrator.report import write_report
+from railcosim.orchestrator.report.document import write_report
+from railcosim.orchestrator.study import reproduce
 from railcosim.orchestrator.study.reproduce import paper_dir
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
@@ -25,8 +25,8 @@ MPH = 0.44704
 def test_section_holds_a_critical_speed_where_the_real_part_changes_sign(
         fmu_dir, tmp_path, monkeypatch):
     name = "conventional_new_aar"
-    monkeypatch.setattr(report_stability, "VEHICLES", (name,))
-    path = report_stability.write_stability(tmp_path, n_speeds=3, fmu_dir=fmu_dir)
+    monkeypatch.setattr(reproduce, "STABILITY_VEHICLES", (name,))
+    path = reproduce.write_stability(tmp_path, n_speeds=3, fmu_dir=fmu_dir)
     data = json.loads(path.read_text())
     assert data["reading"] == "damper_removed" and data["n_speeds"] == 3
     entry = data["vehicles"][name]

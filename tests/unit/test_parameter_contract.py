@@ -24,9 +24,9 @@ from railcosim.fmus.common.slave_base import FmuInputError
 from railcosim.fmus.track.track_slave import TrackSlave
 from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
 from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
-from railcosim.orchestrator import parameter_binding as binding
 from railcosim.orchestrator.engines.reference_solver import _cached_table
 from railcosim.orchestrator.errors import ScenarioError
+from railcosim.orchestrator.study import parameter_binding as binding
 from railcosim.orchestrator.study.scenario import SCHEMA, scenario_from_dict
 
 FT, IN = 0.3048, 0.0254
