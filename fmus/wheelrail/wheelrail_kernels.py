@@ -1,16 +1,18 @@
 """Compiled contact evaluation: :func:`evaluate_contact` as one numba kernel (model.md §2.5).
 
-The same equations, in the same order of operations, as the numpy implementation
-in ``wheelrail_normal.py`` (which stays the documented reference and the fallback
-without numba, ``common/jit.py``): table interpolation (C-9), creepages
-(C-17..C-19), Kalker's law with the cubic saturation (C-20..C-22) or FASTSIM
-(C-21a..C-21c, ``wheelrail_fastsim.py``), the normal-force
-fixed point of single- and two-point contact (C-26..C-29, one convergence test
-over all wheels and patches, as there), the consistency procedure (C-33),
-resultants (C-30..C-32), work and Nadal (C-34, C-35) and the rate derivatives
-(C-36). Arrays are ``(patch, side, wheelset)`` as in the numpy code; the kernel
-loops over their elements instead of broadcasting (a contact evaluation is a few
-hundred numpy calls on 16-element arrays, whose cost is the call, not the data).
+The numpy implementation in ``wheelrail_normal.py`` broadcasts over arrays
+``(patch, side, wheelset)`` (it is the fallback without numba, ``common/jit.py``);
+this kernel loops over their elements instead, because a contact evaluation is a
+few hundred numpy calls on 16-element arrays whose cost is the call, not the data.
+The formulas are not restated here: both paths call the same ``jitable`` functions
+(with arrays there, scalars here), for the table interpolation (C-9,
+``wheelrail_table``), creepages, Kalker's law and the cubic saturation
+(C-17..C-22, ``wheelrail_creep``) or FASTSIM (C-21a..C-21c, ``wheelrail_fastsim``),
+the normal-force fixed point of single- and two-point contact (C-26..C-29, one
+convergence test over all wheels and patches), the consistency procedure's margins
+and fallbacks (C-33), resultants and rate derivatives (C-30..C-32, C-36,
+``wheelrail_normal``), work and Nadal (C-34, C-35, ``wheelrail_indices``). What
+stays twice is the procedure around them (loops here, masks there).
 
 ``tests/unit/test_wheelrail_kernels.py`` compares every output with
 :func:`~.wheelrail_normal.evaluate_contact` in every mode and fallback.
@@ -19,32 +21,50 @@ hundred numpy calls on 16-element arrays, whose cost is the call, not the data).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from ..common.jit import njit
+from .wheelrail_creep import (
+    absolute_yaw_rate,
+    creepages,
+    kalker_cubic,
+    kalker_slopes,
+    kalker_spin_ratio,
+)
 from .wheelrail_fastsim import patch_forces
+from .wheelrail_indices import contact_work, wheel_indices
 from .wheelrail_normal import (
-    _PAST,
+    CREEP_LAWS,
     DERAIL_NADAL,
     DERAIL_OK,
     DERAIL_RANGE,
     MODE_SINGLE,
     MODE_TWO_LEFT,
     MODE_TWO_RIGHT,
+    N_FLOOR,
     PATCHES,
+    SIDE_SIGN,
     V_MIN,
     ContactParams,
     ContactResult,
     Kinematics,
+    constrained_rail_force,
+    entry_margin,
+    fallback_excursions,
+    normal_start,
+    patch_balance,
+    patch_resultants,
+    rate_terms,
+    single_point_normal,
+    two_point_determinant,
+    two_point_normal,
 )
-from .wheelrail_table import RuntimeTable
+from .wheelrail_table import RUN_FIELDS, RuntimeTable, hermite_power, table_interval
 
-#: rows of the kinematics array the kernel takes, in :class:`Kinematics` field order
-KIN_FIELDS = ("V", "y", "vy", "psi", "dpsi", "omega", "Q_L", "Q_R", "y_rail_L", "y_rail_R",
-              "v_rail_L", "v_rail_R", "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R",
-              "kappa", "y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R")
+#: rows of the kinematics array the kernel takes: the :class:`Kinematics` fields in order
+KIN_FIELDS = tuple(f.name for f in fields(Kinematics))
 #: per-patch result quantities, each 4 rows (L1, L2, R1, R2) of the output array
 PATCH_QUANTITIES = ("N", "Fx", "Ft", "Mn", "xi_x", "xi_t", "phi", "work")
 #: per-wheelset result rows of the output array, after the per-patch block
@@ -55,9 +75,8 @@ WHEELSET_ROWS = ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "Y_L", "Y
 N_OUT = 4 * len(PATCH_QUANTITIES) + len(WHEELSET_ROWS)
 _ROW = {name: 4 * len(PATCH_QUANTITIES) + k for k, name in enumerate(WHEELSET_ROWS)}
 # the kernels' indices, named from the tuples above (a left/right pair: "_L" row, then +1)
-_KIN = {name: k for k, name in enumerate(KIN_FIELDS)}
 (_I_V, _I_Y, _I_VY, _I_PSI, _I_DPSI, _I_OMEGA, _I_Q, _I_Y_RAIL, _I_V_RAIL, _I_K_RAIL,
- _I_C_RAIL, _I_KAPPA, _I_Y_IRR, _I_V_IRR) = (_KIN[n] for n in (
+ _I_C_RAIL, _I_KAPPA, _I_Y_IRR, _I_V_IRR) = (KIN_FIELDS.index(n) for n in (
     "V", "y", "vy", "psi", "dpsi", "omega", "Q_L", "y_rail_L", "v_rail_L", "k_rail_L",
     "c_rail_L", "kappa", "y_irr_L", "v_irr_L"))
 # first row of each per-patch quantity (+ 2 side + patch: L1, L2, R1, R2)
@@ -68,8 +87,10 @@ _KIN = {name: k for k, name in enumerate(KIN_FIELDS)}
     _ROW[n] for n in ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "Y_L", "LV_L", "nadal_L",
                       "delta_L", "r_L", "dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega",
                       "W_L", "two_point_margin", "entry_margin_L"))
-# field indices of RUN_FIELDS = (delta, r, arm, ca, cb, k11, k22, k23, k33)
-_D, _R, _ARM, _CA, _CB, _K11, _K22, _K23, _K33 = 0, 1, 2, 3, 4, 5, 6, 7, 8
+# the table fields (first axis of the geometry arrays)
+_D, _R, _ARM, _CA, _CB, _K11, _K22, _K23, _K33 = (RUN_FIELDS.index(f) for f in (
+    "delta", "r", "arm", "ca", "cb", "k11", "k22", "k23", "k33"))
+_FASTSIM = CREEP_LAWS.index("fastsim")
 
 
 @dataclass(frozen=True)
@@ -82,17 +103,16 @@ class KernelTable:
     on_flange: np.ndarray  # (field, side) flange point at the onset
     has_onset: np.ndarray  # (side,) bool
     yfc: np.ndarray        # (side,) onset excursion, +inf / -inf without one
+    yfc0: np.ndarray       # (side,) onset excursion, 0 without one
 
     @classmethod
     def of(cls, table: RuntimeTable) -> KernelTable:
-        yL, yR = table.onset_y["left"], table.onset_y["right"]
-        return cls(y=np.ascontiguousarray(table.y, dtype=float),
-                   coef=np.ascontiguousarray(table._coef, dtype=float),
-                   on_tread=np.ascontiguousarray(table.on_tread, dtype=float),
-                   on_flange=np.ascontiguousarray(table.on_flange, dtype=float),
-                   has_onset=np.array([yL is not None, yR is not None]),
-                   yfc=np.array([yL if yL is not None else np.inf,
-                                 yR if yR is not None else -np.inf]))
+        def arr(a: np.ndarray) -> np.ndarray:
+            return np.ascontiguousarray(a, dtype=float)
+
+        return cls(y=arr(table.y), coef=arr(table.coef), on_tread=arr(table.on_tread),
+                   on_flange=arr(table.on_flange), has_onset=table.has_onset.copy(),
+                   yfc=arr(table.yfc), yfc0=arr(table.yfc0))
 
 
 def kinematics_array(kin: Kinematics, n: int) -> np.ndarray:
@@ -104,115 +124,90 @@ def kinematics_array(kin: Kinematics, n: int) -> np.ndarray:
 
 
 @njit
-def _saturation_scale(beta: float) -> float:
-    """``S(beta)/beta`` (C-21, C-22), written as ``wheelrail_creep.saturation_scale``."""
-    b = min(beta, 3.0)
-    return (1.0 + b * (b / 27.0 - 1.0 / 3.0)) * (3.0 / max(beta, 3.0))
-
-
-@njit
 def _table_point(y, coef, s, e, g, p, k):
     """Hermite interpolation (C-9) of side ``s`` at excursion ``e`` into ``g[:, p, s, k]``."""
-    m = y.shape[0]
-    xq = min(max(e, y[0]), y[m - 1])
-    lo, hi = 0, m                       # searchsorted(y, xq, side="right")
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if y[mid] <= xq:
-            lo = mid + 1
-        else:
-            hi = mid
-    i = min(max(lo - 1, 0), m - 2)
-    t = (xq - y[i]) / (y[i + 1] - y[i])
+    i, t = table_interval(y, e)
     for f in range(coef.shape[2]):
-        g[f, p, s, k] = coef[i, s, f, 0] + t * (coef[i, s, f, 1]
-                                                + t * (coef[i, s, f, 2] + t * coef[i, s, f, 3]))
+        g[f, p, s, k] = hermite_power(coef[i, s, f, 0], coef[i, s, f, 1], coef[i, s, f, 2],
+                                      coef[i, s, f, 3], t)
 
 
 @njit
 def _creepages(g, cr, V, omega, edot, psi, yaw_abs):
     """Creepages of every patch (C-17..C-19) into ``cr[(x, t, phi), p, s, k]``."""
-    n = V.shape[0]
     for p in range(2):
         for s in range(2):
-            sg = 1.0 if s == 0 else -1.0
-            for k in range(n):
-                d = g[_D, p, s, k]
-                cd = math.cos(d)
-                cr[0, p, s, k] = (V[k] - g[_R, p, s, k] * omega[k]
-                                  - sg * g[_ARM, p, s, k] * yaw_abs[k]) / V[k]
-                cr[1, p, s, k] = (edot[s, k] / V[k] - psi[k]) / cd
-                cr[2, p, s, k] = (yaw_abs[k] * cd - sg * omega[k] * math.sin(d)) / V[k]
+            for k in range(V.shape[0]):
+                cr[0, p, s, k], cr[1, p, s, k], cr[2, p, s, k] = creepages(
+                    V[k], omega[k], g[_R, p, s, k], g[_ARM, p, s, k], SIDE_SIGN[s],
+                    g[_D, p, s, k], edot[s, k], psi[k], yaw_abs[k])
 
 
 @njit
 def _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw):
     """Normal and creep forces (C-26..C-29): ``_solve`` of wheelrail_normal, per element.
 
-    ``law``: index into ``wheelrail_normal.CREEP_LAWS`` (0 Kalker + cubic saturation,
-    1 FASTSIM). Writes ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces
-    ``n_raw``; returns the iteration count (one convergence test over all elements).
+    ``law``: index into ``wheelrail_normal.CREEP_LAWS``. Writes
+    ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces ``n_raw``; returns
+    the iteration count (one convergence test over all elements).
     """
     n = Q.shape[1]
     N = np.empty((2, 2, n))
-    new = np.empty((2, 2, n))
     rx = np.empty((2, 2, n))
     rm = np.empty((2, 2, n))
     rt = np.empty((2, 2, n))
     a1 = np.empty((2, 2, n))
     a2 = np.empty((2, 2, n))
+    cd = np.empty((2, 2, n))            # cos d and s sin d of every patch
+    ssd = np.empty((2, 2, n))
+    for p in range(2):
+        for s in range(2):
+            for k in range(n):
+                cd[p, s, k] = np.cos(g[_D, p, s, k])
+                ssd[p, s, k] = SIDE_SIGN[s] * np.sin(g[_D, p, s, k])
     qmax = -np.inf
     for s in range(2):
         for k in range(n):
-            N[0, s, k] = Q[s, k] / math.cos(g[_D, 0, s, k])
-            N[1, s, k] = 0.5 * Q[s, k] / math.cos(g[_D, 1, s, k]) if two[s, k] else 0.0
+            n_tread, n_flange = normal_start(Q[s, k], cd[0, s, k], cd[1, s, k])
+            N[0, s, k] = n_tread
+            N[1, s, k] = n_flange if two[s, k] else 0.0
             qmax = max(qmax, Q[s, k])
     qmax = 1.0 + qmax
     it = 0
     for it in range(1, max_iter + 1):  # noqa: B007
         for p in range(2):
             for s in range(2):
-                sg = 1.0 if s == 0 else -1.0
                 for k in range(n):
-                    npk = max(N[p, s, k], 1e-9)
-                    if law == 1 and p == 1 and not two[s, k]:      # unloaded: no patch
+                    npk = max(N[p, s, k], N_FLOOR)
+                    xi_x, xi_t, phi = cr[0, p, s, k], cr[1, p, s, k], cr[2, p, s, k]
+                    if law == _FASTSIM and p == 1 and not two[s, k]:  # unloaded: no patch
                         rtk, rx[p, s, k], rm[p, s, k] = 0.0, 0.0, 0.0
-                    elif law == 1:                                  # FASTSIM (C-21a..c)
+                    elif law == _FASTSIM:                               # (C-21a..c)
                         fxf, ftf, mnf = patch_forces(
                             g[_CA, p, s, k], g[_CB, p, s, k], g[_K11, p, s, k],
-                            g[_K22, p, s, k], g[_K23, p, s, k], npk, cr[0, p, s, k],
-                            cr[1, p, s, k], cr[2, p, s, k], mu)
+                            g[_K22, p, s, k], g[_K23, p, s, k], npk, xi_x, xi_t, phi, mu)
                         rtk, rx[p, s, k], rm[p, s, k] = ftf / npk, fxf / npk, mnf / npk
-                    else:                                           # Kalker + cubic (C-22)
-                        c = np.cbrt(npk)
-                        c23 = c * c
-                        fxk = -g[_K11, p, s, k] * cr[0, p, s, k] * c23
-                        ftk = (-g[_K22, p, s, k] * cr[1, p, s, k] * c23
-                               + -g[_K23, p, s, k] * cr[2, p, s, k] * npk)
-                        sc = _saturation_scale(math.hypot(fxk, ftk) / (mu * npk))
-                        rtk = ftk * sc / npk
-                        rx[p, s, k] = fxk * sc / npk
-                        rm[p, s, k] = ((g[_K23, p, s, k] * npk * cr[1, p, s, k]
-                                        - g[_K33, p, s, k] * c23 * c23 * cr[2, p, s, k])
-                                       * sc / npk)
-                    d = g[_D, p, s, k]
-                    cd, sgn_sd = math.cos(d), sg * math.sin(d)
-                    a1[p, s, k] = cd + rtk * sgn_sd
-                    a2[p, s, k] = sgn_sd - rtk * cd
+                    else:                                               # (C-20..C-22)
+                        sx, st, sp = kalker_slopes(g[_K11, p, s, k], g[_K22, p, s, k],
+                                                   g[_K23, p, s, k], xi_x, xi_t, phi)
+                        rx[p, s, k], rtk, scale, n23 = kalker_cubic(sx, st, sp, npk, mu)
+                        rm[p, s, k] = kalker_spin_ratio(g[_K23, p, s, k], g[_K33, p, s, k],
+                                                        xi_t, phi, npk, n23, scale)
+                    a1[p, s, k], a2[p, s, k] = patch_balance(cd[p, s, k], ssd[p, s, k], rtk)
                     rt[p, s, k] = rtk
         change = 0.0
         for s in range(2):
             for k in range(n):
                 if two[s, k]:
-                    det = a1[0, s, k] * a2[1, s, k] - a1[1, s, k] * a2[0, s, k]
-                    new[0, s, k] = (Q[s, k] * a2[1, s, k] - a1[1, s, k] * F_two[s, k]) / det
-                    new[1, s, k] = (a1[0, s, k] * F_two[s, k] - a2[0, s, k] * Q[s, k]) / det
+                    det = two_point_determinant(a1[0, s, k], a2[0, s, k], a1[1, s, k],
+                                                a2[1, s, k])
+                    n_tread, n_flange = two_point_normal(Q[s, k], F_two[s, k], a1[0, s, k],
+                                                         a2[0, s, k], a1[1, s, k],
+                                                         a2[1, s, k], det)
                 else:
-                    new[0, s, k] = Q[s, k] / a1[0, s, k]
-                    new[1, s, k] = 0.0
-                for p in range(2):
-                    change = max(change, abs(new[p, s, k] - N[p, s, k]))
-                    N[p, s, k] = new[p, s, k]
+                    n_tread, n_flange = single_point_normal(Q[s, k], a1[0, s, k]), 0.0
+                change = max(change, abs(n_tread - N[0, s, k]), abs(n_flange - N[1, s, k]))
+                N[0, s, k], N[1, s, k] = n_tread, n_flange
         if change <= tol * qmax:
             break
     for p in range(2):
@@ -228,8 +223,8 @@ def _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw):
 
 
 @njit
-def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, law, max_iter, tol,
-                   kin, modes_prev, out, modes, derail, oor):
+def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, yfc0, mu, law, max_iter,
+                   tol, kin, modes_prev, out, modes, derail, oor):
     """One contact evaluation of all wheelsets (model.md §2.5, C-26..C-36).
 
     ``kin``: ``(len(KIN_FIELDS), n)``; writes ``out`` ``(N_OUT, n)`` (rows: per-patch
@@ -256,7 +251,7 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, law, max_i
     lo, hi = ty[0], ty[ty.shape[0] - 1]
     for k in range(n):
         V[k] = max(kin[_I_V, k], V_MIN)
-        yaw_abs[k] = kin[_I_DPSI, k] + kin[_I_V, k] * kin[_I_KAPPA, k]
+        yaw_abs[k] = absolute_yaw_rate(kin[_I_DPSI, k], kin[_I_V, k], kin[_I_KAPPA, k])
         oor[k] = False
         for s in range(2):
             e[s, k] = kin[_I_Y, k] - kin[_I_Y_RAIL + s, k]
@@ -266,15 +261,19 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, law, max_i
             c_r[s, k] = kin[_I_C_RAIL + s, k]
             if e[s, k] < lo or e[s, k] > hi:
                 oor[k] = True
-            y_fc0 = yfc[s] if math.isfinite(yfc[s]) else 0.0
-            F_two[s, k] = (k_r[s, k] * (kin[_I_Y, k] - y_fc0 - kin[_I_Y_IRR + s, k])
-                           + c_r[s, k] * (kin[_I_VY, k] - kin[_I_V_IRR + s, k]))
+            F_two[s, k] = constrained_rail_force(k_r[s, k], c_r[s, k], kin[_I_Y, k], yfc0[s],
+                                                 kin[_I_Y_IRR + s, k], kin[_I_VY, k],
+                                                 kin[_I_V_IRR + s, k])
+        margin_L = entry_margin(e[0, k], yfc[0], SIDE_SIGN[0])
+        margin_R = entry_margin(e[1, k], yfc[1], SIDE_SIGN[1])
+        out[_O_ENTRY_MARGIN, k] = margin_L
+        out[_O_ENTRY_MARGIN + 1, k] = margin_R
         mp = modes_prev[k]
         if mp == MODE_TWO_LEFT or mp == MODE_TWO_RIGHT:
             c = mp
-        elif has_onset[0] and e[0, k] >= yfc[0]:
+        elif margin_L >= 0:
             c = MODE_TWO_LEFT
-        elif has_onset[1] and e[1, k] <= yfc[1]:
+        elif margin_R >= 0:
             c = MODE_TWO_RIGHT
         else:
             c = MODE_SINGLE
@@ -304,8 +303,6 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, law, max_i
                 any_failed = any_failed or failed[s, k]
                 nmin = min(nmin, n_raw[0, s, k], n_raw[1, s, k])
         out[_O_TWO_POINT_MARGIN, k] = nmin
-        out[_O_ENTRY_MARGIN, k] = e[0, k] - yfc[0]
-        out[_O_ENTRY_MARGIN + 1, k] = yfc[1] - e[1, k]
     if any_failed:
         # fall back to single-point: tread if the flange pulled, flange if the tread did
         g_fb = np.empty((nf, 2, 2, n))
@@ -313,13 +310,10 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, mu, law, max_i
         f_fb = np.empty((4, 2, 2, n))
         raw_fb = np.empty((2, 2, n))
         for s in range(2):
-            fin = yfc[s] if math.isfinite(yfc[s]) else 0.0
             for k in range(n):
-                if n_raw[1, s, k] <= 0:
-                    e_fb = min(e[s, k], fin) if s == 0 else max(e[s, k], fin)
-                else:
-                    e_fb = max(e[s, k], fin + _PAST) if s == 0 else min(e[s, k], fin - _PAST)
-                _table_point(ty, coef, s, e_fb, g_fb, 0, k)
+                e_tread, e_flange = fallback_excursions(e[s, k], yfc0[s], SIDE_SIGN[s])
+                _table_point(ty, coef, s, e_tread if n_raw[1, s, k] <= 0 else e_flange,
+                             g_fb, 0, k)
                 for f in range(nf):
                     g_fb[f, 1, s, k] = g_fb[f, 0, s, k]
         _creepages(g_fb, cr_fb, V, kin[_I_OMEGA], edot, kin[_I_PSI], yaw_abs)
@@ -352,19 +346,19 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
         d_spin = d_yaw = d_lat = d_y = 0.0
         climb = False
         for s in range(2):
-            sg = 1.0 if s == 0 else -1.0
             two_s = cand[k] == (MODE_TWO_LEFT if s == 0 else MODE_TWO_RIGHT)
             fy_wheel = 0.0
             dmax = -np.inf                  # max over patches of (delta if loaded else 0)
             lat_wheel = 0.0
             for p in range(2):
                 d = g[_D, p, s, k]
-                cd, sd = math.cos(d), math.sin(d)
                 N, Fx, Ft, Mn = (forces[0, p, s, k], forces[1, p, s, k], forces[2, p, s, k],
                                  forces[3, p, s, k])
-                fy_wheel += Ft * cd - sg * N * sd
-                Mz += -sg * g[_ARM, p, s, k] * Fx + Mn * cd
-                Ts += -g[_R, p, s, k] * Fx - sg * Mn * sd
+                fy, mz, ts = patch_resultants(N, Fx, Ft, Mn, np.cos(d), np.sin(d),
+                                              g[_R, p, s, k], g[_ARM, p, s, k], SIDE_SIGN[s])
+                fy_wheel += fy
+                Mz += mz
+                Ts += ts
                 active = N > 0
                 xi_x = cr[0, p, s, k] if active else 0.0
                 xi_t = cr[1, p, s, k] if active else 0.0
@@ -377,27 +371,21 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
                 out[_O_XI_X + row, k] = xi_x
                 out[_O_XI_T + row, k] = xi_t
                 out[_O_PHI + row, k] = phi
-                out[_O_WORK + row, k] = -(Fx * xi_x + Ft * xi_t)      # (C-34)
+                out[_O_WORK + row, k] = contact_work(Fx, Ft, xi_x, xi_t)
                 dmax = max(dmax, d if active else 0.0)
-                # (C-36) secant derivatives at the final normal forces
-                npk = max(N, 1e-9)
-                c23 = npk ** (2.0 / 3.0)
-                f11, f22 = g[_K11, p, s, k] * c23, g[_K22, p, s, k] * c23
-                fxs = -f11 * cr[0, p, s, k]
-                fts = -f22 * cr[1, p, s, k] - g[_K23, p, s, k] * npk * cr[2, p, s, k]
-                sc = _saturation_scale(math.hypot(fxs, fts) / (mu * npk)) if N > 0 else 0.0
-                d_spin += g[_R, p, s, k] ** 2 * f11 * sc / V[k]
-                d_yaw += g[_ARM, p, s, k] ** 2 * f11 * sc / V[k]
-                lat_wheel += f22 * sc / V[k]
+                if active:                      # (an unloaded patch adds 0)
+                    spin, yaw, lat = rate_terms(g[_K11, p, s, k], g[_K22, p, s, k],
+                                                g[_K23, p, s, k], cr[0, p, s, k],
+                                                cr[1, p, s, k], cr[2, p, s, k], N,
+                                                g[_R, p, s, k], g[_ARM, p, s, k], V[k], mu)
+                    d_spin += spin
+                    d_yaw += yaw
+                    lat_wheel += lat
             Fy += fy_wheel
             d_lat += -c_r[s, k] if two_s else -lat_wheel
             d_y += -k_r[s, k] if two_s else 0.0
-            t = math.tan(dmax)
-            nad = (t - mu) / (1.0 + mu * t)                               # (C-35)
-            Y = -sg * fy_wheel
-            LV = Y / Q[s, k]
-            if LV > nad and dmax > math.pi / 4:
-                climb = True
+            Y, LV, nad, climbing = wheel_indices(fy_wheel, SIDE_SIGN[s], Q[s, k], dmax, mu)
+            climb = climb or climbing
             out[_O_F_RAIL + s, k] = -fy_wheel
             out[_O_Y + s, k] = Y
             out[_O_LV + s, k] = LV
@@ -412,16 +400,17 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
         derail[k] = DERAIL_RANGE if oor[k] else (DERAIL_NADAL if climb else DERAIL_OK)
 
 
-#: the kinematics rows Kinematics.check requires >= 0: V, omega, rail stiffness, damping
-_NON_NEGATIVE = np.array([_I_V, _I_OMEGA, _I_K_RAIL, _I_K_RAIL + 1, _I_C_RAIL, _I_C_RAIL + 1])
+#: the kinematics rows ``Kinematics.check`` requires > 0 (loads) and >= 0 (speeds, rails)
+_POSITIVE = np.array([KIN_FIELDS.index(n) for n in Kinematics.LOADS])
+_NON_NEGATIVE = np.array([KIN_FIELDS.index(n)
+                          for n in Kinematics.FORWARD + Kinematics.RAIL_SUPPORT])
 
 
 def _check_array(kin_arr: np.ndarray) -> bool:
     """The fast input test of ``Kinematics.check`` on the array (True: all allowed)."""
     return (math.isfinite(float(kin_arr.sum()))
-            and float(kin_arr[_I_Q:_I_Q + 2].min()) > 0
+            and float(kin_arr[_POSITIVE].min()) > 0
             and float(kin_arr[_NON_NEGATIVE].min()) >= 0)
-
 
 
 class CompiledContact:
@@ -446,7 +435,7 @@ class CompiledContact:
             Kinematics(**{f: kin_arr[k] for k, f in enumerate(KIN_FIELDS)}).check()
         t, p = self.table, self.params
         return int(contact_kernel(t.y, t.coef, t.on_tread, t.on_flange, t.has_onset, t.yfc,
-                                  float(p.mu), p.law_index, int(p.max_iter), float(p.tol),
+                                  t.yfc0, float(p.mu), p.law_index, int(p.max_iter), float(p.tol),
                                   kin_arr,
                                   np.asarray(modes_prev, dtype=np.int64), self.out,
                                   self.modes, self.derail, self.oor))

@@ -1,9 +1,13 @@
 """Normal forces, two-point contact and the contact-mode logic (model.md §2.5, C-26..C-33).
 
-Numpy only (bundled into WheelRail.fmu). :func:`evaluate_contact` is the one
-entry point the slave and the in-process reference solver call: everything is
-vectorised over the wheelsets (arrays of shape ``(n,)``); the only loop is the
-fixed-point iteration on the creep-force ratios (a few passes).
+Numpy + ``common/jit.py`` (bundled into WheelRail.fmu). :func:`evaluate_contact` is
+the one entry point the slave and the in-process reference solver call: everything
+is vectorised over the wheelsets (arrays of shape ``(n,)``, per patch
+``(patch, side, wheelset)``); the only loop is the fixed-point iteration on the
+creep-force ratios (a few passes). The formulas of one patch or wheel are
+``jitable`` functions, here and in ``wheelrail_creep``, ``wheelrail_indices`` and
+``wheelrail_table``: this module calls them with arrays, the compiled kernel
+(``wheelrail_kernels``) with scalars, so each is written once.
 
 Modes per wheelset (``MODE_*``): 0 single-point at both wheels, 1 two-point
 (tread + flange) at the left wheel, 2 two-point at the right wheel.
@@ -16,9 +20,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .wheelrail_creep import creepages, saturation_scale
+from ..common.jit import jitable
+from .wheelrail_creep import (
+    absolute_yaw_rate,
+    creepages,
+    kalker_cubic,
+    kalker_forces,
+    kalker_slopes,
+    kalker_spin_ratio,
+    saturation_scale,
+)
 from .wheelrail_fastsim import patch_forces
-from .wheelrail_indices import contact_work, nadal_limit
+from .wheelrail_indices import contact_work, wheel_indices
 from .wheelrail_table import RUN_FIELDS, RuntimeTable
 
 MODE_SINGLE, MODE_TWO_LEFT, MODE_TWO_RIGHT = 0, 1, 2
@@ -29,6 +42,10 @@ V_MIN = 0.5
 #: offset past an onset that selects the flange branch of the table [m]
 _PAST = 2.0e-7
 PATCHES = ("L1", "L2", "R1", "R2")
+#: sign of each side (left, right) in the formulas: sigma of model.md §2.4
+SIDE_SIGN = (1.0, -1.0)
+#: the floor of a patch's normal force in the creep law (an unloaded patch) [N]
+N_FLOOR = 1e-9
 
 
 class ContactInputError(ValueError):
@@ -96,6 +113,11 @@ class Kinematics:
     v_irr_L: np.ndarray | float = 0.0
     v_irr_R: np.ndarray | float = 0.0
 
+    #: inputs that must be > 0 (wheel loads), >= 0 when running forward, >= 0 (rails)
+    LOADS = ("Q_L", "Q_R")
+    FORWARD = ("V", "omega")
+    RAIL_SUPPORT = ("k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R")
+
     def check(self) -> None:
         """Raise :class:`ContactInputError` for non-finite values or bad loads/speeds."""
         # fast path: one finite test over everything, one sign test per group
@@ -105,10 +127,9 @@ class Kinematics:
         except ValueError:  # some scalars (e.g. y_irr = 0.0)
             allv = np.concatenate([np.atleast_1d(a) for a in vals])
         if (math.isfinite(float(np.sum(allv)))
-                and float(np.min(np.concatenate((self.Q_L, self.Q_R)))) > 0
-                and float(np.min(np.concatenate((self.V, self.omega, self.k_rail_L,
-                                                 self.k_rail_R, self.c_rail_L,
-                                                 self.c_rail_R)))) >= 0):
+                and float(np.min(np.concatenate([getattr(self, n) for n in self.LOADS]))) > 0
+                and float(np.min(np.concatenate([getattr(self, n) for n in
+                                                 self.FORWARD + self.RAIL_SUPPORT]))) >= 0):
             return
         for name, arr in vars(self).items():
             a = np.atleast_1d(np.asarray(arr, dtype=float))
@@ -116,21 +137,21 @@ class Kinematics:
             if bad.size:
                 k = int(bad[0])
                 raise ContactInputError(f"{name}[{k + 1}] = {float(a[k])!r}; allowed: finite")
-        for name in ("Q_L", "Q_R"):
+        for name in self.LOADS:
             a = np.asarray(getattr(self, name), dtype=float)
             bad = np.nonzero(a <= 0)[0]
             if bad.size:
                 k = int(bad[0])
                 raise ContactInputError(f"{name}[{k + 1}] = {float(a[k])!r} N; allowed > 0 "
                                         "(wheel unloaded: lost contact)")
-        for name in ("V", "omega"):
+        for name in self.FORWARD:
             a = np.asarray(getattr(self, name), dtype=float)
             bad = np.nonzero(a < 0)[0]
             if bad.size:
                 k = int(bad[0])
                 raise ContactInputError(f"{name}[{k + 1}] = {float(a[k])!r}; allowed >= 0 "
                                         "(forward running)")
-        for name in ("k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R"):
+        for name in self.RAIL_SUPPORT:
             a = np.asarray(getattr(self, name), dtype=float)
             bad = np.nonzero(a < 0)[0]
             if bad.size:
@@ -198,9 +219,97 @@ class ContactResult:
     dTspin_domega: np.ndarray | None = None
 
 
-_SGN = np.array([1.0, -1.0])[None, :, None]  # (patch, side, wheelset): left +1, right -1
+_SGN = np.array(SIDE_SIGN)[None, :, None]  # (patch, side, wheelset)
+_SIDE = np.array(SIDE_SIGN)[:, None]       # (side, wheelset)
 
 
+# ------------------------------------------------------- the formulas of one patch or wheel
+@jitable
+def constrained_rail_force(k_rail, c_rail, y, y_fc, y_irr, vy, v_irr):
+    """Lateral force on the rail of a wheel in two-point contact (C-29).
+
+    The rail is carried by the wheelset (``y_rail = y - y_fc``), so the force is its
+    own spring-damper's on the elastic part (``y_irr``, ``v_irr``: the unstrained
+    position of an irregular rail and its rate, model.md T-16).
+    """
+    return k_rail * (y - y_fc - y_irr) + c_rail * (vy - v_irr)
+
+
+@jitable
+def entry_margin(e, y_fc, side):
+    """``e_L - y_fc,L`` (left), ``y_fc,R - e_R`` (right) [m]: >= 0 once the wheel's
+    excursion reaches its two-point onset (C-33); -inf for ``y_fc = ±inf`` (none)."""
+    return side * (e - y_fc)
+
+
+@jitable
+def fallback_excursions(e, y_fc, side):
+    """Excursions of the single-point fallback of a rejected two-point wheel (C-33):
+    on the tread (``e`` held on the tread side of the onset ``y_fc``) and on the flange
+    (``e`` at least ``_PAST`` beyond it)."""
+    return (side * np.minimum(side * e, side * y_fc),
+            side * np.maximum(side * e, side * y_fc + _PAST))
+
+
+@jitable
+def normal_start(Q, cos_tread, cos_flange):
+    """First guess of the fixed point (C-26..C-28): ``Q / cos d`` on the tread (or
+    single) patch, half of that on the flange patch of a two-point wheel."""
+    return Q / cos_tread, 0.5 * Q / cos_flange
+
+
+@jitable
+def patch_balance(cos_d, side_sin_d, tau):
+    """Vertical and lateral force of a patch per unit normal force, with its lateral
+    creep force ``Ft = tau N``: ``cos d + s tau sin d``, ``s sin d - tau cos d`` (C-26..C-28)."""
+    return cos_d + tau * side_sin_d, side_sin_d - tau * cos_d
+
+
+@jitable
+def single_point_normal(Q, a1):
+    """Normal force of a single-point wheel (C-26): ``N a1 = Q``."""
+    return Q / a1
+
+
+@jitable
+def two_point_determinant(a1_t, a2_t, a1_f, a2_f):
+    """Determinant of the two-point equations (C-27, C-28) in ``(N_tread, N_flange)``."""
+    return a1_t * a2_f - a1_f * a2_t
+
+
+@jitable
+def two_point_normal(Q, F_rail, a1_t, a2_t, a1_f, a2_f, det):
+    """Tread and flange normal forces of a two-point wheel (C-27, C-28; Cramer's rule)."""
+    return (Q * a2_f - a1_f * F_rail) / det, (a1_t * F_rail - a2_t * Q) / det
+
+
+@jitable
+def patch_resultants(N, Fx, Ft, Mn, cos_d, sin_d, r, arm, side):
+    """A patch's share of the resultants on the wheelset (C-30..C-32): lateral force
+    ``Ft cos d - s N sin d``, yaw moment ``-s arm Fx + Mn cos d``, spin torque
+    ``-r Fx - s Mn sin d``."""
+    return (Ft * cos_d - side * N * sin_d, -side * arm * Fx + Mn * cos_d,
+            -r * Fx - side * Mn * sin_d)
+
+
+@jitable
+def rate_terms(k11, k22, k23, xi_x, xi_t, phi, N, r, arm, V, mu):
+    """A patch's share of the rate derivatives (C-36): ``r^2 f11 s / V``,
+    ``arm^2 f11 s / V`` and ``f22 s / V``.
+
+    ``f11 = k11 N^(2/3)``, ``f22 = k22 N^(2/3)`` and ``s``, the cubic law's secant
+    scale ``S(beta)/beta``, at the patch's normal force ``N`` (0 unloaded;
+    :func:`rate_derivatives`).
+    """
+    n = np.maximum(N, N_FLOOR)
+    n23 = n ** (2.0 / 3.0)
+    f11, f22 = k11 * n23, k22 * n23
+    fx, ft = kalker_forces(f11, f22, k23 * n, xi_x, xi_t, phi)
+    s = saturation_scale(np.hypot(fx, ft) / (mu * n)) * (N > 0)
+    return r ** 2 * f11 * s / V, arm ** 2 * f11 * s / V, f22 * s / V
+
+
+# ---------------------------------------------------------------- the numpy evaluation
 def _solve(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParams):
     """Normal and creep forces of all wheels and patches at once (C-26..C-29).
 
@@ -219,39 +328,31 @@ def _solve(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParam
     cd, sd = np.cos(d), np.sin(d)
     sgn_sd = _SGN * sd
     N = np.empty_like(d)
-    N[0] = Q / cd[0]
-    N[1] = np.where(two, 0.5 * Q / cd[1], 0.0)
+    N[0], n_flange = normal_start(Q, cd[0], cd[1])
+    N[1] = np.where(two, n_flange, 0.0)
     mu = params.mu
-    # Kalker's law (C-20) per unit of N^(2/3) (or N for f23), at the fixed creepages
-    kx = -geo["k11"] * cr[0]
-    kt_x, kt_phi = -geo["k22"] * cr[1], -geo["k23"] * cr[2]
+    slopes = kalker_slopes(geo["k11"], geo["k22"], geo["k23"], *cr)
     qmax = 1.0 + float(Q.max())
     it = 0
     fastsim = params.creep_law == "fastsim"
     for it in range(1, params.max_iter + 1):  # noqa: B007
-        Np = np.maximum(N, 1e-9)
+        Np = np.maximum(N, N_FLOOR)
         if fastsim:  # (C-21a..c), patch by patch
             rx, rt, rm = _fastsim_ratios(geo, Np, cr, mu, two)
         else:
-            c = np.cbrt(Np)
-            n23 = c * c
-            fx = kx * n23
-            ft = kt_x * n23 + kt_phi * Np
-            scale = saturation_scale(np.hypot(fx, ft) / (mu * Np))  # (C-22)
-            rt = ft * scale / Np
-        a1 = cd + rt * sgn_sd             # vertical coefficient per patch
-        a2 = sgn_sd - rt * cd             # lateral coefficient per patch
-        det = np.where(two, a1[0] * a2[1] - a1[1] * a2[0], 1.0)  # 1: unused (single point)
+            rx, rt, scale, n23 = kalker_cubic(*slopes, Np, mu)
+        a1, a2 = patch_balance(cd, sgn_sd, rt)
+        det = np.where(two, two_point_determinant(a1[0], a2[0], a1[1], a2[1]), 1.0)
+        n_tread, n_flange = two_point_normal(Q, F_two, a1[0], a2[0], a1[1], a2[1], det)
         new = np.empty_like(N)
-        new[0] = np.where(two, (Q * a2[1] - a1[1] * F_two) / det, Q / a1[0])
-        new[1] = np.where(two, (a1[0] * F_two - a2[0] * Q) / det, 0.0)
+        new[0] = np.where(two, n_tread, single_point_normal(Q, a1[0]))
+        new[1] = np.where(two, n_flange, 0.0)
         change = float(np.abs(new - N).max())
         N = new
         if change <= params.tol * qmax:
             break
     if not fastsim:
-        rx = fx * scale / Np
-        rm = (geo["k23"] * Np * cr[1] - geo["k33"] * n23 * n23 * cr[2]) * scale / Np
+        rm = kalker_spin_ratio(geo["k23"], geo["k33"], cr[1], cr[2], Np, n23, scale)
     Np = np.maximum(N, 0.0)
     return dict(N=Np, Fx=rx * Np, Ft=rt * Np, Mn=rm * Np), N, it
 
@@ -277,7 +378,7 @@ def rate_derivatives(geo: dict, N: np.ndarray, cr: tuple, two: np.ndarray, V: np
 
     With the saturation scale ``s = S(beta)/beta`` held (secant creep stiffness, never
     below the tangent one for the concave cubic law), per patch ``f11 = k11 N^(2/3)``,
-    ``f22 = k22 N^(2/3)``:
+    ``f22 = k22 N^(2/3)`` (:func:`rate_terms`):
 
     * ``dTspin/dOmega = -sum r^2 f11 s / V``   (from xi_x, C-17)
     * ``dMz/d(dpsi) = -sum arm^2 f11 s / V``   (from xi_x)
@@ -290,19 +391,12 @@ def rate_derivatives(geo: dict, N: np.ndarray, cr: tuple, two: np.ndarray, V: np
     bound the creep damping from below by half (model.md V-19b) to stabilise the
     held-force coupling; the held forces stay exact at the communication points.
     """
-    Np = np.maximum(N, 1e-9)
-    n23 = Np ** (2.0 / 3.0)
-    f11, f22 = geo["k11"] * n23, geo["k22"] * n23
-    fx, ft = -f11 * cr[0], -f22 * cr[1] - geo["k23"] * Np * cr[2]
-    cap = mu * Np
-    s = np.where(N > 0, saturation_scale(np.hypot(fx, ft) / cap), 0.0)
-    Vb = V[None, None, :]
-    d_spin = -(geo["r"] ** 2 * f11 * s / Vb).sum(axis=(0, 1))
-    d_yaw = -(geo["arm"] ** 2 * f11 * s / Vb).sum(axis=(0, 1))
-    lat_wheel = -(f22 * s / Vb).sum(axis=0)                      # (side, n)
-    d_lat = np.where(two, -c_r, lat_wheel).sum(axis=0)
-    d_y = np.where(two, -k_r, 0.0).sum(axis=0)
-    return {"dFy_dvy": d_lat, "dFy_dy": d_y, "dMz_ddpsi": d_yaw, "dTspin_domega": d_spin}
+    spin, yaw, lat = rate_terms(geo["k11"], geo["k22"], geo["k23"], cr[0], cr[1], cr[2], N,
+                                geo["r"], geo["arm"], V[None, None, :], mu)
+    lat_wheel = -lat.sum(axis=0)                                        # (side, n)
+    return {"dFy_dvy": np.where(two, -c_r, lat_wheel).sum(axis=0),
+            "dFy_dy": np.where(two, -k_r, 0.0).sum(axis=0),
+            "dMz_ddpsi": -yaw.sum(axis=(0, 1)), "dTspin_domega": -spin.sum(axis=(0, 1))}
 
 
 def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics,
@@ -321,35 +415,27 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
         kin.check()
     modes_prev = np.asarray(modes_prev, dtype=np.int64)
     V = np.maximum(np.asarray(kin.V, dtype=float), V_MIN)
-    yaw_abs = kin.dpsi + kin.V * kin.kappa
+    yaw_abs = absolute_yaw_rate(kin.dpsi, kin.V, kin.kappa)
     e = np.array([kin.y - kin.y_rail_L, kin.y - kin.y_rail_R])          # (side, n)
     edot = np.array([kin.vy - kin.v_rail_L, kin.vy - kin.v_rail_R])
     Q = np.array([kin.Q_L, kin.Q_R], dtype=float)
     lo, hi = table.y_range
     out_of_range = np.any((e < lo) | (e > hi), axis=0)
-    yL, yR = table.onset_y["left"], table.onset_y["right"]
-    yfc = np.array([yL if yL is not None else np.inf, yR if yR is not None else -np.inf])
-    enter_L = (yL is not None) & (e[0] >= yfc[0])
-    enter_R = (yR is not None) & (e[1] <= yfc[1])
+    margin = entry_margin(e, table.yfc[:, None], _SIDE)
     cand = np.where(modes_prev == MODE_TWO_LEFT, MODE_TWO_LEFT,
                     np.where(modes_prev == MODE_TWO_RIGHT, MODE_TWO_RIGHT,
-                             np.where(enter_L, MODE_TWO_LEFT,
-                                      np.where(enter_R, MODE_TWO_RIGHT, MODE_SINGLE))))
-    if yL is None:
-        cand = np.where(cand == MODE_TWO_LEFT, MODE_SINGLE, cand)
-    if yR is None:
-        cand = np.where(cand == MODE_TWO_RIGHT, MODE_SINGLE, cand)
+                             np.where(margin[0] >= 0, MODE_TWO_LEFT,
+                                      np.where(margin[1] >= 0, MODE_TWO_RIGHT, MODE_SINGLE))))
+    for side, mode in ((0, MODE_TWO_LEFT), (1, MODE_TWO_RIGHT)):
+        if not table.has_onset[side]:
+            cand = np.where(cand == mode, MODE_SINGLE, cand)
     two = np.array([cand == MODE_TWO_LEFT, cand == MODE_TWO_RIGHT])     # (side, n)
-    y_fc0 = np.where(np.isfinite(yfc), yfc, 0.0)[:, None]
     k_r = np.array([kin.k_rail_L, kin.k_rail_R], dtype=float)
     c_r = np.array([kin.c_rail_L, kin.c_rail_R], dtype=float)
-    # (C-29) the spring-damper acts on the rail's elastic part: with an irregular
-    # rail (model.md T-16) its unstrained position y_irr is subtracted
     zero = np.zeros_like(kin.y)
     y_irr = np.array([zero + kin.y_irr_L, zero + kin.y_irr_R])
     v_irr = np.array([zero + kin.v_irr_L, zero + kin.v_irr_R])
-    F_two = (k_r * (kin.y[None, :] - y_fc0 - y_irr)
-             + c_r * (kin.vy[None, :] - v_irr))
+    F_two = constrained_rail_force(k_r, c_r, kin.y, table.yfc0[:, None], y_irr, kin.vy, v_irr)
 
     single = table.evaluate_both(e)                                     # (field, side, n)
     tread = np.where(two[None], table.on_tread[:, :, None], single)
@@ -368,15 +454,10 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
     tried = two[0] | two[1]
     nmin = np.min(np.where(two[None], n_raw, np.inf), axis=(0, 1))
     two_point_margin = np.where(tried, nmin, np.inf)
-    entry_margin = np.array([e[0] - yfc[0], yfc[1] - e[1]])
     if np.any(failed):
         # fall back to single-point: tread if the flange pulled, flange if the tread did
-        fin = np.where(np.isfinite(yfc), yfc, 0.0)[:, None]
-        away = np.array([1.0, -1.0])[:, None]
-        e_tread = np.where(away > 0, np.minimum(e, fin), np.maximum(e, fin))
-        e_flange = np.where(away > 0, np.maximum(e, fin + _PAST), np.minimum(e, fin - _PAST))
-        e_fb = np.where(n_raw[1] <= 0, e_tread, e_flange)
-        fb = table.evaluate_both(e_fb)
+        e_tread, e_flange = fallback_excursions(e, table.yfc0[:, None], _SIDE)
+        fb = table.evaluate_both(np.where(n_raw[1] <= 0, e_tread, e_flange))
         geo_fb = {f: np.stack([fb[k], fb[k]]) for k, f in enumerate(RUN_FIELDS)}
         cr_fb = creep_of(geo_fb)
         no_two = np.zeros_like(two)
@@ -390,22 +471,17 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
         cand = np.where(failed[0] | failed[1], MODE_SINGLE, cand)
 
     d = geo["delta"]
-    cd, sd = np.cos(d), np.sin(d)
     N, Fx, Ft, Mn = forces["N"], forces["Fx"], forces["Ft"], forces["Mn"]
-    fy = Ft * cd - _SGN * N * sd                                        # rail on wheel, +y
+    fy, mz, ts = patch_resultants(N, Fx, Ft, Mn, np.cos(d), np.sin(d), geo["r"], geo["arm"],
+                                  _SGN)
     fy_wheel = fy.sum(axis=0)                                           # (side, n)
-    Fy = fy_wheel.sum(axis=0)
-    Mz = (-_SGN * geo["arm"] * Fx + Mn * cd).sum(axis=(0, 1))
-    Ts = (-geo["r"] * Fx - _SGN * Mn * sd).sum(axis=(0, 1))
     active = N > 0
     xi = [np.where(active, c, 0.0) for c in cr]
     work = contact_work(Fx, Ft, xi[0], xi[1])
     dmax = np.where(active, d, 0.0).max(axis=0)                         # (side, n)
-    nad = nadal_limit(dmax, params.mu)
-    Y = -np.array([1.0, -1.0])[:, None] * fy_wheel                      # toward the centre
-    LV = Y / Q
-    climb = np.any((LV > nad) & (dmax > np.pi / 4), axis=0)
-    derail = np.where(out_of_range, DERAIL_RANGE, np.where(climb, DERAIL_NADAL, DERAIL_OK))
+    Y, LV, nad, climbing = wheel_indices(fy_wheel, _SIDE, Q, dmax, params.mu)
+    derail = np.where(out_of_range, DERAIL_RANGE,
+                      np.where(np.any(climbing, axis=0), DERAIL_NADAL, DERAIL_OK))
 
     def per_patch(a: np.ndarray) -> dict:
         return {"L1": a[0, 0], "L2": a[1, 0], "R1": a[0, 1], "R2": a[1, 1]}
@@ -414,13 +490,14 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
     deriv = rate_derivatives(geo, N, cr, two_final, V, k_r, c_r, params.mu)
 
     return ContactResult(
-        Fy_ws=Fy, Mz_ws=Mz, Tspin_ws=Ts, F_rail_L=-fy_wheel[0], F_rail_R=-fy_wheel[1],
+        Fy_ws=fy_wheel.sum(axis=0), Mz_ws=mz.sum(axis=(0, 1)), Tspin_ws=ts.sum(axis=(0, 1)),
+        F_rail_L=-fy_wheel[0], F_rail_R=-fy_wheel[1],
         N=per_patch(N), Fx=per_patch(Fx), Ft=per_patch(Ft), Mn=per_patch(Mn),
         xi_x=per_patch(xi[0]), xi_t=per_patch(xi[1]), phi=per_patch(xi[2]),
         work=per_patch(work), Y_L=Y[0], Y_R=Y[1], LV_L=LV[0], LV_R=LV[1],
         nadal_L=nad[0], nadal_R=nad[1], delta_L=d[0, 0], delta_R=d[0, 1],
         r_L=geo["r"][0, 0], r_R=geo["r"][0, 1],
         modes=cand.astype(np.int64), derail=derail.astype(np.int64),
-        out_of_range=out_of_range, iterations=iters,
-        entry_margin=entry_margin, two_point_margin=two_point_margin, **deriv,
+        out_of_range=out_of_range, iterations=iters, entry_margin=margin,
+        two_point_margin=two_point_margin, **deriv,
     )

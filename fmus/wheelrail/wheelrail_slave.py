@@ -123,7 +123,7 @@ class WheelRailSlave(ModelSlave):
                     "numpy (numba not importable or RAILCOSIM_JIT=0)"))
         self.modes = np.zeros(N_WHEELSETS, dtype=np.int64)
         self.oor = np.zeros(N_WHEELSETS, dtype=bool)
-        self.y_el[...] = 0.0  # the rails start unstrained (MODEL.md §9, centred start)
+        self.y_el[...] = 0.0  # the rails start unstrained (T-7; the runs start centred)
         self.v_guess[...] = 0.0
         self.slope_guess[...] = 0.0
         self.v_hist[...] = 0.0

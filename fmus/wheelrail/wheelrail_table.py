@@ -1,6 +1,8 @@
 """Contact-geometry table: container, CSV file format, run-time interpolation (model.md §2.2).
 
-Numpy + standard library only (bundled into WheelRail.fmu). The table is built
+Numpy + standard library (bundled into WheelRail.fmu); the run-time lookup
+(:func:`table_interval`, :func:`hermite_power`) is ``common/jit.py``'s
+``jitable``, shared by the numpy path and the compiled kernel. The table is built
 by ``wheelrail_geometry.build_table`` (preprocessing) and stored as a plain CSV
 (a header row, then one row per lateral wheelset shift ``y_m``; readable by
 ``pandas.read_csv`` and spreadsheets as it is) with its metadata (setup and
@@ -26,8 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.jit import jitable
 from .wheelrail_hertz import effective_modulus, hertz_shape
-from .wheelrail_kalker import hermite, kalker_coefficients, pchip_slopes
+from .wheelrail_kalker import kalker_coefficients, pchip_slopes
 
 SIDES = ("left", "right")
 POINT_FIELDS = ("contact_angle_rad", "rolling_radius_m", "rail_contact_y_m",
@@ -193,7 +196,7 @@ def _read_meta(csv_path: Path) -> dict:
 class Materials:
     """Material constants (steel on steel by default).
 
-    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m of MODEL.md §11);
+    young [Pa], poisson [-] (0..0.5), shear [Pa] (G_m of model.md §2.3);
     min_ratio_b: lower bound of B/A (conformal contacts), documented in model.md §2.3.
     """
 
@@ -223,6 +226,21 @@ def patch_coefficients(r, delta, rail_curv, wheel_curv, mat: Materials) -> dict[
 
 #: per-patch quantities the run time interpolates (geometry + coefficients)
 RUN_FIELDS = ("delta", "r", "arm", "ca", "cb", "k11", "k22", "k23", "k33")
+
+
+@jitable
+def table_interval(y, e):
+    """``(i, t)``: the interval ``y[i] <= e < y[i+1]`` of the nodes ``y`` holding the
+    excursion ``e`` clipped to the table, and ``t = (e - y[i]) / (y[i+1] - y[i])`` (C-9)."""
+    xq = np.minimum(np.maximum(e, y[0]), y[-1])
+    i = np.minimum(np.maximum(np.searchsorted(y, xq, side="right") - 1, 0), y.shape[0] - 2)
+    return i, (xq - y[i]) / (y[i + 1] - y[i])
+
+
+@jitable
+def hermite_power(c0, c1, c2, c3, t):
+    """An interval's Hermite cubic in power form ``c0 + t (c1 + t (c2 + t c3))`` (C-9)."""
+    return c0 + t * (c1 + t * (c2 + t * c3))
 
 
 @dataclass
@@ -293,7 +311,7 @@ class RuntimeTable:
         return rt
 
     def _prepare(self) -> None:
-        """Side-stacked arrays for :meth:`evaluate_both` and the onset points."""
+        """Side-stacked arrays for :meth:`evaluate_both`, the onset points and excursions."""
         self.vals2 = np.stack([self.values["left"], self.values["right"]], axis=1)
         self.slopes2 = np.stack([self.slopes["left"], self.slopes["right"]], axis=1)
         k0 = int(np.argmin(np.abs(self.y)))
@@ -312,23 +330,22 @@ class RuntimeTable:
         h = np.diff(self.y)[:, None, None]
         y0, y1 = self.vals2[:-1], self.vals2[1:]
         m0, m1 = h * self.slopes2[:-1], h * self.slopes2[1:]
-        self._coef = np.stack([y0, m0, 3.0 * (y1 - y0) - 2.0 * m0 - m1,
-                               2.0 * (y0 - y1) + m0 + m1], axis=-1)
+        self.coef = np.stack([y0, m0, 3.0 * (y1 - y0) - 2.0 * m0 - m1,
+                              2.0 * (y0 - y1) + m0 + m1], axis=-1)
+        # the two-point onset excursion per side (C-33): +inf / -inf where there is none
+        # (the entry test never passes), and the same with 0 there (where it is an offset)
+        yL, yR = self.onset_y["left"], self.onset_y["right"]
+        self.has_onset = np.array([yL is not None, yR is not None])
+        self.yfc = np.array([yL if yL is not None else np.inf,
+                             yR if yR is not None else -np.inf])
+        self.yfc0 = np.where(self.has_onset, self.yfc, 0.0)
 
     def evaluate_both(self, e: np.ndarray) -> np.ndarray:
         """Load-carrying point quantities, array ``(field, side, n)``, at ``e`` ``(side, n)``.
 
         Monotone cubic Hermite interpolation (C-9), clipped to the table range.
         """
-        x = self.y
-        xq = np.clip(e, x[0], x[-1])
-        i = np.clip(np.searchsorted(x, xq, side="right") - 1, 0, len(x) - 2)
-        t = ((xq - x[i]) / (x[i + 1] - x[i]))[..., None]
-        c = self._coef[i, self._cols]                                   # (side, n, field, 4)
-        out = c[..., 0] + t * (c[..., 1] + t * (c[..., 2] + t * c[..., 3]))
+        i, t = table_interval(self.y, e)
+        c = self.coef[i, self._cols]                                    # (side, n, field, 4)
+        out = hermite_power(c[..., 0], c[..., 1], c[..., 2], c[..., 3], t[..., None])
         return np.moveaxis(out, -1, 0)
-
-    def evaluate(self, side: str, e: np.ndarray) -> dict[str, np.ndarray]:
-        """Load-carrying point quantities at excursions ``e`` [m] (clipped to the range)."""
-        v = hermite(self.y, self.values[side], self.slopes[side], e)
-        return {f: v[..., k] for k, f in enumerate(RUN_FIELDS)}

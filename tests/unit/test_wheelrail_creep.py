@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_creep import creep_forces, creepages, saturation
+from railcosim.fmus.wheelrail.wheelrail_creep import (
+    creepages,
+    kalker_cubic,
+    kalker_forces,
+    kalker_slopes,
+    kalker_spin_ratio,
+    saturation,
+)
 
 
 def test_saturation_properties():
@@ -20,18 +27,41 @@ def test_saturation_properties():
     assert np.all(np.diff(saturation(b)) > 0)
 
 
-def test_creep_forces_linear_then_saturated():
+def test_kalker_cubic_linear_then_saturated():
+    """The run-time law (per-load coefficients, C-20..C-22) against Kalker's linear law
+    with the absolute coefficients at the load and the cubic saturation's limits."""
     f11, f22, f23, f33, N, mu = 1e7, 9e6, 2e4, 50.0, 5e4, 0.3
-    fx, ft, mn, beta = creep_forces(1e-6, -2e-6, 0.0, f11, f22, f23, f33, N, mu)
+    k11, k22, k23, k33 = f11 / N ** (2 / 3), f22 / N ** (2 / 3), f23 / N, f33 / N ** (4 / 3)
+
+    def forces(xi_x, xi_t, phi):
+        rx, rt, scale, n23 = kalker_cubic(*kalker_slopes(k11, k22, k23, xi_x, xi_t, phi), N, mu)
+        return rx * N, rt * N, kalker_spin_ratio(k23, k33, xi_t, phi, N, n23, scale) * N
+
+    fx, ft, mn = forces(1e-6, -2e-6, 1e-6)
+    beta = np.hypot(f11 * 1e-6, -f22 * 2e-6 - f23 * 1e-6) / (mu * N)
     # small beta: the cubic law is linear to first order, F = F_lin (1 - beta/3 + ...)
     assert beta < 2e-3
     assert fx == pytest.approx(-f11 * 1e-6 * (1 - beta / 3), rel=1e-6)
-    assert ft == pytest.approx(f22 * 2e-6 * (1 - beta / 3), rel=1e-6)
-    fx, ft, mn, beta = creep_forces(0.01, 0.02, 0.0, f11, f22, f23, f33, N, mu)
-    assert beta > 3
+    assert ft == pytest.approx((f22 * 2e-6 - f23 * 1e-6) * (1 - beta / 3), rel=1e-6)
+    assert mn == pytest.approx((-f23 * 2e-6 - f33 * 1e-6) * (1 - beta / 3), rel=1e-6)
+    fx, ft, mn = forces(0.01, 0.02, 0.0)
     assert np.hypot(fx, ft) == pytest.approx(mu * N, rel=1e-12)
     # direction kept: resultant opposes the linear force direction
     assert ft / fx == pytest.approx((f22 * 0.02) / (f11 * 0.01), rel=1e-12)
+
+
+def test_the_two_forms_of_kalker_law_agree():
+    """The fixed point's form (per load power, C-20 at fixed creepages) and the rate
+    derivatives' form (coefficients at the load) are one law to rounding."""
+    rng = np.random.default_rng(5)
+    k11, k22, k23 = rng.uniform(1e3, 1e5, (3, 50))
+    xi_x, xi_t, phi = rng.normal(0.0, 1e-3, (3, 50))
+    n = rng.uniform(1e2, 1e5, 50)
+    n23 = n ** (2 / 3)
+    sx, st, sp = kalker_slopes(k11, k22, k23, xi_x, xi_t, phi)
+    fx, ft = kalker_forces(k11 * n23, k22 * n23, k23 * n, xi_x, xi_t, phi)
+    np.testing.assert_allclose(sx * n23, fx, rtol=1e-14)
+    np.testing.assert_allclose(st * n23 + sp * n, ft, rtol=1e-13, atol=1e-14 * np.abs(ft).max())
 
 
 def test_creepages_of_a_centred_rolling_wheelset_vanish():
