@@ -88,8 +88,7 @@ def kalker_slopes(k11, k22, k23, xi_x, xi_t, phi):
     form, the creepage products taken out of its loop (:func:`kalker_cubic`); it is
     :func:`kalker_forces` with the products associated the other way, so the two
     differ in the last bit. The rate derivatives keep that form: moving them to this
-    one changes the demo's summary by 2.5e-7 relative (through the tolerance test of
-    the rail-velocity solve), which a refactoring may not.
+    one changes the demo's summary by up to 2.5e-7 relative (model.md §2.5).
     """
     return -k11 * xi_x, -k22 * xi_t, -k23 * phi
 

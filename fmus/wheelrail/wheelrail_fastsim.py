@@ -24,10 +24,8 @@ midpoint rule: tractions at element centres along each strip, midpoint strips
 in ``y`` (exact for the linear adhesion tractions along a strip). The spin
 enters both directions with its own flexibility ``L3`` (three-flexibility form).
 
-The compiled contact kernel calls :func:`patch_forces`. numba keys the on-disk
-cache of ``wheelrail_kernels`` on that file alone: after editing this module in
-a source tree, delete ``__pycache__/wheelrail_kernels*.nb*`` (a built FMU is
-unpacked with fresh sources and compiles anew).
+The compiled contact kernel calls :func:`patch_forces` (after editing this module in
+a source tree, clear the kernel's numba cache: ``wheelrail_kernels``).
 """
 
 from __future__ import annotations

@@ -15,7 +15,9 @@ and fallbacks (C-33), resultants and rate derivatives (C-30..C-32, C-36,
 stays twice is the procedure around them (loops here, masks there).
 
 ``tests/unit/test_wheelrail_kernels.py`` compares every output with
-:func:`~.wheelrail_normal.evaluate_contact` in every mode and fallback.
+:func:`~.wheelrail_normal.evaluate_contact` in every mode and fallback. numba keys
+the kernel's on-disk cache on this file alone: after editing a module it calls in a
+source tree, delete ``__pycache__/wheelrail_kernels*.nb*`` (a built FMU compiles anew).
 """
 
 from __future__ import annotations

@@ -1,10 +1,12 @@
 """The compiled contact evaluation (wheelrail_kernels.py) equals the numpy one (wheelrail_normal).
 
-Two implementations of model.md §2.5 written independently in form (broadcast
-arrays vs element loops): every output of :class:`ContactResult` is compared, over
-random kinematics that visit every branch of the consistency procedure (C-33):
-single-point, two-point at either wheel, two-point rejected towards the tread and
-towards the flange, hysteresis, out-of-range excursions and flange climb.
+Two implementations of the procedure of model.md §2.5 (broadcast arrays and masks
+vs element loops and branches) around the same per-patch formulas (compiled in one,
+interpreted on arrays in the other): every output of :class:`ContactResult` is
+compared, over random kinematics that visit every branch of the consistency
+procedure (C-33): single-point, two-point at either wheel, two-point rejected
+towards the tread and towards the flange, hysteresis, out-of-range excursions and
+flange climb.
 """
 
 from __future__ import annotations
@@ -79,7 +81,9 @@ def assert_close(x, y, what: str) -> None:
     if fin.any():
         scale = max(float(np.max(np.abs(x[fin]))), 1e-12)
         err = float(np.max(np.abs(x[fin] - y[fin])))
-        assert err <= 1e-11 * scale, f"{what}: {x} vs {y}"
+        assert err <= 1e-11 * scale, (f"{what}: {x} vs {y} (after editing a module the "
+                                      "kernel calls, delete its stale numba cache, "
+                                      "fmus/wheelrail/__pycache__/wheelrail_kernels*.nb*)")
 
 
 @pytest.mark.parametrize("law, cases", [("kalker_cubic", 400), ("fastsim", 150)])
