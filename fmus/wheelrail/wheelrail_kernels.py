@@ -48,11 +48,11 @@ from .wheelrail_normal import (
     N_FLOOR,
     PATCHES,
     SIDE_SIGN,
-    V_MIN,
     ContactParams,
     ContactResult,
     Kinematics,
     constrained_rail_force,
+    creep_speed,
     entry_margin,
     fallback_excursions,
     normal_start,
@@ -63,7 +63,13 @@ from .wheelrail_normal import (
     two_point_determinant,
     two_point_normal,
 )
-from .wheelrail_table import RUN_FIELDS, RuntimeTable, hermite_power, table_interval
+from .wheelrail_table import (
+    RUN_FIELDS,
+    RuntimeTable,
+    hermite_power,
+    outside_table,
+    table_interval,
+)
 
 #: rows of the kinematics array the kernel takes: the :class:`Kinematics` fields in order
 KIN_FIELDS = tuple(f.name for f in fields(Kinematics))
@@ -115,6 +121,22 @@ class KernelTable:
         return cls(y=arr(table.y), coef=arr(table.coef), on_tread=arr(table.on_tread),
                    on_flange=arr(table.on_flange), has_onset=table.has_onset.copy(),
                    yfc=arr(table.yfc), yfc0=arr(table.yfc0))
+
+
+#: FMU output names of the per-patch quantities that differ from the result's
+_FMU_QUANTITY = {"xi_y": "xi_t", "W": "work"}
+
+
+def output_source(name: str) -> tuple[str, str | None]:
+    """The :class:`ContactResult` quantity and patch (None: per wheelset) of the FMU
+    output ``name`` (``N_L1`` -> ``("N", "L1")``, ``xi_y_R2`` -> ``("xi_t", "R2")``,
+    ``Fy_ws`` -> ``("Fy_ws", None)``, ``dFy_dvy_ws`` -> ``("dFy_dvy", None)``)."""
+    base, _, patch = name.rpartition("_")
+    if patch in PATCHES:
+        return _FMU_QUANTITY.get(base, base), patch
+    if name.endswith("_ws") and name not in _ROW and name[:-3] in _ROW:
+        return name[:-3], None
+    return name, None
 
 
 def kinematics_array(kin: Kinematics, n: int) -> np.ndarray:
@@ -250,9 +272,8 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, yfc0, mu, law,
     cr = np.empty((3, 2, 2, n))
     forces = np.empty((4, 2, 2, n))
     n_raw = np.empty((2, 2, n))
-    lo, hi = ty[0], ty[ty.shape[0] - 1]
     for k in range(n):
-        V[k] = max(kin[_I_V, k], V_MIN)
+        V[k] = creep_speed(kin[_I_V, k])
         yaw_abs[k] = absolute_yaw_rate(kin[_I_DPSI, k], kin[_I_V, k], kin[_I_KAPPA, k])
         oor[k] = False
         for s in range(2):
@@ -261,7 +282,7 @@ def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, yfc0, mu, law,
             Q[s, k] = kin[_I_Q + s, k]
             k_r[s, k] = kin[_I_K_RAIL + s, k]
             c_r[s, k] = kin[_I_C_RAIL + s, k]
-            if e[s, k] < lo or e[s, k] > hi:
+            if outside_table(ty, e[s, k]):
                 oor[k] = True
             F_two[s, k] = constrained_rail_force(k_r[s, k], c_r[s, k], kin[_I_Y, k], yfc0[s],
                                                  kin[_I_Y_IRR + s, k], kin[_I_VY, k],
@@ -469,16 +490,11 @@ class CompiledContact:
     def output_rows(self, names: tuple[str, ...]) -> np.ndarray:
         """Rows of ``out`` holding the FMU outputs ``names`` (``N_L1``, ``xi_y_R2``,
         ``W_L``, ``Fy_ws`` ...): ``out[rows].ravel()`` is their concatenation."""
-        fmu = {"xi_y": "xi_t", "W": "work"}
         rows = []
         for name in names:
-            base, _, patch = name.rpartition("_")
-            if patch in PATCHES:
-                q = fmu.get(base, base)
-                rows.append(4 * PATCH_QUANTITIES.index(q) + PATCHES.index(patch))
-            else:
-                key = name[:-3] if name.endswith("_ws") and name[:-3] in _ROW else name
-                rows.append(_ROW[key])
+            quantity, patch = output_source(name)
+            rows.append(4 * PATCH_QUANTITIES.index(quantity) + PATCHES.index(patch) if patch
+                        else _ROW[quantity])
         return np.array(rows, dtype=np.int64)
 
     def evaluate(self, kin: Kinematics, modes_prev: np.ndarray) -> ContactResult:

@@ -32,7 +32,7 @@ from .wheelrail_creep import (
 )
 from .wheelrail_fastsim import patch_forces
 from .wheelrail_indices import contact_work, wheel_indices
-from .wheelrail_table import RUN_FIELDS, RuntimeTable
+from .wheelrail_table import RUN_FIELDS, RuntimeTable, outside_table
 
 MODE_SINGLE, MODE_TWO_LEFT, MODE_TWO_RIGHT = 0, 1, 2
 #: derailment flag values
@@ -218,12 +218,28 @@ class ContactResult:
     dMz_ddpsi: np.ndarray | None = None
     dTspin_domega: np.ndarray | None = None
 
+    @property
+    def W_L(self) -> np.ndarray:
+        """Contact work of the left wheel, both patches (C-34) [J/m]."""
+        return self.work["L1"] + self.work["L2"]
+
+    @property
+    def W_R(self) -> np.ndarray:
+        """Contact work of the right wheel, both patches (C-34) [J/m]."""
+        return self.work["R1"] + self.work["R2"]
+
 
 _SGN = np.array(SIDE_SIGN)[None, :, None]  # (patch, side, wheelset)
 _SIDE = np.array(SIDE_SIGN)[:, None]       # (side, wheelset)
 
 
 # ------------------------------------------------------- the formulas of one patch or wheel
+@jitable
+def creep_speed(V):
+    """The forward speed in the creepages' denominators, bounded below by ``V_MIN`` (§2.4)."""
+    return np.maximum(V, V_MIN)
+
+
 @jitable
 def constrained_rail_force(k_rail, c_rail, y, y_fc, y_irr, vy, v_irr):
     """Lateral force on the rail of a wheel in two-point contact (C-29).
@@ -414,13 +430,12 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
     if check:
         kin.check()
     modes_prev = np.asarray(modes_prev, dtype=np.int64)
-    V = np.maximum(np.asarray(kin.V, dtype=float), V_MIN)
+    V = creep_speed(np.asarray(kin.V, dtype=float))
     yaw_abs = absolute_yaw_rate(kin.dpsi, kin.V, kin.kappa)
     e = np.array([kin.y - kin.y_rail_L, kin.y - kin.y_rail_R])          # (side, n)
     edot = np.array([kin.vy - kin.v_rail_L, kin.vy - kin.v_rail_R])
     Q = np.array([kin.Q_L, kin.Q_R], dtype=float)
-    lo, hi = table.y_range
-    out_of_range = np.any((e < lo) | (e > hi), axis=0)
+    out_of_range = np.any(outside_table(table.y, e), axis=0)
     margin = entry_margin(e, table.yfc[:, None], _SIDE)
     cand = np.where(modes_prev == MODE_TWO_LEFT, MODE_TWO_LEFT,
                     np.where(modes_prev == MODE_TWO_RIGHT, MODE_TWO_RIGHT,

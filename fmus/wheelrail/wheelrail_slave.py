@@ -23,10 +23,9 @@ from pythonfmu.enums import Fmi2Status
 from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave
 from .wheelrail_interface import N_WHEELSETS, VARIABLES
-from .wheelrail_kernels import KIN_FIELDS, CompiledContact
+from .wheelrail_kernels import KIN_FIELDS, CompiledContact, output_source
 from .wheelrail_normal import (
     CREEP_LAWS,
-    PATCHES,
     ContactInputError,
     ContactParams,
     Kinematics,
@@ -222,18 +221,12 @@ class WheelRailSlave(ModelSlave):
 
     def _real_outputs(self, res: Any) -> list[np.ndarray]:
         """The Real output rows of ``res`` in variable-table order (C-30 ... C-36)."""
-        rows = {name: getattr(res, name) for name in (
-            "Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "Y_L", "Y_R", "LV_L", "LV_R",
-            "nadal_L", "nadal_R", "delta_L", "delta_R", "r_L", "r_R")}
-        for name in ("dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega"):
-            rows[f"{name}_ws"] = getattr(res, name)
-        for p in PATCHES:
-            rows[f"N_{p}"], rows[f"xi_x_{p}"] = res.N[p], res.xi_x[p]
-            rows[f"xi_y_{p}"], rows[f"phi_{p}"] = res.xi_t[p], res.phi[p]
-            rows[f"W_{p}"] = res.work[p]
-        rows["W_L"] = res.work["L1"] + res.work["L2"]
-        rows["W_R"] = res.work["R1"] + res.work["R2"]
-        return [rows[name] for name in self._REAL_OUTPUTS]
+        rows = []
+        for name in self._REAL_OUTPUTS:
+            quantity, patch = output_source(name)
+            value = getattr(res, quantity)
+            rows.append(value[patch] if patch else value)
+        return rows
 
     def update_outputs(self) -> None:
         res, oor, f_rail, sol, k_r, c_r = self._solve()  # also writes the rail outputs

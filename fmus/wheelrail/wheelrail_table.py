@@ -238,6 +238,12 @@ def table_interval(y, e):
 
 
 @jitable
+def outside_table(y, e):
+    """The excursion ``e`` lies outside the table's nodes ``y`` (evaluated at the edge, C-9)."""
+    return (e < y[0]) | (e > y[-1])
+
+
+@jitable
 def hermite_power(c0, c1, c2, c3, t):
     """An interval's Hermite cubic in power form ``c0 + t (c1 + t (c2 + t c3))`` (C-9)."""
     return c0 + t * (c1 + t * (c2 + t * c3))
