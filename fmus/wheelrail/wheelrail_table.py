@@ -231,9 +231,11 @@ RUN_FIELDS = ("delta", "r", "arm", "ca", "cb", "k11", "k22", "k23", "k33")
 @jitable
 def table_interval(y, e):
     """``(i, t)``: the interval ``y[i] <= e < y[i+1]`` of the nodes ``y`` holding the
-    excursion ``e`` clipped to the table, and ``t = (e - y[i]) / (y[i+1] - y[i])`` (C-9)."""
+    excursion ``e`` clipped to the table (the last interval at its end), and
+    ``t = (e - y[i]) / (y[i+1] - y[i])`` (C-9). Counting the interior nodes up to
+    ``e`` gives ``i`` within ``0 .. len(y) - 2`` without clipping it."""
     xq = np.minimum(np.maximum(e, y[0]), y[-1])
-    i = np.minimum(np.maximum(np.searchsorted(y, xq, side="right") - 1, 0), y.shape[0] - 2)
+    i = np.searchsorted(y[1:-1], xq, side="right")
     return i, (xq - y[i]) / (y[i + 1] - y[i])
 
 
