@@ -22,7 +22,6 @@ source tree, delete ``__pycache__/wheelrail_kernels*.nb*`` (a built FMU compiles
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -246,16 +245,40 @@ def _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw):
     return it
 
 
+#: the kinematics rows ``Kinematics.check`` requires > 0 (loads) and >= 0 (speeds, rails)
+_POSITIVE = tuple(KIN_FIELDS.index(n) for n in Kinematics.LOADS)
+_NON_NEGATIVE = tuple(KIN_FIELDS.index(n) for n in Kinematics.FORWARD + Kinematics.RAIL_SUPPORT)
+
+
+@njit
+def _inputs_allowed(kin):
+    """The fast test of ``Kinematics.check`` on the kinematics array: all finite, loads
+    > 0, speeds and rail support >= 0 (False: ``Kinematics.check`` names the input)."""
+    if not np.isfinite(kin.sum()):
+        return False
+    for k in range(kin.shape[1]):
+        for i in _POSITIVE:
+            if not kin[i, k] > 0.0:
+                return False
+        for i in _NON_NEGATIVE:
+            if not kin[i, k] >= 0.0:
+                return False
+    return True
+
+
 @njit
 def contact_kernel(ty, coef, on_tread, on_flange, has_onset, yfc, yfc0, mu, law, max_iter,
-                   tol, kin, modes_prev, out, modes, derail, oor):
+                   tol, kin, checked, modes_prev, out, modes, derail, oor):
     """One contact evaluation of all wheelsets (model.md §2.5, C-26..C-36).
 
     ``kin``: ``(len(KIN_FIELDS), n)``; writes ``out`` ``(N_OUT, n)`` (rows: per-patch
     quantities L1, L2, R1, R2 of each of ``PATCH_QUANTITIES``, then ``WHEELSET_ROWS``),
     the final ``modes``, ``derail`` flags and out-of-range flags; returns the
-    largest iteration count of the normal-force solves.
+    largest iteration count of the normal-force solves, or -1 (nothing evaluated)
+    when ``kin`` fails the fast input test and ``checked`` is False.
     """
+    if not checked and not _inputs_allowed(kin):
+        return -1
     n = kin.shape[1]
     nf = coef.shape[2]
     V = np.empty(n)
@@ -423,19 +446,6 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
         derail[k] = DERAIL_RANGE if oor[k] else (DERAIL_NADAL if climb else DERAIL_OK)
 
 
-#: the kinematics rows ``Kinematics.check`` requires > 0 (loads) and >= 0 (speeds, rails)
-_POSITIVE = np.array([KIN_FIELDS.index(n) for n in Kinematics.LOADS])
-_NON_NEGATIVE = np.array([KIN_FIELDS.index(n)
-                          for n in Kinematics.FORWARD + Kinematics.RAIL_SUPPORT])
-
-
-def _check_array(kin_arr: np.ndarray) -> bool:
-    """The fast input test of ``Kinematics.check`` on the array (True: all allowed)."""
-    return (math.isfinite(float(kin_arr.sum()))
-            and float(kin_arr[_POSITIVE].min()) > 0
-            and float(kin_arr[_NON_NEGATIVE].min()) >= 0)
-
-
 class CompiledContact:
     """:func:`~.wheelrail_normal.evaluate_contact` through :func:`contact_kernel`."""
 
@@ -454,14 +464,16 @@ class CompiledContact:
         Raises ``ContactInputError`` (naming variable and value) for inputs the
         numpy path would reject.
         """
-        if not _check_array(kin_arr):
-            Kinematics(**{f: kin_arr[k] for k, f in enumerate(KIN_FIELDS)}).check()
         t, p = self.table, self.params
-        return int(contact_kernel(t.y, t.coef, t.on_tread, t.on_flange, t.has_onset, t.yfc,
-                                  t.yfc0, float(p.mu), p.law_index, int(p.max_iter), float(p.tol),
-                                  kin_arr,
-                                  np.asarray(modes_prev, dtype=np.int64), self.out,
-                                  self.modes, self.derail, self.oor))
+        args = (t.y, t.coef, t.on_tread, t.on_flange, t.has_onset, t.yfc, t.yfc0, float(p.mu),
+                p.law_index, int(p.max_iter), float(p.tol), kin_arr)
+        out = (np.asarray(modes_prev, dtype=np.int64), self.out, self.modes, self.derail,
+               self.oor)
+        iterations = contact_kernel(*args, False, *out)
+        if iterations < 0:  # an input the fast test rejects: named, else evaluated after all
+            Kinematics(**{f: kin_arr[k] for k, f in enumerate(KIN_FIELDS)}).check()
+            iterations = contact_kernel(*args, True, *out)
+        return int(iterations)
 
     def result(self, iterations: int) -> ContactResult:
         """A :class:`ContactResult` of views of the last evaluation."""

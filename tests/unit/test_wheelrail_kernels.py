@@ -134,6 +134,18 @@ def test_compiled_rejects_bad_inputs_as_the_numpy_path(table, field, value, matc
         CompiledContact(table, ContactParams(), N_WS).evaluate_array(arr, np.zeros(N_WS, int))
 
 
+def test_compiled_evaluates_inputs_its_fast_test_rejects_but_the_full_check_allows(table):
+    # finite values whose sum overflows fail the kernel's one-sum finiteness test; the
+    # full check then allows them one by one, and the kernel evaluates after all
+    arr = kinematics_array(random_kinematics(np.random.default_rng(2), table), N_WS)
+    for name in ("k_rail_L", "k_rail_R"):
+        arr[KIN_FIELDS.index(name)] = 1e308
+    with np.errstate(over="ignore"):
+        iterations = CompiledContact(table, ContactParams(), N_WS).evaluate_array(
+            arr, np.zeros(N_WS, int))
+    assert iterations >= 1
+
+
 def test_switch_off_by_environment(monkeypatch):
     monkeypatch.setenv("RAILCOSIM_JIT", "0")
     assert not jit.enabled()
