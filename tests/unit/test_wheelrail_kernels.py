@@ -1,10 +1,12 @@
 """The compiled contact evaluation (wheelrail_kernels.py) equals the numpy one (wheelrail_normal).
 
-Two implementations of model.md §2.5 written independently in form (broadcast
-arrays vs element loops): every output of :class:`ContactResult` is compared, over
-random kinematics that visit every branch of the consistency procedure (C-33):
-single-point, two-point at either wheel, two-point rejected towards the tread and
-towards the flange, hysteresis, out-of-range excursions and flange climb.
+Two implementations of the procedure of model.md §2.5 (broadcast arrays and masks
+vs element loops and branches) around the same per-patch formulas (compiled in one,
+interpreted on arrays in the other): every output of :class:`ContactResult` is
+compared, over random kinematics that visit every branch of the consistency
+procedure (C-33): single-point, two-point at either wheel, two-point rejected
+towards the tread and towards the flange, hysteresis, out-of-range excursions and
+flange climb.
 """
 
 from __future__ import annotations
@@ -79,7 +81,9 @@ def assert_close(x, y, what: str) -> None:
     if fin.any():
         scale = max(float(np.max(np.abs(x[fin]))), 1e-12)
         err = float(np.max(np.abs(x[fin] - y[fin])))
-        assert err <= 1e-11 * scale, f"{what}: {x} vs {y}"
+        assert err <= 1e-11 * scale, (f"{what}: {x} vs {y} (after editing a module the "
+                                      "kernel calls, delete its stale numba cache, "
+                                      "fmus/wheelrail/__pycache__/wheelrail_kernels*.nb*)")
 
 
 @pytest.mark.parametrize("law, cases", [("kalker_cubic", 400), ("fastsim", 150)])
@@ -128,6 +132,18 @@ def test_compiled_rejects_bad_inputs_as_the_numpy_path(table, field, value, matc
     arr[KIN_FIELDS.index(field), 0] = value
     with pytest.raises(ContactInputError, match=match):
         CompiledContact(table, ContactParams(), N_WS).evaluate_array(arr, np.zeros(N_WS, int))
+
+
+def test_compiled_evaluates_inputs_its_fast_test_rejects_but_the_full_check_allows(table):
+    # finite values whose sum overflows fail the kernel's one-sum finiteness test; the
+    # full check then allows them one by one, and the kernel evaluates after all
+    arr = kinematics_array(random_kinematics(np.random.default_rng(2), table), N_WS)
+    for name in ("k_rail_L", "k_rail_R"):
+        arr[KIN_FIELDS.index(name)] = 1e308
+    with np.errstate(over="ignore"):
+        iterations = CompiledContact(table, ContactParams(), N_WS).evaluate_array(
+            arr, np.zeros(N_WS, int))
+    assert iterations >= 1
 
 
 def test_switch_off_by_environment(monkeypatch):
