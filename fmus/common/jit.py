@@ -77,3 +77,21 @@ def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
         return fn
     cache = _kernel_cache()
     return _numba.njit(cache=cache is None or cache.HOME is not None, nogil=True)(fn)
+
+
+def jitable(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` itself, also compiled inline into any :func:`njit` kernel that calls it.
+
+    The one form of a formula that both paths run: written in array-agnostic numpy
+    style (ufuncs such as ``np.cos``, ``np.minimum``; no ``np.where``, which numba
+    returns as a 0-d array for scalars), it is called with arrays by a numpy
+    implementation (as plain Python: no dispatch cost) and with scalars by the
+    kernels (``numba.extending.register_jitable``). numba keys a kernel's on-disk
+    cache on the kernel's own file: after editing a helper in a source tree,
+    delete that kernel's ``__pycache__/<module>*.nb*`` (a built FMU compiles anew).
+    """
+    if _numba is None:
+        return fn
+    from numba.extending import register_jitable
+
+    return register_jitable(fn)
