@@ -9,7 +9,8 @@ the paper leaves open. Nothing in the source tree is modified: variant profiles 
 built here and passed as a ``table_file`` (written under ``--work``), vehicle
 parameters as the Vehicle's ``overrides`` string, and the two model readings that are
 not parameters (interaxle bending reference; the printed steering law's lateral term)
-are monkeypatches of ``vehicle_eom`` inside this process.
+are monkeypatches of ``vehicle_eom`` and ``vehicle_terms`` (the steering law the track
+terms and the outputs call) inside this process.
 
 Start points: the end state of a co-simulation run of each main case (the timeseries
 of ``railcosim reproduce``, directory ``--runs``: ``<runs>/<case>/timeseries.parquet``);
@@ -83,7 +84,7 @@ def _import_path(name: str, path: Path) -> ModuleType:
 TSC = _import_path("test_steady_curving", REPO / "tests" / "integration"
                    / "test_steady_curving.py")
 
-from railcosim.fmus.vehicle import vehicle_eom  # noqa: E402
+from railcosim.fmus.vehicle import vehicle_eom, vehicle_terms  # noqa: E402
 from railcosim.fmus.vehicle.vehicle_eom import N_STATES, SL_OMEGA  # noqa: E402
 from railcosim.fmus.wheelrail.wheelrail_geometry import build_table, centred_pair  # noqa: E402
 from railcosim.fmus.wheelrail.wheelrail_prebuild import STEP, Y_MAX  # noqa: E402
@@ -225,13 +226,14 @@ def onset_geometry(table: RuntimeTable) -> dict[str, float]:
 
 # ------------------------------------------------------------------------- model patches
 _ORIG_FRAME_TERMS = vehicle_eom.frame_terms
-_ORIG_OFFSET = vehicle_eom.steering_offset
+_ORIG_OFFSET = vehicle_terms.steering_offset
 _ORIG_GRAD = vehicle_eom.steering_offset_gradient
 
 
 @contextlib.contextmanager
 def patched(v: Variant) -> Iterator[None]:
-    """The variant's readings that are not parameters, as monkeypatches of vehicle_eom."""
+    """The variant's readings that are not parameters, as monkeypatches of vehicle_eom
+    and vehicle_terms."""
     lead, trail, truck_of = vehicle_eom._LEAD, vehicle_eom._TRAIL, vehicle_eom._TRUCK_OF
 
     def frame_terms_radial(u: Any, p: Any) -> Any:
@@ -262,12 +264,12 @@ def patched(v: Variant) -> Iterator[None]:
         if v.radial_bending:
             vehicle_eom.frame_terms = frame_terms_radial
         if lt != 1.0:
-            vehicle_eom.steering_offset = offset
+            vehicle_terms.steering_offset = offset
             vehicle_eom.steering_offset_gradient = grad
         yield
     finally:
         vehicle_eom.frame_terms = _ORIG_FRAME_TERMS
-        vehicle_eom.steering_offset = _ORIG_OFFSET
+        vehicle_terms.steering_offset = _ORIG_OFFSET
         vehicle_eom.steering_offset_gradient = _ORIG_GRAD
         vehicle_eom._STRUCTURES.clear()
 
@@ -720,18 +722,18 @@ class Study:
 
 @contextlib.contextmanager
 def _replaced(frame_terms: Callable[..., Any], offset: Callable[..., Any]) -> Iterator[None]:
-    """vehicle_eom.frame_terms and steering_offset replaced while the block runs (the
-    variants' own patching restores the module's originals after each solve, so the
-    originals kept in this module are swapped too)."""
+    """vehicle_eom.frame_terms and vehicle_terms.steering_offset replaced while the block
+    runs (the variants' own patching restores the module's originals after each solve,
+    so the originals kept in this module are swapped too)."""
     global _ORIG_FRAME_TERMS, _ORIG_OFFSET
     keep = (_ORIG_FRAME_TERMS, _ORIG_OFFSET)
     _ORIG_FRAME_TERMS, _ORIG_OFFSET = frame_terms, offset
-    vehicle_eom.frame_terms, vehicle_eom.steering_offset = frame_terms, offset
+    vehicle_eom.frame_terms, vehicle_terms.steering_offset = frame_terms, offset
     try:
         yield
     finally:
         _ORIG_FRAME_TERMS, _ORIG_OFFSET = keep
-        vehicle_eom.frame_terms, vehicle_eom.steering_offset = keep
+        vehicle_eom.frame_terms, vehicle_terms.steering_offset = keep
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -11,7 +11,8 @@ and frame terms as :func:`vehicle_eom.derivatives_prepared`, ``W x + w0`` the tw
 trucks' yaw rates relative to the carbody and ``B`` the generalized accelerations of
 a unit friction moment. One derivative is then one 34x34 product plus the two
 damper rows, a few microseconds, instead of rebuilding the element forces. The
-result equals :func:`vehicle_eom.derivatives_prepared` to rounding (tested).
+result equals :func:`vehicle_eom.derivatives_prepared` to rounding (tested). ``A``
+and ``b`` are :func:`vehicle_terms.affine_system`, which the compiled kernels run too.
 """
 
 from __future__ import annotations
@@ -20,17 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle_eom import (
-    I_FC,
-    N_POS,
-    N_ROWS,
-    N_STATES,
-    ROW_FZ,
-    SL_OMEGA,
-    FrameTerms,
-    structure,
-)
+from .vehicle_eom import FrameTerms, structure
+from .vehicle_layout import N_POS, N_ROWS, N_STATES, N_TR, N_WS, ROW_FZ
 from .vehicle_params import VehicleParams
+from .vehicle_suspension import friction_damper_moment
+from .vehicle_terms import affine_system, damper_regime
 
 _V = slice(N_POS, 2 * N_POS)
 
@@ -48,17 +43,15 @@ class AffineStep:
     T_o: float
 
     def derivative(self, x: np.ndarray) -> np.ndarray:
-        """The state derivative at ``x`` (V-24)."""
-        m = self.c_o * (self.W @ x + self.w0)
-        np.minimum(np.maximum(m, -self.T_o, out=m), self.T_o, out=m)  # clip, cheaper
-        return self.A @ x + self.b + self.B @ m
+        """The state derivative at ``x`` (V-24): ``m = -M_fz``, the friction law (V-7)."""
+        return self.A @ x + self.b - self.B @ friction_damper_moment(
+            self.T_o, self.c_o, self.W @ x + self.w0)
 
-    def regime(self, x: np.ndarray) -> tuple[int, int]:
+    def regime(self, x: np.ndarray) -> tuple[int, ...]:
         """Each truck's damper regime at ``x``: 0 in the viscous band, +1 / -1 saturated
         at +T_o / -T_o (V-7)."""
         m = self.c_o * (self.W @ x + self.w0)
-        return (int(m[0] > self.T_o) - int(m[0] < -self.T_o),
-                int(m[1] > self.T_o) - int(m[1] < -self.T_o))
+        return tuple(damper_regime(m[j], self.T_o) for j in range(N_TR))
 
     def rk4_map(self, regime: tuple[int, int], h: float) -> tuple[np.ndarray, np.ndarray]:
         """One classical RK4 step of size ``h`` on the system with the damper regime
@@ -89,7 +82,8 @@ class AffineStep:
 class _Constant:
     """The parts of V-24 fixed by the parameter set."""
 
-    A: np.ndarray  # state matrix of the linear element laws (friction rows zeroed)
+    A_T: np.ndarray  # transposed state matrix of the linear element laws (friction rows
+    # zeroed), C-contiguous
     W: np.ndarray
     B: np.ndarray
     K: np.ndarray  # (18,) linear stiffness of each row, friction rows zeroed
@@ -97,9 +91,6 @@ class _Constant:
 
 
 _CONSTANT: dict[int, tuple[VehicleParams, _Constant]] = {}
-_RATE_DIAG = (N_POS + np.arange(N_POS), N_POS + np.arange(N_POS))  # (rate row, rate col)
-_POS_DIAG = (N_POS + np.arange(N_POS), np.arange(N_POS))  # (rate row, position col)
-_SPIN_DIAG = (np.arange(SL_OMEGA.start, SL_OMEGA.stop),) * 2
 
 
 def _constant_part(p: VehicleParams) -> _Constant:
@@ -116,11 +107,11 @@ def _constant_part(p: VehicleParams) -> _Constant:
     A[0:N_POS, _V] = np.eye(N_POS)
     A[_V, 0:N_POS] = st.inv_m[:, None] * (st.DT_neg @ (K[:, None] * st.D))
     A[_V, _V] = st.inv_m[:, None] * (st.DT_neg @ (C[:, None] * st.D))
-    W = np.zeros((2, N_STATES))
+    W = np.zeros((N_TR, N_STATES))
     W[:, _V] = st.D[ROW_FZ]
-    B = np.zeros((N_STATES, 2))
+    B = np.zeros((N_STATES, N_TR))
     B[_V] = st.inv_m[:, None] * st.DT_neg[:, ROW_FZ]
-    const = _Constant(A=A, W=W, B=B, K=K, C=C)
+    const = _Constant(A_T=np.ascontiguousarray(A.T), W=W, B=B, K=K, C=C)
     if len(_CONSTANT) > 64:
         _CONSTANT.clear()
     _CONSTANT[id(p)] = (p, const)
@@ -136,18 +127,12 @@ def affine_step(fr: FrameTerms, p: VehicleParams) -> AffineStep:
     if st.hardening:
         raise ValueError("affine_step: the hardening primary springs are not affine")
     const = _constant_part(p)
-    A = const.A.copy()
-    im = st.inv_m
-    if fr.j_pos is not None:  # (V-19) dF/dy of the held contact forces
-        A[_POS_DIAG] += im * fr.j_pos
-    if fr.j_in is not None:  # (V-19) dF/dv
-        A[_RATE_DIAG] += im * fr.j_in
-    A[N_POS + I_FC, I_FC] += im[I_FC] * fr.pend  # (V-17) pendulum moment
-    if fr.j_spin is not None:  # (V-18) spin torque derivative
-        A[_SPIN_DIAG] += fr.j_spin / p.I_wy
-    f0 = const.K * fr.d0 + const.C * fr.dd0
-    b = np.zeros(N_STATES)
-    b[_V] = im * (st.DT_neg @ f0 + fr.q_in0) - fr.frame_acc
-    b[SL_OMEGA] = fr.spin0 / p.I_wy
-    return AffineStep(A=A, b=b, W=const.W, w0=np.array(fr.dd0[ROW_FZ]), B=const.B,
-                      c_o=float(p.c_o), T_o=float(p.T_o))
+    none = np.zeros(N_POS)
+    A_T, b = affine_system(const.A_T, const.K, const.C, st.DT_neg, st.inv_m, p.I_wy, fr.d0,
+                           fr.dd0, fr.frame_acc, fr.pend, fr.q_in0,
+                           none if fr.j_in is None else fr.j_in,
+                           none if fr.j_pos is None else fr.j_pos, fr.spin0,
+                           none[0:N_WS] if fr.j_spin is None else fr.j_spin)
+    return AffineStep(A=np.ascontiguousarray(A_T.T), b=b, W=const.W,
+                      w0=np.array(fr.dd0[ROW_FZ]), B=const.B, c_o=float(p.c_o),
+                      T_o=float(p.T_o))

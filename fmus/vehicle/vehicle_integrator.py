@@ -23,15 +23,14 @@ from .vehicle_eom import (
     frame_terms,
     structure,
 )
+from .vehicle_layout import N_POS, N_WS, Q_PW, Q_YW
 from .vehicle_params import VehicleParams
+from .vehicle_terms import CONTACT_STEP_FACTOR as CONTACT_STEP_FACTOR
+from .vehicle_terms import contact_step_limit as _contact_step_limit
+from .vehicle_terms import n_substeps
 
 #: RK4 is stable on the negative real axis for h*|lambda| <= 2.785.
 RK4_REAL_STABILITY = 2.785
-
-
-def n_substeps(h: float, h_sub: float) -> int:
-    """Number of equal sub-steps of at most ``h_sub`` in a step ``h`` (>= 1)."""
-    return max(1, math.ceil(h / h_sub * (1.0 - 1e-12)))
 
 
 def band_step_limit(params: VehicleParams) -> float:
@@ -45,34 +44,15 @@ def band_step_limit(params: VehicleParams) -> float:
     return RK4_REAL_STABILITY * params.I_Tz / params.c_o
 
 
-#: Safety factor on the RK4 stability limits of the contact-derivative modes (V-22).
-CONTACT_STEP_FACTOR = 2.0
-
-
 def contact_step_limit(fr: FrameTerms, params: VehicleParams) -> float:
-    """Largest sub-step for the stiffness the contact derivatives add (V-22) [s].
-
-    The rate derivatives add real modes with time constants ``I/|dT/dOmega|``,
-    ``m_w/|dFy/dvy|``, ``I_wz/|dMz/ddpsi|``; ``dFy/dy`` adds an oscillation at
-    ``sqrt(|dFy/dy|/m_w)``. The sub-step is kept below 2 time constants (RK4: 2.785)
-    and below 2/omega (RK4 on the imaginary axis: 2.83).
-    """
-    lim = math.inf
-    p = params
-    if fr.j_spin is not None:
-        lim = min(lim, CONTACT_STEP_FACTOR * p.I_wy / float(np.abs(fr.j_spin).max()))
-    if fr.j_in is not None:
-        a = np.abs(fr.j_in)
-        jy, jp = float(a[0:4].max()), float(a[4:8].max())
-        if jy > 0.0:
-            lim = min(lim, CONTACT_STEP_FACTOR * p.m_w / jy)
-        if jp > 0.0:
-            lim = min(lim, CONTACT_STEP_FACTOR * p.I_wz / jp)
-    if fr.j_pos is not None:
-        k = float(np.abs(fr.j_pos[0:4]).max())
-        if k > 0.0:
-            lim = min(lim, CONTACT_STEP_FACTOR / math.sqrt(k / p.m_w))
-    return lim
+    """Largest sub-step for the stiffness the contact derivatives add (V-22) [s]
+    (:func:`vehicle_terms.contact_step_limit` of the held frame terms)."""
+    none = np.zeros(N_POS)
+    j_in = none if fr.j_in is None else fr.j_in
+    j_pos = none if fr.j_pos is None else fr.j_pos
+    j_spin = none[0:N_WS] if fr.j_spin is None else fr.j_spin
+    return _contact_step_limit(j_spin, j_in[Q_YW], j_in[Q_PW], j_pos[Q_YW],
+                               structure(params).pv)
 
 
 def _rk4_step(f: Callable[[np.ndarray], np.ndarray], y: np.ndarray, h: float) -> np.ndarray:

@@ -4,13 +4,20 @@ All quantities are per truck (arrays of length 2: front, rear), in the truck's
 track-following frame. ``Y`` and ``Psi`` are the lateral position and yaw of the
 leading (``_l``) and trailing (``_t``) wheelsets *in the truck frame*, i.e. the
 track-following values plus the curving offsets of V-2/V-3.
+
+:func:`interaxle_deflections` and :func:`steering_offset` are array-agnostic and the
+one form both paths run (numpy with arrays, the compiled kernels with scalars;
+``common/jit.py`` ``jitable``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..common.jit import jitable
 
+
+@jitable
 def interaxle_deflections(
     Y_l: np.ndarray, Y_t: np.ndarray, Psi_l: np.ndarray, Psi_t: np.ndarray, b: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -29,6 +36,7 @@ def interaxle_deflections(
     return Psi_l - Psi_t, (Y_l - Y_t) - b * (Psi_l + Psi_t)
 
 
+@jitable
 def steering_offset(
     Y_l: np.ndarray,
     Y_t: np.ndarray,
@@ -60,13 +68,19 @@ def steering_offset(
     y_T : truck lateral displacement [m]
     dtheta_Tc : heading of the truck station minus that of the carbody station [rad]
     psi_c : carbody yaw [rad]
-    sign : +1 front, -1 rear
+    sign : +1 front, -1 rear (:func:`truck_sign`)
     b : half wheelbase [m]
     G : steering gain [-]
     """
     beta = (Y_l - Y_t) / (2.0 * b) + dtheta_Tc - psi_c
     dbar = 0.5 * (Y_l + Y_t) - y_T
     return sign * 2.0 * G * beta + 2.0 * (G + 1.0) / b * dbar
+
+
+@jitable
+def truck_sign(j: int) -> float:
+    """``sign`` of truck ``j`` in :func:`steering_offset`: +1 front (0), -1 rear (1)."""
+    return 1.0 - 2.0 * j
 
 
 def steering_offset_gradient(

@@ -2,7 +2,11 @@
 
 Pure numpy functions, vectorised over elements. Sign convention: every function
 returns the force (moment) *exerted by the element on the body whose deflection is
-the argument*, i.e. a restoring force ``-k*delta`` for a linear spring.
+the argument*, i.e. a restoring force ``-k*delta`` for a linear spring. The
+element rows of both paths (``vehicle_terms.element_magnitudes``) evaluate the
+linear laws with the coefficients of :func:`spring_pair_coefficients`; the
+friction damper's law is also compiled into the kernels (``common/jit.py``
+``jitable``: array-agnostic).
 """
 
 from __future__ import annotations
@@ -10,6 +14,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
+from ..common.jit import jitable
 
 
 def hardening_shape(
@@ -84,6 +90,17 @@ def spring_damper_force(
                  + c * np.asarray(delta_dot, dtype=float))
 
 
+def spring_pair_coefficients(k: float, c: float, d: float) -> tuple[float, float]:
+    """Rotational stiffness and damping of two spring-dampers at lateral +/- d (V-6, V-8).
+
+    A rotation ``theta`` deflects the two by ``-+d*theta``; each pushes back at arm
+    ``d``: stiffness ``2*k*d^2`` [N.m/rad], damping ``2*c*d^2`` [N.m.s/rad]. The
+    primary yaw pair (k_px, c_px, d_p) and the secondary vertical pair in roll
+    (k_sz, c_sz, d_s).
+    """
+    return 2.0 * k * d**2, 2.0 * c * d**2
+
+
 def yaw_spring_pair_moment(
     k_x: float,
     c_x: float,
@@ -97,7 +114,11 @@ def yaw_spring_pair_moment(
 
     A relative yaw ``dpsi`` stretches the left spring by ``-d*dpsi`` and the right by
     ``+d*dpsi`` (x forward, y left); each pushes back with ``k_x*H(d*dpsi)`` at arm
-    ``d``: ``M = -2*d*(k_x*H(d*dpsi) + c_x*d*dpsi_dot)``. Linear: ``-2*k_x*d^2*dpsi``.
+    ``d``: ``M = -2*d*(k_x*H(d*dpsi) + c_x*d*dpsi_dot) = -(k_psi*H(d*dpsi)/d +
+    c_psi*dpsi_dot)`` with the pair's :func:`spring_pair_coefficients` ``k_psi =
+    2*k_x*d^2``, ``c_psi = 2*c_x*d^2``. Linear: ``-(k_psi*dpsi + c_psi*dpsi_dot)``, as
+    the linear element rows evaluate it (``vehicle_terms.element_magnitudes``, the
+    affine form of V-24).
 
     Parameters
     ----------
@@ -106,12 +127,16 @@ def yaw_spring_pair_moment(
     d : half lateral spacing of the pair [m]
     dpsi, dpsi_dot : relative yaw [rad] and its rate [rad/s]
     """
-    # the pair is two spring-dampers deflected by d*dpsi, acting at arm d
-    return d * spring_damper_force(k_x, c_x, d * np.asarray(dpsi, dtype=float),
-                                   d * np.asarray(dpsi_dot, dtype=float),
-                                   breakpoints, slope_ratios, n=2)
+    k_psi, c_psi = spring_pair_coefficients(k_x, c_x, d)
+    dpsi, dpsi_dot = np.asarray(dpsi, dtype=float), np.asarray(dpsi_dot, dtype=float)
+    if not breakpoints:
+        return -(k_psi * dpsi + c_psi * dpsi_dot)
+    # the hardening acts on each spring's deflection d*dpsi
+    return -(k_psi * (hardening_shape(d * dpsi, breakpoints, slope_ratios) / d)
+             + c_psi * dpsi_dot)
 
 
+@jitable
 def friction_damper_moment(
     T_o: float, c_o: float, omega_rel: np.ndarray | float
 ) -> np.ndarray:
@@ -126,4 +151,4 @@ def friction_damper_moment(
     c_o : viscous coefficient inside the band [N.m.s/rad]
     omega_rel : truck yaw rate relative to the carbody [rad/s]
     """
-    return -np.minimum(np.maximum(c_o * np.asarray(omega_rel, dtype=float), -T_o), T_o)
+    return -np.minimum(np.maximum(c_o * omega_rel, -T_o), T_o)

@@ -28,6 +28,7 @@ from railcosim.fmus.vehicle.vehicle_eom import (
 )
 from railcosim.fmus.vehicle.vehicle_integrator import rk4_advance
 from railcosim.fmus.vehicle.vehicle_params import TRUCK_DESIGNS, load_design
+from railcosim.fmus.vehicle.vehicle_suspension import yaw_spring_pair_moment
 
 G = 9.80665
 LBF = 4.4482216152605
@@ -378,6 +379,23 @@ def test_primary_hardening_acts_in_the_equations():
     # and the accelerations see them (wheelset 1 lateral: primary force only)
     xd = derivatives(0.0, x, VehicleInputs(V=V), p)
     assert xd[IDX["vy_ws[1]"]] == pytest.approx(f["F_py"][0] / p.m_w, rel=1e-12)
+
+
+def test_primary_yaw_rows_are_the_yaw_pair_law_by_hand():
+    """(V-6) The element rows' primary yaw moment (both paths evaluate these rows) is the
+    spring pair's law without breakpoints, and by hand -2 d_p^2 (k_px dpsi + c_px dpsi')
+    for the wheelset's yaw relative to its truck on tangent track."""
+    p = load_design("self_steered", "new_aar")
+    rng = np.random.default_rng(6)
+    x = initial_state(p, V) + rng.normal(0, 1e-3, N_STATES)
+    M = element_forces(x, VehicleInputs(V=V), p)["M_pz"]
+    for i in range(4):
+        j = i // 2
+        rel = x[IDX[f"psi_ws[{i + 1}]"]] - x[IDX[f"psi_T[{j + 1}]"]]
+        rate = x[IDX[f"dpsi_ws[{i + 1}]"]] - x[IDX[f"dpsi_T[{j + 1}]"]]
+        assert M[i] == yaw_spring_pair_moment(p.k_px, p.c_px, p.d_p, rel, rate)
+        assert M[i] == pytest.approx(-2 * p.d_p**2 * (p.k_px * rel + p.c_px * rate),
+                                     rel=1e-12)
 
 
 def test_rate_corrected_contact_input_equals_the_held_value_at_the_reference_rate():

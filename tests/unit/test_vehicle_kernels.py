@@ -74,7 +74,8 @@ def _close(got: np.ndarray, ref: np.ndarray, span: np.ndarray | None = None,
 @pytest.mark.parametrize("design, profile", CASES)
 @pytest.mark.parametrize("derivs", [False, True])
 def test_affine_terms_equal_the_affine_step(design, profile, derivs):
-    """(V-24, V-22) A, b, w0 and the sub-step limit from the raw inputs."""
+    """(V-24, V-22) A, b, w0 and the sub-step limit from the raw inputs (the sub-step
+    count from the limit is the one function ``vehicle_terms.n_substeps``)."""
     p = load_design(design, profile)
     m = K.KernelModel.of(p).arrays()
     rng = np.random.default_rng(3)
@@ -88,8 +89,6 @@ def test_affine_terms_equal_the_affine_step(design, profile, derivs):
         assert np.max(np.abs(b - aff.b)) <= 1e-14 * np.max(np.abs(aff.b))
         np.testing.assert_array_equal(w0, aff.w0)
         assert lim == contact_step_limit(fr, p)
-        for h, h_sub in ((5e-4, 1e-4), (7.5e-4, 1e-4), (1e-4, 1e-4), (1e-3, 3e-4)):
-            assert K.substep_count(h, h_sub, lim) == n_substeps(h, min(h_sub, lim))
 
 
 def test_an_unconnected_spin_derivative_is_the_estimate():
