@@ -16,7 +16,11 @@ import numpy as np
 
 from .vehicle_eom import VehicleInputs, initial_state, station_positions
 from .vehicle_integrator import rk4_advance
+from .vehicle_layout import N_WS, ST_WS, STATE
 from .vehicle_params import G0, VehicleParams
+
+_Y, _PSI, _VY, _DPSI, _OMEGA = (STATE[n] for n in ("y_ws", "psi_ws", "vy_ws", "dpsi_ws",
+                                                   "omega_ws"))
 
 
 @dataclass(frozen=True)
@@ -32,14 +36,14 @@ class LinearContact:
     conicity: float = 0.05
 
     def forces(self, x: np.ndarray, kappa_w: np.ndarray, p: VehicleParams, V: float):
-        """Fy, Mz, Tspin on each wheelset and their rate derivatives (DERIVATION-NOTES §3)."""
-        y, psi, vy, dpsi, om = x[0:4], x[4:8], x[15:19], x[19:23], x[30:34]
+        """Fy, Mz, Tspin on each wheelset and their rate derivatives (model.md §3.9)."""
+        y, psi, vy, dpsi, om = x[_Y], x[_PSI], x[_VY], x[_DPSI], x[_OMEGA]
         a, r0 = p.a, p.r_o
         Fy = -2.0 * self.f22 * (vy / V - psi)
         Mz = -2.0 * self.f11 * a * (self.conicity * y / r0 + a * kappa_w + a * dpsi / V)
         Ts = -2.0 * self.f11 * r0 * r0 * (om - V / r0) / V
-        J = (np.full(4, -2.0 * self.f22 / V), np.full(4, -2.0 * self.f11 * a * a / V),
-             np.full(4, -2.0 * self.f11 * r0 * r0 / V))
+        J = (np.full(N_WS, -2.0 * self.f22 / V), np.full(N_WS, -2.0 * self.f11 * a * a / V),
+             np.full(N_WS, -2.0 * self.f11 * r0 * r0 / V))
         return Fy, Mz, Ts, J
 
 
@@ -85,11 +89,11 @@ def run(p: VehicleParams, V: float, t_end: float, *, h: float = 5.0e-4,
         t = k * h
         s = station_positions(p, V * t)
         kap, dkap, ph, dph = track.at(s)
-        Fy, Mz, Ts, J = contact.forces(x, kap[0:4], p, V)
+        Fy, Mz, Ts, J = contact.forces(x, kap[ST_WS], p, V)
         u = VehicleInputs(V=V, T_drive=T_drive, Fy=Fy, Mz=Mz, Tspin=Ts, kappa=kap,
                           dkappa_ds=dkap, phi_se=ph, dphi_se_ds=dph, dFy_dvy=J[0],
-                          dMz_ddpsi=J[1], dTspin_domega=J[2], vy_ref=x[15:19].copy(),
-                          dpsi_ref=x[19:23].copy(), omega_ref=x[30:34].copy())
+                          dMz_ddpsi=J[1], dTspin_domega=J[2], vy_ref=x[_VY].copy(),
+                          dpsi_ref=x[_DPSI].copy(), omega_ref=x[_OMEGA].copy())
         x = rk4_advance(x, t, h, h_sub, u, p)
         out[k + 1] = x[list(record)]
     return np.arange(n + 1) * h, out

@@ -20,15 +20,12 @@ from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave
 from . import vehicle_kernels as kernels
 from .vehicle_eom import (
-    SL_OMEGA,
-    SL_YW,
-    STATE_NAMES,
     FrameTerms,
     VehicleDivergenceError,
     VehicleInputs,
     check_state,
-    element_forces_prepared,
     initial_state,
+    output_array,
     station_positions,
     structure,
     track_frame_terms,
@@ -36,12 +33,18 @@ from .vehicle_eom import (
 )
 from .vehicle_integrator import band_step_limit, rk4_advance_prepared
 from .vehicle_interface import N_STATIONS, N_WHEELSETS, VARIABLES
+from .vehicle_layout import INPUT_ROWS, N_STATES, OUTPUT_ROWS, STATE, STATE_NAMES
 from .vehicle_params import (
     VehicleParameterError,
     load_design,
     load_params,
     parse_override,
 )
+from .vehicle_terms import spin_derivative
+
+#: the linearisation-point inputs of V-19 and the states they stand for
+_EVAL_ROWS = (("y_ws_eval", "y_ws"), ("vy_ws_eval", "vy_ws"), ("dpsi_ws_eval", "dpsi_ws"),
+              ("omega_ws_eval", "omega_ws"))
 
 
 class VehicleSlave(ModelSlave):
@@ -59,7 +62,7 @@ class VehicleSlave(ModelSlave):
         self._frame_cache: FrameTerms | None = None
         self.t_start = 0.0
         self.t_now = 0.0
-        self.x = np.zeros(34)
+        self.x = np.zeros(N_STATES)
         flat, rows = self._flat["Real"], self._flat_slice
         # every state is the output of its name (STATE_NAMES): their flat positions
         pos = []
@@ -67,26 +70,26 @@ class VehicleSlave(ModelSlave):
             row, _, index = name.partition("[")
             pos.append(rows[row].start + (int(index[:-1]) - 1 if index else 0))
         self._state_out_pos = np.array(pos)
-        # the compiled kernels take the held inputs as one view of the flat array and
-        # write their outputs into one buffer (vehicle_kernels.INPUT_ROWS, OUTPUT_ROWS)
-        ins = [rows[n] for n, _ in kernels.INPUT_ROWS]
+        # the compiled kernels take the held inputs as one view of the flat array
+        # (vehicle_layout.INPUT_ROWS); both paths write the element outputs as one
+        # array (OUTPUT_ROWS)
+        ins = [rows[n] for n, _ in INPUT_ROWS]
         if any(a.stop != b.start for a, b in zip(ins[:-1], ins[1:], strict=True)) or [
-                a.stop - a.start for a in ins] != [k for _, k in kernels.INPUT_ROWS]:
+                a.stop - a.start for a in ins] != [k for _, k in INPUT_ROWS]:
             raise RuntimeError("Vehicle: the held inputs are not contiguous in the table "
-                               "in the order of vehicle_kernels.INPUT_ROWS")
+                               "in the order of vehicle_layout.INPUT_ROWS")
         self._u_flat = flat[ins[0].start:ins[-1].stop]
-        self._kernel_out_pos = np.concatenate(
-            [np.arange(rows[n].start, rows[n].stop) for n, _ in kernels.OUTPUT_ROWS])
-        self._kernel_out = np.empty(kernels.N_OUTPUTS)
+        self._out_pos = np.concatenate(
+            [np.arange(rows[n].start, rows[n].stop) for n, _ in OUTPUT_ROWS])
+        self._kernel_out = np.empty(len(self._out_pos))
         self._kernel: tuple[np.ndarray, ...] | None = None  # KernelModel.arrays()
         # (V-19) the linearisation-point inputs and the states they stand for
-        eval_rows = (("y_ws_eval", SL_YW), ("vy_ws_eval", slice(15, 19)),
-                     ("dpsi_ws_eval", slice(19, 23)), ("omega_ws_eval", SL_OMEGA))
         self._eval_input_pos = np.concatenate(
-            [np.arange(rows[n].start, rows[n].stop) for n, _ in eval_rows])
+            [np.arange(rows[n].start, rows[n].stop) for n, _ in _EVAL_ROWS])
         self._eval_state_pos = np.concatenate(
-            [np.arange(34)[sl] for _, sl in eval_rows])
-        self._eval_omega_pos = self._eval_input_pos[12:16]
+            [np.arange(N_STATES)[STATE[q]] for _, q in _EVAL_ROWS])
+        self._eval_omega_pos = np.arange(rows["omega_ws_eval"].start,
+                                         rows["omega_ws_eval"].stop)
 
     def setup_experiment(self, start_time: float, stop_time: Any = None,
                          tolerance: Any = None) -> None:
@@ -161,9 +164,10 @@ class VehicleSlave(ModelSlave):
             kappa=v["kappa"], dkappa_ds=v["dkappa_ds"],
             phi_se=v["phi_se"], dphi_se_ds=v["dphi_se_ds"],
             dFy_dvy=v["dFy_dvy_ws"], dMz_ddpsi=v["dMz_ddpsi_ws"],
-            dTspin_domega=self._spin_jacobian(), dFy_dy=v["dFy_dy_ws"],
-            vy_ref=x_ref[15:19], dpsi_ref=x_ref[19:23], omega_ref=x_ref[SL_OMEGA],
-            y_ref=x_ref[SL_YW],
+            dTspin_domega=spin_derivative(v["dTspin_domega_ws"], self.spin_damping_estimate),
+            dFy_dy=v["dFy_dy_ws"], vy_ref=x_ref[STATE["vy_ws"]],
+            dpsi_ref=x_ref[STATE["dpsi_ws"]], omega_ref=x_ref[STATE["omega_ws"]],
+            y_ref=x_ref[STATE["y_ws"]],
         )
 
     def _linearisation_point(self) -> np.ndarray:
@@ -179,7 +183,7 @@ class VehicleSlave(ModelSlave):
         if given.all():
             x_ref[self._eval_state_pos] = flat[self._eval_input_pos]
         else:
-            use = np.tile(given, 4)
+            use = np.tile(given, len(_EVAL_ROWS))
             x_ref[self._eval_state_pos[use]] = flat[self._eval_input_pos[use]]
         return x_ref
 
@@ -197,12 +201,6 @@ class VehicleSlave(ModelSlave):
         """All held-input terms of a step: the track part plus the contact part (V-19)."""
         u = self._inputs()
         return with_contact_terms(self._track_frame(u), u)
-
-    def _spin_jacobian(self) -> np.ndarray:
-        given = self.v["dTspin_domega_ws"]
-        if given.any():
-            return given
-        return np.full(N_WHEELSETS, self.spin_damping_estimate)  # (V-19b)
 
     def step(self, t: float, h: float) -> None:
         try:
@@ -233,20 +231,15 @@ class VehicleSlave(ModelSlave):
 
     def update_outputs(self) -> None:
         self.update_state_outputs()
+        # the outputs do not depend on the contact inputs (none is direct feedthrough:
+        # the wheel loads use the truck accelerations, which the contact does not enter)
         if self._kernel is not None:
             kernels.output_terms(self.x, self._u_flat, self.speed, self._kernel,
                                  self._kernel_out)
-            self._flat["Real"][self._kernel_out_pos] = self._kernel_out
-            return
-        v, x, p = self.v, self.x, self.params
-        # the outputs do not depend on the contact inputs (none is direct feedthrough:
-        # the wheel loads use the truck accelerations, which the contact does not enter)
-        f = element_forces_prepared(x, self._track_frame(), p)
-        v["Q_L"][...], v["Q_R"][...] = f["Q_L"], f["Q_R"]
-        for name in ("F_py", "M_pz", "F_sy", "M_sx", "M_fz", "M_b2", "F_s2"):
-            v[name][...] = f[name]
-        v["gamma_b"][...] = f["gamma"]
-        v["w_rel_T"][...] = f["w_rel"]
+            out = self._kernel_out
+        else:
+            out = output_array(self.x, self._track_frame(), self.params)
+        self._flat["Real"][self._out_pos] = out
 
     # ------------------------------------------------------------------ state
     def model_state(self) -> dict[str, Any]:
