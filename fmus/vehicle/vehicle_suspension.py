@@ -151,4 +151,4 @@ def friction_damper_moment(
     c_o : viscous coefficient inside the band [N.m.s/rad]
     omega_rel : truck yaw rate relative to the carbody [rad/s]
     """
-    return -np.minimum(np.maximum(c_o * omega_rel, -T_o), T_o)
+    return np.minimum(np.maximum(-c_o * omega_rel, -T_o), T_o)  # = -clip(...): symmetric

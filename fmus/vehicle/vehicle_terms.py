@@ -308,23 +308,24 @@ def affine_system(A0_T, K, C, DT_neg, inv_m, I_wy, d0, dd0, frame_acc, pend, q_i
 
     ``A0_T``: the transposed state matrix of the linear element laws (friction rows
     zeroed, ``vehicle_affine``), to which the held inputs add the contact derivatives
-    on the diagonal (``j_v`` on the rates, ``j_y`` on the positions: 15 each; ``j_spin``
-    on the 4 spins, V-19), the pendulum moment (V-17); ``b`` is the elements' response
+    on the diagonal (``j_v`` on the rates, ``j_y`` on the positions: 15 each, nonzero on
+    the wheelsets' coordinates only, :func:`contact_terms`; ``j_spin`` on the 4 spins,
+    V-19), the pendulum moment (V-17); ``b`` is the elements' response
     to the curving offsets ``K d0 + C dd0``, the contact inputs' constant parts
     ``q_in0``, the frame accelerations and the spin torques ``spin0`` (V-14 ... V-18).
     Transposed: the kernels' derivative runs down its contiguous columns.
     """
     A_T = A0_T.copy()
-    for r in range(N_POS):
-        A_T[r, N_POS + r] += inv_m[r] * j_y[r]  # dF/dy
-        A_T[N_POS + r, N_POS + r] += inv_m[r] * j_v[r]  # dF/dv
+    for i in range(N_WS):  # the contact acts on the wheelsets' coordinates only (V-19)
+        y, psi = _YW + i, _PW + i
+        A_T[y, N_POS + y] += inv_m[y] * j_y[y]  # dFy/dy
+        A_T[N_POS + y, N_POS + y] += inv_m[y] * j_v[y]  # dFy/dvy
+        A_T[N_POS + psi, N_POS + psi] += inv_m[psi] * j_v[psi]  # dMz/ddpsi
+        A_T[_OMEGA + i, _OMEGA + i] += j_spin[i] / I_wy  # (V-18) dT/dOmega
     A_T[Q_FC, N_POS + Q_FC] += inv_m[Q_FC] * pend  # (V-17) pendulum moment
-    for i in range(N_WS):  # (V-18) spin torque derivative
-        A_T[_OMEGA + i, _OMEGA + i] += j_spin[i] / I_wy
     Q0 = matvec(DT_neg, K * d0 + C * dd0)  # (V-14) the elements at the curving offsets
     b = np.zeros(N_STATES)
-    for r in range(N_POS):
-        b[N_POS + r] = inv_m[r] * (Q0[r] + q_in0[r]) - frame_acc[r]
+    b[N_POS:2 * N_POS] = inv_m * (Q0 + q_in0) - frame_acc
     for i in range(N_WS):
         b[_OMEGA + i] = spin0[i] / I_wy
     return A_T, b
@@ -360,8 +361,7 @@ def element_magnitudes(K, C, d, dd, c_o, T_o):
     (V-7). The hardening primaries (V-4) replace their rows (``vehicle_eom``).
     """
     f = K * d + C * dd
-    for j in range(N_TR):
-        f[_FZ + j] = -friction_damper_moment(T_o, c_o, dd[_FZ + j])
+    f[_FZ:_FZ + N_TR] = -friction_damper_moment(T_o, c_o, dd[_FZ:_FZ + N_TR])
     return f
 
 
