@@ -12,12 +12,13 @@ They loop over the 4 wheelsets, 2 trucks and 7 stations where numpy would
 broadcast over a handful of values: compiled, a loop allocates nothing (the track
 terms in numpy's array form cost 3.0 us compiled against 0.7 us as loops), and in
 Python the loops cost less than numpy's per-call overhead on arrays this small
-(70 us against 155 us; ``docs/model.md`` §3.8).
+(35-70 us against 65-155 us for the track terms; ``docs/model.md`` §3.8).
 
-Compiled, numpy's array expressions and ``@`` cost compile time (about 0.2 s per
-array expression, 8 s for numba's BLAS ``np.dot``, on the shared 2-core machine),
-so the code the kernels reach loops where a loop costs Python little, and
-:func:`matvec` is ``M @ v`` in Python and a loop in the kernels.
+Compiled, numpy's array forms cost compile time (about 0.2 s CPU per array
+expression, 3 s for the first copy of an array into a slice, 7 s for numba's BLAS
+``np.dot``), so the code the kernels reach loops where a loop costs Python little,
+fills slices in place, and :func:`matvec` is numpy's ``M @ v`` in Python and a loop
+in the kernels.
 
 numba keys the kernels' on-disk cache on ``vehicle_kernels.py`` alone: after
 editing this module (or the laws it calls) in a source tree, delete
@@ -94,40 +95,27 @@ _OMEGA = X_OMEGA.start
 CONTACT_STEP_FACTOR = 2.0
 
 
-def matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``M @ v``: numpy's product in Python, :func:`_product_rows` compiled (numba's ``np.dot``
+def matvec(M: np.ndarray, v: np.ndarray, r0: int, r1: int) -> np.ndarray:
+    """Rows ``r0:r1`` of ``M @ v``: numpy's product in Python (of the whole matrix, so
+    with the rounding of ``M @ v``), a loop over those rows compiled (numba's ``np.dot``
     would add seconds of compile time to the kernels)."""
-    return M @ v
-
-
-def matvec_rows(M: np.ndarray, v: np.ndarray, r0: int, r1: int) -> np.ndarray:
-    """Rows ``r0:r1`` of ``M @ v``: in Python of the whole product (the rounding of
-    :func:`matvec`), compiled only those rows."""
     return (M @ v)[r0:r1]
 
 
-@jitable
-def _product_rows(M, v, r0, r1):
-    """Rows ``r0:r1`` of ``M v`` as loops (the compiled form of the two above)."""
-    out = np.empty(r1 - r0)
-    for r in range(r0, r1):
-        s = 0.0
-        for c in range(M.shape[1]):
-            s += M[r, c] * v[c]
-        out[r - r0] = s
-    return out
-
-
-if jit.AVAILABLE:  # numba's implementations of matvec and matvec_rows
+if jit.AVAILABLE:  # numba's implementation of matvec
     from numba.extending import overload
 
     @overload(matvec, jit_options={"nogil": True})
-    def _matvec_compiled(M, v):
-        return lambda M, v: _product_rows(M, v, 0, M.shape[0])
-
-    @overload(matvec_rows, jit_options={"nogil": True})
-    def _matvec_rows_compiled(M, v, r0, r1):
-        return lambda M, v, r0, r1: _product_rows(M, v, r0, r1)
+    def _matvec_compiled(M, v, r0, r1):
+        def rows(M, v, r0, r1):
+            out = np.empty(r1 - r0)
+            for r in range(r0, r1):
+                s = 0.0
+                for c in range(M.shape[1]):
+                    s += M[r, c] * v[c]
+                out[r - r0] = s
+            return out
+        return rows
 
 
 # ------------------------------------------------------------------ track (§3.3, §3.6)
@@ -264,7 +252,8 @@ def spin_derivative(given, estimate):
         out[i] = given[i]
         connected = connected or given[i] != 0.0
     if not connected:
-        out[:] = estimate
+        for i in range(N_WS):
+            out[i] = estimate
     return out
 
 
@@ -323,9 +312,10 @@ def affine_system(A0_T, K, C, DT_neg, inv_m, I_wy, d0, dd0, frame_acc, pend, q_i
         A_T[N_POS + psi, N_POS + psi] += inv_m[psi] * j_v[psi]  # dMz/ddpsi
         A_T[_OMEGA + i, _OMEGA + i] += j_spin[i] / I_wy  # (V-18) dT/dOmega
     A_T[Q_FC, N_POS + Q_FC] += inv_m[Q_FC] * pend  # (V-17) pendulum moment
-    Q0 = matvec(DT_neg, K * d0 + C * dd0)  # (V-14) the elements at the curving offsets
+    Q0 = matvec(DT_neg, K * d0 + C * dd0, 0, N_POS)  # (V-14) the elements at the offsets
     b = np.zeros(N_STATES)
-    b[N_POS:2 * N_POS] = inv_m * (Q0 + q_in0) - frame_acc
+    rates = b[N_POS:2 * N_POS]  # a view, filled in place: no copy into a slice (compile time)
+    rates += inv_m * (Q0 + q_in0) - frame_acc  # (V-15 ... V-17)
     for i in range(N_WS):
         b[_OMEGA + i] = spin0[i] / I_wy
     return A_T, b
@@ -343,7 +333,7 @@ def damper_regime(m, T_o):
 def element_deflections(D, x, d0, dd0):
     """Deflections and their rates of the 18 element rows at state ``x`` (V-14):
     ``D q + d0``, ``D v + dd0``."""
-    d, dd = matvec(D, x[0:N_POS]), matvec(D, x[N_POS:2 * N_POS])
+    d, dd = matvec(D, x[0:N_POS], 0, N_ROWS), matvec(D, x[N_POS:2 * N_POS], 0, N_ROWS)
     d += d0
     dd += dd0
     return d, dd
@@ -361,7 +351,8 @@ def element_magnitudes(K, C, d, dd, c_o, T_o):
     (V-7). The hardening primaries (V-4) replace their rows (``vehicle_eom``).
     """
     f = K * d + C * dd
-    f[_FZ:_FZ + N_TR] = -friction_damper_moment(T_o, c_o, dd[_FZ:_FZ + N_TR])
+    for j in range(N_TR):
+        f[_FZ + j] = -friction_damper_moment(T_o, c_o, dd[_FZ + j])
     return f
 
 
@@ -414,7 +405,7 @@ def element_outputs(x, d, dd, f, d0, frame_acc, a_y, a_z, ddphi_T, DT_neg, inv_m
     """
     for r in range(N_ROWS):
         out[_OUT_POS[r]] = _OUT_SIGN[r] * f[r]
-    Q_T = matvec_rows(DT_neg, f, _YT, _YT + N_TR)  # (V-14) the elements' forces on the trucks
+    Q_T = matvec(DT_neg, f, _YT, _YT + N_TR)  # (V-14) the elements' forces on the trucks
     acc_T = np.empty(N_TR)
     for j in range(N_TR):
         r = _YT + j
