@@ -12,7 +12,7 @@ They loop over the 4 wheelsets, 2 trucks and 7 stations where numpy would
 broadcast over a handful of values: compiled, a loop allocates nothing (the track
 terms in numpy's array form cost 3.0 us compiled against 0.7 us as loops), and in
 Python the loops cost less than numpy's per-call overhead on arrays this small
-(35-70 us against 65-155 us for the track terms; ``docs/model.md`` §3.8).
+(35-70 us against 65-155 us for the track terms).
 
 Compiled, numpy's array forms cost compile time (about 0.2 s CPU per array
 expression, 3 s for the first copy of an array into a slice, 7 s for numba's BLAS
