@@ -201,7 +201,8 @@ def structure(p: VehicleParams) -> _Structure:
             1.0, -1.0, -b, -b]
     k_el = np.zeros(N_ROWS)
     c_el = np.zeros(N_ROWS)
-    # laws (V-5 ... V-9), linear parts: two springs per primary/secondary element
+    # laws (V-5 ... V-9), linear parts: two springs per primary/secondary element (the
+    # friction rows have none: zero; vehicle_terms.element_magnitudes adds their law)
     k_el[ROW_PY], c_el[ROW_PY] = 2.0 * p.k_py, 2.0 * p.c_py
     k_el[ROW_PZ], c_el[ROW_PZ] = spring_pair_coefficients(p.k_px, p.c_px, p.d_p)
     k_el[ROW_SY], c_el[ROW_SY] = 2.0 * p.k_sy, 2.0 * p.c_sy

@@ -347,12 +347,13 @@ def element_magnitudes(K, C, d, dd, c_o, T_o):
     ``K d + C dd`` with each row's linear stiffness and damping (``vehicle_eom.structure``:
     two springs per primary lateral and secondary lateral element, the pairs' rotational
     ``vehicle_suspension.spring_pair_coefficients`` for the primary yaw and the
-    secondary roll, the interaxle springs), and the friction damper's clipped law
-    (V-7). The hardening primaries (V-4) replace their rows (``vehicle_eom``).
+    secondary roll, the interaxle springs; zero on the friction rows), and the friction
+    damper's clipped law (V-7). The hardening primaries (V-4) replace their rows
+    (``vehicle_eom``).
     """
-    f = K * d + C * dd
-    for j in range(N_TR):
-        f[_FZ + j] = -friction_damper_moment(T_o, c_o, dd[_FZ + j])
+    f = K * d + C * dd  # zero on the friction rows, which have no linear law
+    f_fz = f[_FZ:_FZ + N_TR]  # a view, filled in place (compile time)
+    f_fz -= friction_damper_moment(T_o, c_o, dd[_FZ:_FZ + N_TR])
     return f
 
 
