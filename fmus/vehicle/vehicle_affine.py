@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle_eom import FrameTerms, structure
+from .vehicle_eom import SL_PW, SL_YW, FrameTerms, structure
 from .vehicle_layout import N_POS, N_ROWS, N_STATES, N_TR, N_WS, ROW_FZ
 from .vehicle_params import VehicleParams
 from .vehicle_suspension import friction_damper_moment
@@ -128,10 +128,11 @@ def affine_step(fr: FrameTerms, p: VehicleParams) -> AffineStep:
         raise ValueError("affine_step: the hardening primary springs are not affine")
     const = _constant_part(p)
     none = np.zeros(N_POS)
+    j_in = none if fr.j_in is None else fr.j_in
+    j_pos = none if fr.j_pos is None else fr.j_pos
     A_T, b = affine_system(const.A_T, const.K, const.C, st.DT_neg, st.inv_m, p.I_wy, fr.d0,
-                           fr.dd0, fr.frame_acc, fr.pend, fr.q_in0,
-                           none if fr.j_in is None else fr.j_in,
-                           none if fr.j_pos is None else fr.j_pos, fr.spin0,
+                           fr.dd0, fr.frame_acc, fr.pend, fr.q_in0, j_in[SL_YW], j_in[SL_PW],
+                           j_pos[SL_YW], fr.spin0,
                            none[0:N_WS] if fr.j_spin is None else fr.j_spin)
     return AffineStep(A=np.ascontiguousarray(A_T.T), b=b, W=const.W,
                       w0=np.array(fr.dd0[ROW_FZ]), B=const.B, c_o=float(p.c_o),

@@ -239,7 +239,6 @@ class FrameTerms:
     j_pos: np.ndarray | None  # (15,) their derivative w.r.t. the own positions (V-19)
     spin0: np.ndarray  # (4,) spin torque + drive torque at zero spin speed (V-18)
     j_spin: np.ndarray | None
-    gamma0: np.ndarray  # (2,) steering offset of the centred vehicle (for output)
     V: float
 
 
@@ -256,22 +255,29 @@ def track_frame_terms(u: VehicleInputs, p: VehicleParams) -> FrameTerms:
     fills them. A slave caches this part on the geometry inputs alone.
     """
     st = structure(p)
-    d0, dd0, frame_acc, a_y, a_z, ddphi_T, pend, gamma0 = track_terms(
+    d0, dd0, frame_acc, a_y, a_z, ddphi_T, pend = track_terms(
         u.kappa, u.dkappa_ds, u.phi_se, u.dphi_se_ds, u.V, st.xw, st.xT, st.pv)
     return FrameTerms(d0=d0, dd0=dd0, frame_acc=frame_acc, a_y=a_y, a_z=a_z,
                       ddphi_T=ddphi_T, pend=pend, q_in0=np.zeros(N_POS), j_in=None,
-                      j_pos=None, spin0=np.zeros(N_WS) + u.T_drive, j_spin=None,
-                      gamma0=gamma0, V=u.V)
+                      j_pos=None, spin0=np.zeros(N_WS) + u.T_drive, j_spin=None, V=u.V)
 
 
 def with_contact_terms(fr: FrameTerms, u: VehicleInputs) -> FrameTerms:
     """``fr`` with the held contact inputs and their rate corrections (V-19)."""
-    q_in0, j_v, j_y, spin0 = contact_terms(
+    q_in0, spin0 = contact_terms(
         u.Fy, u.Mz, u.Tspin, u.dFy_dvy, u.dMz_ddpsi, u.dTspin_domega, u.dFy_dy, u.y_ref,
         u.vy_ref, u.dpsi_ref, u.omega_ref, u.T_drive)
-    # None where a derivative is zero throughout (held inputs): no term to add
-    j_in = j_v if u.dFy_dvy.any() or u.dMz_ddpsi.any() else None
-    j_pos = j_y if u.dFy_dy.any() else None
+    # the derivatives on the 15 coordinates; None where zero throughout (held inputs)
+    if u.dFy_dvy.any() or u.dMz_ddpsi.any():
+        j_in = np.zeros(N_POS)
+        j_in[SL_YW], j_in[SL_PW] = u.dFy_dvy, u.dMz_ddpsi
+    else:
+        j_in = None
+    if u.dFy_dy.any():
+        j_pos = np.zeros(N_POS)
+        j_pos[SL_YW] = u.dFy_dy
+    else:
+        j_pos = None
     j_spin = np.asarray(u.dTspin_domega, dtype=float) if u.dTspin_domega.any() else None
     return replace(fr, q_in0=q_in0, j_in=j_in, j_pos=j_pos, spin0=spin0, j_spin=j_spin)
 

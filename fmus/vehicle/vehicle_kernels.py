@@ -140,19 +140,18 @@ def affine_terms(x, u, V, T_drive, spin_estimate, m):
     largest sub-step of the contact derivatives (``contact_step_limit``, V-22).
     """
     pv = m[_M_PV]
-    d0, dd0, frame_acc, _, _, _, pend, _ = track_terms(
+    d0, dd0, frame_acc, _, _, _, pend = track_terms(
         u[U_K:U_K + N_STATIONS], u[U_DK:U_DK + N_STATIONS], u[U_PH:U_PH + N_STATIONS],
         u[U_DPH:U_DPH + N_STATIONS], V, m[_M_XW], m[_M_XT], pv)
     j_spin = spin_derivative(u[U_JS:U_JS + N_WS], spin_estimate)
-    q_in0, j_v, j_y, spin0 = contact_terms(
-        u[U_FY:U_FY + N_WS], u[U_MZ:U_MZ + N_WS], u[U_TS:U_TS + N_WS], u[U_JV:U_JV + N_WS],
-        u[U_JP:U_JP + N_WS], j_spin, u[U_JY:U_JY + N_WS], x[_X_Y:_X_Y + N_WS],
-        x[_X_VY:_X_VY + N_WS], x[_X_DPSI:_X_DPSI + N_WS], x[_X_OMEGA:_X_OMEGA + N_WS],
-        T_drive)
+    j_vy, j_dpsi, j_y = u[U_JV:U_JV + N_WS], u[U_JP:U_JP + N_WS], u[U_JY:U_JY + N_WS]
+    q_in0, spin0 = contact_terms(
+        u[U_FY:U_FY + N_WS], u[U_MZ:U_MZ + N_WS], u[U_TS:U_TS + N_WS], j_vy, j_dpsi, j_spin,
+        j_y, x[_X_Y:_X_Y + N_WS], x[_X_VY:_X_VY + N_WS], x[_X_DPSI:_X_DPSI + N_WS],
+        x[_X_OMEGA:_X_OMEGA + N_WS], T_drive)
     A_T, b = affine_system(m[_M_A0T], m[_M_K], m[_M_C], m[_M_DTN], m[_M_IM], pv[P_IWY], d0,
-                           dd0, frame_acc, pend, q_in0, j_v, j_y, spin0, j_spin)
-    lim = contact_step_limit(j_spin, u[U_JV:U_JV + N_WS], u[U_JP:U_JP + N_WS],
-                             u[U_JY:U_JY + N_WS], pv)
+                           dd0, frame_acc, pend, q_in0, j_vy, j_dpsi, j_y, spin0, j_spin)
+    lim = contact_step_limit(j_spin, j_vy, j_dpsi, j_y, pv)
     return A_T, b, dd0[_FZ:_FZ + N_TR].copy(), lim
 
 
@@ -277,7 +276,7 @@ def output_terms(x, u, V, m, out):
     track frame terms only (the contact inputs do not enter).
     """
     pv = m[_M_PV]
-    d0, dd0, frame_acc, a_y, a_z, ddphi_T, _, _ = track_terms(
+    d0, dd0, frame_acc, a_y, a_z, ddphi_T, _ = track_terms(
         u[U_K:U_K + N_STATIONS], u[U_DK:U_DK + N_STATIONS], u[U_PH:U_PH + N_STATIONS],
         u[U_DPH:U_DPH + N_STATIONS], V, m[_M_XW], m[_M_XT], pv)
     d, dd = element_deflections(m[_M_D], x, d0, dd0)

@@ -102,7 +102,12 @@ def matvec(M: np.ndarray, v: np.ndarray, r0: int, r1: int) -> np.ndarray:
     return (M @ v)[r0:r1]
 
 
-if jit.AVAILABLE:  # numba's implementation of matvec
+def matvec2(M: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``M @ a`` and ``M @ b`` (:func:`matvec`; compiled, one loop over ``M``)."""
+    return M @ a, M @ b
+
+
+if jit.AVAILABLE:  # numba's implementations of matvec and matvec2
     from numba.extending import overload
 
     @overload(matvec, jit_options={"nogil": True})
@@ -116,6 +121,19 @@ if jit.AVAILABLE:  # numba's implementation of matvec
                 out[r - r0] = s
             return out
         return rows
+
+    @overload(matvec2, jit_options={"nogil": True})
+    def _matvec2_compiled(M, a, b):
+        def both(M, a, b):
+            out_a, out_b = np.empty(M.shape[0]), np.empty(M.shape[0])
+            for r in range(M.shape[0]):
+                sa = sb = 0.0
+                for c in range(M.shape[1]):  # two independent sums: half the latency
+                    sa += M[r, c] * a[c]
+                    sb += M[r, c] * b[c]
+                out_a[r], out_b[r] = sa, sb
+            return out_a, out_b
+        return both
 
 
 # ------------------------------------------------------------------ track (§3.3, §3.6)
@@ -153,11 +171,11 @@ def track_terms(kappa, dkappa, phi, dphi, V, xw, xT, pv):
     """The terms of the track geometry inputs at the 7 stations (V-2, V-3, V-8, V-10,
     V-13, V-17).
 
-    Returns ``(d0, dd0, frame_acc, a_y, a_z, ddphi_T, pend, gamma0)``: the curving
-    offsets of the 18 element deflections and their rates, the frame accelerations of
-    the 15 positions, the lateral and track-normal accelerations at the stations, the
-    track roll acceleration at each truck, the carbody's pendulum stiffness ``m_c a_z
-    h_cs`` and the steering offset of the centred vehicle. ``xw``, ``xT``: the
+    Returns ``(d0, dd0, frame_acc, a_y, a_z, ddphi_T, pend)``: the curving offsets of
+    the 18 element deflections (with the steering offset of the centred vehicle) and
+    their rates, the frame accelerations of the 15 positions, the lateral and
+    track-normal accelerations at the stations, the track roll acceleration at each
+    truck and the carbody's pendulum stiffness ``m_c a_z h_cs``. ``xw``, ``xT``: the
     wheelsets' and trucks' x in their parent frames; ``pv``: the parameter vector.
     """
     b = pv[P_B]
@@ -172,7 +190,6 @@ def track_terms(kappa, dkappa, phi, dphi, V, xw, xT, pv):
         d0[_PY + i], dd0[_PY + i] = Yp[i], dY
         d0[_PZ + i], dd0[_PZ + i] = dth_w[i], ddth
     ddphi_T = np.empty(N_TR)
-    gamma0 = np.zeros(N_TR)
     for j in range(N_TR):
         t = _T + j
         lead, trail = WS_PER_TRUCK * j, WS_PER_TRUCK * j + 1
@@ -183,12 +200,13 @@ def track_terms(kappa, dkappa, phi, dphi, V, xw, xT, pv):
         d0[_SX + j] = phi[t] - phi[ST_C]  # (V-8) track twist, truck to carbody station
         dd0[_SX + j] = -V * (dphi[ST_C] - dphi[t])
         d0[_FZ + j], dd0[_FZ + j] = dth_T, ddth_T
+        gamma0 = 0.0
         if pv[P_FORCED] != 0.0:  # (V-10) steering offset of the centred vehicle
-            gamma0[j] = steering_offset(Yp[lead], Yp[trail], 0.0, dth_T, 0.0, truck_sign(j),
-                                        b, pv[P_G])
+            gamma0 = steering_offset(Yp[lead], Yp[trail], 0.0, dth_T, 0.0, truck_sign(j), b,
+                                     pv[P_G])
         # (V-9) the interaxle deflections of the curving offsets
         bend, shear = interaxle_deflections(Yp[lead], Yp[trail], dth_w[lead], dth_w[trail], b)
-        d0[_B2 + j] = bend - gamma0[j]
+        d0[_B2 + j] = bend - gamma0
         d0[_S2 + j] = shear
         ddphi_T[j] = track_roll_acceleration(V, dphi[_WS + lead], dphi[_WS + trail], b)
     a_y = np.empty(N_STATIONS)
@@ -207,7 +225,7 @@ def track_terms(kappa, dkappa, phi, dphi, V, xw, xT, pv):
     frame_acc[Q_PC] = V * V * dkappa[ST_C]
     frame_acc[Q_FC] = -ddphi_c  # roll is measured from the (rolling) track plane
     pend = pv[P_MC] * a_z[ST_C] * pv[P_HCS]  # (V-17)
-    return d0, dd0, frame_acc, a_y, a_z, ddphi_T, pend, gamma0
+    return d0, dd0, frame_acc, a_y, a_z, ddphi_T, pend
 
 
 # --------------------------------------------------------------- contact inputs (V-19)
@@ -223,23 +241,19 @@ def contact_terms(Fy, Mz, Tspin, dFy_dvy, dMz_ddpsi, dTspin_domega, dFy_dy, y_re
                   dpsi_ref, omega_ref, T_drive):
     """The held contact inputs on the 4 wheelsets as terms of the equations (V-18, V-19).
 
-    Returns ``(q_in0, j_v, j_y, spin0)``: the lateral forces and yaw moments as
-    generalized forces on the 15 coordinates at zero own state (:func:`held_constant_part`
-    about ``y_ref``, ``vy_ref``, ``dpsi_ref``), their derivatives with respect to the
-    rates ``j_v`` and positions ``j_y`` (15 each), and the spin torques plus the drive
-    torque at zero spin speed (about ``omega_ref``).
+    Returns ``(q_in0, spin0)``: the lateral forces and yaw moments as generalized forces
+    on the 15 coordinates at zero own state (:func:`held_constant_part` about ``y_ref``,
+    ``vy_ref``, ``dpsi_ref``; their derivatives act on the wheelsets' own coordinates),
+    and the spin torques plus the drive torque at zero spin speed (about ``omega_ref``).
     """
     q_in0 = np.zeros(N_POS)
-    j_v = np.zeros(N_POS)
-    j_y = np.zeros(N_POS)
     spin0 = np.empty(N_WS)
     for i in range(N_WS):
         q_in0[_YW + i] = held_constant_part(held_constant_part(Fy[i], dFy_dvy[i], vy_ref[i]),
                                             dFy_dy[i], y_ref[i])
         q_in0[_PW + i] = held_constant_part(Mz[i], dMz_ddpsi[i], dpsi_ref[i])
-        j_v[_YW + i], j_v[_PW + i], j_y[_YW + i] = dFy_dvy[i], dMz_ddpsi[i], dFy_dy[i]
         spin0[i] = held_constant_part(Tspin[i], dTspin_domega[i], omega_ref[i]) + T_drive
-    return q_in0, j_v, j_y, spin0
+    return q_in0, spin0
 
 
 @jitable
@@ -291,31 +305,33 @@ def n_substeps(h, h_sub):
 
 # --------------------------------------------------------- the affine step (V-24)
 @jitable
-def affine_system(A0_T, K, C, DT_neg, inv_m, I_wy, d0, dd0, frame_acc, pend, q_in0, j_v,
-                  j_y, spin0, j_spin):
+def affine_system(A0_T, K, C, DT_neg, inv_m, I_wy, d0, dd0, frame_acc, pend, q_in0, dFy_dvy,
+                  dMz_ddpsi, dFy_dy, spin0, dTspin_domega):
     """``A^T`` and ``b`` of the affine form of a step, ``xdot = A x + b + B m`` (V-24).
 
     ``A0_T``: the transposed state matrix of the linear element laws (friction rows
     zeroed, ``vehicle_affine``), to which the held inputs add the contact derivatives
-    on the diagonal (``j_v`` on the rates, ``j_y`` on the positions: 15 each, nonzero on
-    the wheelsets' coordinates only, :func:`contact_terms`; ``j_spin`` on the 4 spins,
-    V-19), the pendulum moment (V-17); ``b`` is the elements' response
+    on the wheelsets' own coordinates (V-19, each of size 4) and the pendulum moment
+    (V-17); ``b`` is the elements' response
     to the curving offsets ``K d0 + C dd0``, the contact inputs' constant parts
     ``q_in0``, the frame accelerations and the spin torques ``spin0`` (V-14 ... V-18).
     Transposed: the kernels' derivative runs down its contiguous columns.
     """
     A_T = A0_T.copy()
-    for i in range(N_WS):  # the contact acts on the wheelsets' coordinates only (V-19)
+    for i in range(N_WS):  # (V-19) on the diagonal: the wheelset's own coordinates
         y, psi = _YW + i, _PW + i
-        A_T[y, N_POS + y] += inv_m[y] * j_y[y]  # dFy/dy
-        A_T[N_POS + y, N_POS + y] += inv_m[y] * j_v[y]  # dFy/dvy
-        A_T[N_POS + psi, N_POS + psi] += inv_m[psi] * j_v[psi]  # dMz/ddpsi
-        A_T[_OMEGA + i, _OMEGA + i] += j_spin[i] / I_wy  # (V-18) dT/dOmega
+        A_T[y, N_POS + y] += inv_m[y] * dFy_dy[i]
+        A_T[N_POS + y, N_POS + y] += inv_m[y] * dFy_dvy[i]
+        A_T[N_POS + psi, N_POS + psi] += inv_m[psi] * dMz_ddpsi[i]
+        A_T[_OMEGA + i, _OMEGA + i] += dTspin_domega[i] / I_wy  # (V-18)
     A_T[Q_FC, N_POS + Q_FC] += inv_m[Q_FC] * pend  # (V-17) pendulum moment
     Q0 = matvec(DT_neg, K * d0 + C * dd0, 0, N_POS)  # (V-14) the elements at the offsets
     b = np.zeros(N_STATES)
-    rates = b[N_POS:2 * N_POS]  # a view, filled in place: no copy into a slice (compile time)
-    rates += inv_m * (Q0 + q_in0) - frame_acc  # (V-15 ... V-17)
+    rates = b[N_POS:2 * N_POS]  # (V-15 ... V-17) inv_m (Q0 + q_in0) - frame_acc, formed
+    rates += Q0  # in place in the view: no temporary arrays, no copy into a slice
+    rates += q_in0
+    rates *= inv_m
+    rates -= frame_acc
     for i in range(N_WS):
         b[_OMEGA + i] = spin0[i] / I_wy
     return A_T, b
@@ -333,7 +349,7 @@ def damper_regime(m, T_o):
 def element_deflections(D, x, d0, dd0):
     """Deflections and their rates of the 18 element rows at state ``x`` (V-14):
     ``D q + d0``, ``D v + dd0``."""
-    d, dd = matvec(D, x[0:N_POS], 0, N_ROWS), matvec(D, x[N_POS:2 * N_POS], 0, N_ROWS)
+    d, dd = matvec2(D, x[0:N_POS], x[N_POS:2 * N_POS])
     d += d0
     dd += dd0
     return d, dd
@@ -406,12 +422,11 @@ def element_outputs(x, d, dd, f, d0, frame_acc, a_y, a_z, ddphi_T, DT_neg, inv_m
     """
     for r in range(N_ROWS):
         out[_OUT_POS[r]] = _OUT_SIGN[r] * f[r]
-    Q_T = matvec(DT_neg, f, _YT, _YT + N_TR)  # (V-14) the elements' forces on the trucks
-    acc_T = np.empty(N_TR)
+    acc_T = matvec(DT_neg, f, _YT, _YT + N_TR)  # (V-14) the elements' forces on the trucks
     for j in range(N_TR):
         r = _YT + j
         # (V-16a) relative acceleration plus the frame's: the truck's absolute one
-        acc_T[j] = Q_T[j] * inv_m[r] - frame_acc[r] + a_y[_T + j] + pv[P_ZT] * ddphi_T[j]
+        acc_T[j] = acc_T[j] * inv_m[r] - frame_acc[r] + a_y[_T + j] + pv[P_ZT] * ddphi_T[j]
         gamma = 0.0
         if pv[P_FORCED] != 0.0:  # (V-10) at the current state
             lead, trail = WS_PER_TRUCK * j, WS_PER_TRUCK * j + 1
