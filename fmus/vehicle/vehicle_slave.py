@@ -88,8 +88,7 @@ class VehicleSlave(ModelSlave):
             [np.arange(rows[n].start, rows[n].stop) for n, _ in _EVAL_ROWS])
         self._eval_state_pos = np.concatenate(
             [np.arange(N_STATES)[STATE[q]] for _, q in _EVAL_ROWS])
-        self._eval_omega_pos = np.arange(rows["omega_ws_eval"].start,
-                                         rows["omega_ws_eval"].stop)
+        self._eval_omega = rows["omega_ws_eval"]
 
     def setup_experiment(self, start_time: float, stop_time: Any = None,
                          tolerance: Any = None) -> None:
@@ -176,11 +175,12 @@ class VehicleSlave(ModelSlave):
         ``*_eval`` inputs; unconnected, ``omega_ws_eval`` keeps its start 0, which no
         running wheelset has), else the step's start state."""
         flat = self._flat["Real"]
-        given = flat[self._eval_omega_pos] > 0.0
-        if not given.any():
+        # four floats: Python compares them faster than a numpy reduction would
+        given = [w > 0.0 for w in flat[self._eval_omega].tolist()]
+        if not any(given):
             return self.x
         x_ref = self.x.copy()
-        if given.all():
+        if all(given):
             x_ref[self._eval_state_pos] = flat[self._eval_input_pos]
         else:
             use = np.tile(given, len(_EVAL_ROWS))

@@ -23,6 +23,7 @@ from railcosim.fmus.vehicle.vehicle_affine import affine_step
 from railcosim.fmus.vehicle.vehicle_eom import (
     N_STATES,
     STATE_BOUNDS,
+    STATE_NAMES,
     VehicleInputs,
     element_forces_prepared,
     frame_terms,
@@ -332,3 +333,29 @@ def test_hardening_springs_use_the_numpy_path(monkeypatch):
     assert np.all(np.isfinite(s.x))
     with pytest.raises(ValueError, match="hardening"):
         K.KernelModel.of(s.params)
+
+
+def test_the_linearisation_point_takes_the_evaluated_wheelsets_states(monkeypatch):
+    """(V-19) The contact inputs are expanded about the states they were evaluated at:
+    the *_eval inputs of each wheelset that gives them (omega_ws_eval > 0), the step's
+    start state for the others and when none does."""
+    s = _slave(monkeypatch, "1")
+    rng = np.random.default_rng(9)
+    s.x = s.x + rng.normal(0, 1e-3, N_STATES)
+    assert s._linearisation_point() is s.x  # unconnected: omega_ws_eval = 0
+    given = {"y_ws_eval": rng.normal(0, 1e-3, 4), "vy_ws_eval": rng.normal(0, 1e-2, 4),
+             "dpsi_ws_eval": rng.normal(0, 1e-2, 4), "omega_ws_eval": np.full(4, 38.0)}
+    states = {"y_ws_eval": "y_ws", "vy_ws_eval": "vy_ws", "dpsi_ws_eval": "dpsi_ws",
+              "omega_ws_eval": "omega_ws"}
+    for name, val in given.items():
+        s.v[name][...] = val
+    for connected in ([True] * 4, [False, True, False, True]):
+        s.v["omega_ws_eval"][...] = np.where(connected, 38.0, 0.0)
+        x_ref = s._linearisation_point()
+        expected = s.x.copy()
+        for name, state in states.items():
+            idx = [STATE_NAMES.index(f"{state}[{i + 1}]") for i in range(4)]
+            for i in range(4):
+                if connected[i]:
+                    expected[idx[i]] = s.v[name][i]
+        np.testing.assert_array_equal(x_ref, expected)
