@@ -9,12 +9,13 @@ bounds (:func:`vehicle_eom.check_state`).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 
 from .vehicle_affine import affine_step
+from .vehicle_band import RK4_REAL_STABILITY as RK4_REAL_STABILITY
+from .vehicle_band import band_step_limit as band_step_limit
 from .vehicle_eom import (
     FrameTerms,
     VehicleInputs,
@@ -28,20 +29,6 @@ from .vehicle_params import VehicleParams
 from .vehicle_terms import CONTACT_STEP_FACTOR as CONTACT_STEP_FACTOR
 from .vehicle_terms import contact_step_limit as _contact_step_limit
 from .vehicle_terms import n_substeps
-
-#: RK4 is stable on the negative real axis for h*|lambda| <= 2.785.
-RK4_REAL_STABILITY = 2.785
-
-
-def band_step_limit(params: VehicleParams) -> float:
-    """Largest stable RK4 sub-step in the yaw damper's viscous band [s] (model.md V-22).
-
-    Inside the band the truck's yaw relative to the much heavier carbody relaxes with
-    time constant ``tau = I_Tz / c_o`` (inf if c_o = 0); RK4 needs ``h <= 2.785 tau``.
-    """
-    if params.c_o <= 0.0 or params.T_o <= 0.0:
-        return math.inf
-    return RK4_REAL_STABILITY * params.I_Tz / params.c_o
 
 
 def contact_step_limit(fr: FrameTerms, params: VehicleParams) -> float:

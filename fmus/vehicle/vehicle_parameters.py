@@ -17,7 +17,7 @@ from typing import Any
 from ..common.parameters import Bounds, Param, ParameterError, check, plain
 from ..common.profiles import PROFILES
 from ..common.units import FT, LBF
-from .vehicle_integrator import band_step_limit
+from .vehicle_band import band_step_limit
 from .vehicle_params import (
     TRUCK_DESIGNS,
     VehicleParameterError,
