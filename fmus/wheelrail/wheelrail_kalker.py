@@ -16,7 +16,7 @@ G_NODES = np.round(np.arange(1, 11) * 0.1, 10)
 NU_NODES = np.array([0.0, 0.25, 0.5])
 
 # Case a <= b, g = a/b (a: semi-axis in the rolling direction). Rows g = 0.1..1.0,
-# columns nu = 0, 0.25, 0.5. C11, C22, C23 as MODEL.md §11; C33 from Kalker's
+# columns nu = 0, 0.25, 0.5. C11, C22, C23 as docs/model.md §A.11; C33 from Kalker's
 # full Table E.3 (same source; see docs/model.md §2.3 on its verification).
 C11_A = np.array([[2.51, 3.31, 4.85], [2.59, 3.37, 4.81], [2.68, 3.44, 4.80],
                   [2.78, 3.53, 4.82], [2.88, 3.62, 4.83], [2.98, 3.72, 4.91],
