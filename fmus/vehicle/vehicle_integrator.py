@@ -14,8 +14,6 @@ from collections.abc import Callable
 import numpy as np
 
 from .vehicle_affine import affine_step
-from .vehicle_band import RK4_REAL_STABILITY as RK4_REAL_STABILITY
-from .vehicle_band import band_step_limit as band_step_limit
 from .vehicle_eom import (
     FrameTerms,
     VehicleInputs,

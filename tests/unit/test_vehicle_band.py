@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.vehicle import vehicle_analysis as A
+from railcosim.fmus.vehicle.vehicle_band import band_step_limit
 from railcosim.fmus.vehicle.vehicle_eom import STATE_NAMES, VehicleDivergenceError
-from railcosim.fmus.vehicle.vehicle_integrator import band_step_limit
 from railcosim.fmus.vehicle.vehicle_params import load_design
 
 V, R = 13.716, 175.26
