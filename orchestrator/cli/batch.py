@@ -10,7 +10,7 @@ from pathlib import Path
 import typer
 
 from ..interrupt import EXIT_INTERRUPTED, SigintGuard
-from .common import fail
+from .common import fail, say
 
 
 def check_cluster_options(workers: int | None, scheduler: str | None) -> None:
@@ -64,8 +64,8 @@ def print_totals(records: list[dict], elapsed_s: float) -> None:
                f"{s['resumed']} kept from an earlier invocation; sum of run wall times "
                f"{s['run_wall_time_s']:.1f} s; total wall time {elapsed_s:.1f} s")
     if s["worker_died"]:
-        typer.echo(f"railcosim: worker died running: {', '.join(s['worker_died'])} "
-                   "(retried once, then recorded as failed)", err=True)
+        say(f"worker died running: {', '.join(s['worker_died'])} "
+            "(retried once, then recorded as failed)")
 
 
 def execute_with_progress(tasks: list, out: Path, *, table: str, workers: int | None,

@@ -11,9 +11,10 @@ from .app import app
 
 @app.command("export-fmu")
 def export_fmu_cmd(
-    scenario: Path = typer.Argument(..., help="scenario TOML file"),
-    out: Path = typer.Option(..., "--out", "-o", help="the .fmu file to write"),
-    set_: list[str] = typer.Option(None, "--set", help="override: section.key=value"),
+    scenario: Path = typer.Argument(..., metavar="SCENARIO", help="scenario TOML file"),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="the .fmu file to write"),
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="override: section.key=value"),
     validate: bool = typer.Option(True, "--validate/--no-validate",
                                   help="run fmpy's validator on the written FMU"),
 ) -> None:
@@ -25,7 +26,7 @@ def export_fmu_cmd(
     from ..engines.container_export import STEP_S, export_container, exposed_names
     from ..errors import RailcosimError
     from ..study.scenario import load_scenario
-    from .common import parse_sets
+    from .common import fail, parse_sets
     from .output_check import output_file
 
     overrides = parse_sets(set_)
@@ -34,8 +35,7 @@ def export_fmu_cmd(
         output_file(out, "--out")
         path = export_container(sc, out)
     except RailcosimError as exc:
-        typer.echo(f"railcosim: {exc}", err=True)
-        raise typer.Exit(2) from exc
+        raise fail(str(exc)) from exc
     params, outputs = exposed_names(path, "parameter"), exposed_names(path, "output")
     typer.echo(f"wrote {path}: {len(params)} parameters, {len(outputs)} outputs; "
                f"fixed step {STEP_S:g} s, stop time {sc.t_end_s:g} s")
@@ -44,6 +44,5 @@ def export_fmu_cmd(
 
         problems = validate_fmu(str(path))
         if problems:
-            typer.echo("fmpy validate:\n  " + "\n  ".join(problems), err=True)
-            raise typer.Exit(1)
+            raise fail("fmpy validate:\n  " + "\n  ".join(problems), 1)
         typer.echo(f"{path.name}: valid (fmpy validate); run it with `fmpy simulate {path}`")

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from .app import app
+from .common import fail
 
 DEFAULT_FMU_DIR = Path("build/fmus")
 
@@ -28,8 +29,7 @@ def build(
         output_dir(out, "--out")
         paths = build_all(out, fmu or None)
     except (FmuBuildError, RailcosimError) as exc:
-        typer.echo(f"railcosim build: {exc}", err=True)
-        raise typer.Exit(2) from exc
+        raise fail(str(exc)) from exc
     from fmpy import read_model_description
 
     from ..engine.fmu_unpack import remove_stale_unpacked
@@ -41,9 +41,11 @@ def build(
 
 @app.command()
 def validate(
-    fmus: list[Path] = typer.Argument(None, help="FMU files (default: build/fmus/*.fmu)"),
-    scenario: Path = typer.Option(None, "--scenario", "-s", help="also check the wiring of "
-                                  "this scenario's system (its FMUs and connections)"),
+    fmus: list[Path] = typer.Argument(None, metavar="FMU",
+                                      help="FMU files (default: build/fmus/*.fmu)"),
+    scenario: Path = typer.Option(None, "--scenario", "-s", metavar="SCENARIO",
+                                  help="also check the wiring of this scenario's system (its "
+                                  "FMUs and connections)"),
 ) -> None:
     """Check FMUs with fmpy's validator and railcosim's interface promises, and the
     wiring of a system (the default one, or --scenario's) for algebraic loops."""
@@ -51,9 +53,7 @@ def validate(
 
     paths = fmus or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
     if not paths and scenario is None:
-        typer.echo(f"railcosim validate: no FMU given and none in {DEFAULT_FMU_DIR}/ "
-                   "(run `railcosim build`)", err=True)
-        raise typer.Exit(2)
+        raise fail(f"no FMU given and none in {DEFAULT_FMU_DIR}/ (run `railcosim build`)")
     failed = 0 if fmus or scenario is not None else _check_wiring(None)
     for p in paths:
         verdict = validate_one(p)
@@ -92,8 +92,7 @@ def _check_wiring(scenario: Path | None) -> int:
             rows[role] = rows_of(md)
             deps[role] = feedthrough_of(md, rows[role])
     except (RailcosimError, OSError) as exc:
-        typer.echo(f"railcosim validate: {exc}", err=True)
-        raise typer.Exit(2) from exc
+        raise fail(str(exc)) from exc
     conns = [c for c in system.connections if not c.optional
              or (c.output in rows[c.source] and c.input in rows[c.target])]
     where = f"system of {scenario}" if scenario is not None else "default system"
@@ -109,7 +108,8 @@ def _check_wiring(scenario: Path | None) -> int:
 
 @app.command("docs-interfaces")
 def docs_interfaces(
-    path: Path = typer.Option(Path("docs/interfaces.md"), help="document to update"),
+    path: Path = typer.Option(Path("docs/interfaces.md"), metavar="FILE",
+                              help="document to update"),
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
     from ..engine.interfaces_doc import update
@@ -117,13 +117,11 @@ def docs_interfaces(
     from .output_check import output_file
 
     if not path.is_file():
-        typer.echo(f"railcosim docs-interfaces: --path {path}: no such file (the document "
-                   "whose generated tables are updated in place)", err=True)
-        raise typer.Exit(2)
+        raise fail(f"--path {path}: no such file (the document whose generated tables are "
+                   "updated in place)")
     try:
         output_file(path, "--path")
     except RailcosimError as exc:
-        typer.echo(f"railcosim docs-interfaces: {exc}", err=True)
-        raise typer.Exit(2) from exc
+        raise fail(str(exc)) from exc
     changed = update(path)
     typer.echo(f"{path}: {'updated' if changed else 'already up to date'}")

@@ -5,7 +5,9 @@ Exit codes: 0 every run complete (missed targets are reported, not an error);
 (a paper scenario that does not load, an ``--only`` that matches nothing,
 ``--workers`` with ``--scheduler``, an output folder that cannot be written);
 130 interrupted by Ctrl-C (``runs.csv`` holds the runs that finished; the same
-command resumes).
+command resumes). ``--report-only`` on a folder without any run exits 2.
+The score line counts only the published numbers that were compared (a
+partial ``--only`` run says how many of the 24 had no run).
 """
 
 from __future__ import annotations
@@ -38,19 +40,36 @@ def reproduce(
     """Run the paper's studies and write OUT/report.md and OUT/report.html."""
     from ..errors import RailcosimError
     from ..report.document import write_report
-    from ..report.scoring import collect_runs, main_values, score, target_rows
+    from ..report.scoring import (
+        collect_runs,
+        main_values,
+        n_published,
+        score,
+        score_sentence,
+        target_rows,
+    )
     from ..study.reproduce import paper_dir, read_meta, select
     from ..study.reproduce import reproduce as run_all
     from ..study.sweep import BatchInterrupted
     from .output_check import output_dir
 
     check_cluster_options(workers, scheduler)
+    if report_only and not collect_runs(out):
+        raise _fail(f"--report-only: no results in {out} (no {out / 'runs'}/<run>/ folder); "
+                    f"run `railcosim reproduce --out {out}` first")
     try:
         output_dir(out, "--out")
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
+
+    def scored() -> str:
+        rows = target_rows(main_values(runs := collect_runs(out)))
+        passed, compared, _ = score(rows, runs)
+        return score_sentence(passed, compared, n_published(rows))
+
     if report_only:
         md, page = write_report(out, meta=read_meta(out))
+        typer.echo(scored())
         typer.echo(f"report: {md}, {page}")
         return
     try:
@@ -74,9 +93,7 @@ def reproduce(
         typer.echo(f"  {r['run_id']:<28} {'—' if wall is None else f'{wall:8.1f} s'}  "
                    f"{r['status']}" + (" (kept)" if r.get("resumed") else ""))
     print_totals(rep.records, rep.elapsed_s)
-    runs = collect_runs(out)
-    passed, judged, _ = score(target_rows(main_values(runs)), runs)
-    typer.echo(f"Tables 3 and 4: {passed} of {judged} published numbers within 20%")
+    typer.echo(scored())
     typer.echo(f"report: {rep.report_md}, {rep.report_html}")
     if any(r["status"] != "ok" for r in rep.records):
         raise typer.Exit(1)

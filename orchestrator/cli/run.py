@@ -20,7 +20,7 @@ import typer
 from railcosim.fmus.common.units import LBF
 
 from .app import app
-from .common import fail, parse_sets
+from .common import fail, parse_sets, say
 
 DEMO_SCENARIO = Path("scenarios/paper/conventional_new_aar.toml")
 #: The paper's values for the demo case (targets_tables_3_4.csv): lb and ft*lb/ft.
@@ -111,15 +111,20 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
     return result
 
 
-def _report(result, out: Path) -> None:
+def _report(result, out: Path, table_shown: bool = False) -> None:
+    """The run's summary lines; after ``demo``'s table (``table_shown``, which holds the
+    step counts, wall time and the leading outer wheel's values) only what it lacks."""
     from ..report.results import STEADY_WINDOW_S
 
     s = result.summary
     st = s["steps"]
-    typer.echo(f"{s['scenario']}: {'complete' if s['complete'] else 'INCOMPLETE'}; "
-               f"{st['accepted']} steps accepted, {st['rejected']} rejected, "
-               f"{st['mode_changes']} mode changes; wall {s['wall_time_s']:.1f} s, "
-               f"real-time factor {s['real_time_factor']:.2f}; results in {out}/")
+    if table_shown:
+        typer.echo(f"results in {out}/")
+    else:
+        typer.echo(f"{s['scenario']}: {'complete' if s['complete'] else 'INCOMPLETE'}; "
+                   f"{st['accepted']} steps accepted, {st['rejected']} rejected, "
+                   f"{st['mode_changes']} mode changes; wall {s['wall_time_s']:.1f} s, "
+                   f"real-time factor {s['real_time_factor']:.2f}; results in {out}/")
     lo = s["leading_outer_wheel"]
     if lo["lateral_force_peak_N"] is not None:
         def fmt(v: float | None, unit: str) -> str:
@@ -130,12 +135,13 @@ def _report(result, out: Path) -> None:
         steady = (f"mean over the {span:.3g} s run" if short else
                   f"mean over {STEADY_WINDOW_S:g} s before t = {span:.4g} s" if unsteady
                   else "steady")
-        typer.echo(f"  leading outer wheel: lateral force {steady} "
-                   f"{fmt(lo['lateral_force_steady_N'], 'N')}, peak "
-                   f"{fmt(lo['lateral_force_peak_N'], 'N')} at "
-                   f"{fmt(lo['lateral_force_peak_time_s'], 's')}; work {steady} "
-                   f"{fmt(lo['work_steady_J_per_m'], 'J/m')}, peak "
-                   f"{fmt(lo['work_peak_J_per_m'], 'J/m')}")
+        if not table_shown:
+            typer.echo(f"  leading outer wheel: lateral force {steady} "
+                       f"{fmt(lo['lateral_force_steady_N'], 'N')}, peak "
+                       f"{fmt(lo['lateral_force_peak_N'], 'N')} at "
+                       f"{fmt(lo['lateral_force_peak_time_s'], 's')}; work {steady} "
+                       f"{fmt(lo['work_steady_J_per_m'], 'J/m')}, peak "
+                       f"{fmt(lo['work_peak_J_per_m'], 'J/m')}")
         if unsteady:
             why = (f"the run is shorter than the {STEADY_WINDOW_S:g} s steady window" if short
                    else "the run stopped early")
@@ -144,7 +150,7 @@ def _report(result, out: Path) -> None:
     if result.interrupted:
         return
     if not result.complete:
-        typer.echo(f"railcosim: run failed: {result.error}", err=True)
+        say(f"run failed: {result.error}")
 
 
 def _finish(result, out: Path) -> None:
@@ -251,5 +257,5 @@ def demo(
     except KeyboardInterrupt:
         raise _second_interrupt() from None
     Console().print(demo_table(result.summary))
-    _report(result, out)
+    _report(result, out, table_shown=True)
     _finish(result, out)

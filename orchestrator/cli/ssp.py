@@ -25,7 +25,7 @@ def export_ssp_cmd(
     from ..study.runner import build_system
     from ..study.scenario import load_scenario
     from ..study.ssp import export_ssp, validate_ssp
-    from .common import parse_sets
+    from .common import fail, parse_sets
     from .output_check import output_file
 
     overrides = parse_sets(set_)
@@ -34,13 +34,11 @@ def export_ssp_cmd(
         output_file(out, "--out")
         path = export_ssp(sc, build_system(sc), out, overrides=overrides)
     except RailcosimError as exc:
-        typer.echo(f"railcosim: {exc}", err=True)
-        raise typer.Exit(2) from exc
+        raise fail(str(exc)) from exc
     typer.echo(f"wrote {path}")
     if validate:
         problems = validate_ssp(path)
         if problems:
-            typer.echo("SSP 1.0 schema problems:\n  " + "\n  ".join(problems), err=True)
-            raise typer.Exit(1)
+            raise fail("SSP 1.0 schema problems:\n  " + "\n  ".join(problems), 1)
         typer.echo(f"{path.name}: SystemStructure.ssd and every .ssv valid against the SSP 1.0 "
                    "schemas (SystemStructureDescription.xsd, SystemStructureParameterValues.xsd)")

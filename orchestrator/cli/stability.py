@@ -14,6 +14,7 @@ from pathlib import Path
 import typer
 
 from .app import app
+from .common import fail
 
 
 class Reading(enum.StrEnum):
@@ -23,8 +24,7 @@ class Reading(enum.StrEnum):
 
 
 def _fail(message: str) -> typer.Exit:
-    typer.echo(f"railcosim stability: {message}", err=True)
-    return typer.Exit(2)
+    return fail(message)
 
 
 def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
@@ -57,15 +57,19 @@ def _vehicle_params(items: dict[str, str]) -> dict[str, float]:
 
 @app.command()
 def stability(
-    scenario: Path = typer.Argument(..., help="scenario TOML file (vehicle, profile, rails)"),
-    speeds: str = typer.Option("20..250 mph", "--speeds", help="speed range LOW..HIGH UNIT"),
-    n_speeds: int = typer.Option(24, "--n-speeds", help="grid points of the range"),
-    out: Path = typer.Option(Path("results/stability"), "--out", "-o", help="output folder"),
-    reading: Reading = typer.Option(Reading.both, "--reading",
+    scenario: Path = typer.Argument(..., metavar="SCENARIO",
+                                    help="scenario TOML file (vehicle, profile, rails)"),
+    speeds: str = typer.Option("20..250 mph", "--speeds", metavar="LOW..HIGH UNIT",
+                               help="speed range"),
+    n_speeds: int = typer.Option(24, "--n-speeds", metavar="N", help="grid points of the range"),
+    out: Path = typer.Option(Path("results/stability"), "--out", "-o", metavar="DIR",
+                             help="output folder"),
+    reading: Reading = typer.Option(Reading.both, "--reading", metavar="READING",
                                     help="yaw friction damper: both | damper_in_band | "
                                     "damper_removed"),
-    set_: list[str] = typer.Option(None, "--set", help="scenario override section.key=value"),
-    vehicle_param: list[str] = typer.Option(None, "--vehicle-param",
+    set_: list[str] = typer.Option(None, "--set", metavar="KEY=VALUE",
+                                   help="scenario override section.key=value"),
+    vehicle_param: list[str] = typer.Option(None, "--vehicle-param", metavar="NAME=VALUE",
                                             help="vehicle parameter override NAME=VALUE (SI), "
                                             "e.g. k_b2=1355.8"),
     saturated: bool = typer.Option(False, "--saturated-tangent",
@@ -75,7 +79,7 @@ def stability(
                                            help="require the scenario's own track to be "
                                            "tangent (by default the track is tangent)"),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
-    fmu_dir: Path = typer.Option(None, "--fmu-dir", help="folder of the built FMUs "
+    fmu_dir: Path = typer.Option(None, "--fmu-dir", metavar="DIR", help="folder of the built FMUs "
                                  "(default build/fmus; only their parameter names are read)"),
 ) -> None:
     """Linear stability on tangent track: eigenvalues, mode shapes, critical speed."""

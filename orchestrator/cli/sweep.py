@@ -47,7 +47,8 @@ def sweep(
                                   help="address of an existing Dask "
                                   "scheduler, e.g. tcp://10.0.0.1:8786"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress output"),
-    study: Study = typer.Option(Study.run, "--study", help="run: a co-simulation run per "
+    study: Study = typer.Option(Study.run, "--study", metavar="STUDY",
+                                help="run: a co-simulation run per "
                                 "point (default); stability: the vehicle's linear stability "
                                 "on tangent track per point, both damper readings "
                                 "(model.md §5)"),

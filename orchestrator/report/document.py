@@ -24,13 +24,17 @@ from .scoring import (
     RunData,
     collect_runs,
     curvature_rows,
+    drift,
     figures_of_merit,
     fmt,
     main_values,
+    n_published,
     ordering_checks,
     pct,
     score,
+    score_sentence,
     spiral_rows,
+    status,
     target_rows,
 )
 
@@ -78,9 +82,8 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                            "(targets_tables_3_4.csv): "
                            + "; ".join(csv_problems)}[csv_status]
     doc.add(Bullets([
-        f"**{passed} of {n}** published numbers of Tables 3 and 4 reproduced within "
-        f"{pt.PASS_TOLERANCE:.0%} (misprinted rows judged against the chosen consistent "
-        "reading).",
+        score_sentence(passed, n, n_published(rows), bold=True)
+        + (" (misprinted rows judged against the chosen consistent reading)." if n else "."),
         f"**{n_hold} of {len(checks)}** ordering checks hold on our results ({n_fail} fail, "
         f"{len(checks) - n_hold - n_fail} cannot be checked for want of a run).",
         f"{len(runs)} run(s) found, {len(runs) - len(failed)} complete, "
@@ -159,8 +162,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                      "—" if speed is None else f"{speed / pt.FT_M:.1f}",
                      fmt(v["force_steady"]), fmt(v["force_peak"]),
                      pct(pt.percent_increase(v["force_steady"], v["force_peak"])),
-                     fmt(v["work_steady"], WORK), fmt(v["work_peak"], WORK),
-                     "ok" if r.ok else "failed"])
+                     fmt(v["work_steady"], WORK), fmt(v["work_peak"], WORK), status(r)])
     if crow:
         doc.add(Table(["run", "curve [deg]", "speed [ft/s]", "force steady [lb]",
                        "force peak [lb]", "increase", "work steady [ft*lb/ft]",
@@ -176,7 +178,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
         srows.append([r.run_id, "—" if ft is None else f"{ft:.0f}", fmt(v["force_steady"]),
                       fmt(v["force_peak"]),
                       pct(pt.percent_increase(v["force_steady"], v["force_peak"])),
-                      "ok" if r.ok else "failed"])
+                      status(r)])
         if ft is not None:
             pts.append((ft, v["force_peak"], v["force_steady"]))
     if srows:
@@ -239,13 +241,11 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
             notes.append("kept from an earlier invocation")
         if rec.get("worker_died"):
             notes.append("worker died")
-        lo = s.get("leading_outer_wheel") or {}
-        drifts = [lo.get("lateral_force_steady_drift"), lo.get("work_steady_drift")]
-        worst = max((abs(d) for d in drifts if d is not None), default=None)
+        worst = drift(r)
         if worst is not None and worst > SETTLED_DRIFT:
             notes.append(f"not settled: steady values still drifting {100 * worst:.1f} % "
                          "per 0.5 s")
-        stat_rows.append([rid, "ok" if r.ok else "failed", str(st.get("accepted", "—")),
+        stat_rows.append([rid, status(r), str(st.get("accepted", "—")),
                           str(st.get("rejected", "—")), str(st.get("mode_changes", "—")),
                           "—" if r.info("t_end_s") is None else f"{r.info('t_end_s'):.2f}",
                           _secs(s.get("wall_time_s")),

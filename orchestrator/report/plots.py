@@ -4,8 +4,9 @@
 ``lateral_force.png`` the leading outer wheel's lateral force, ``work.png``
 contact work of the leading outer wheel, the front truck and the vehicle.
 Units, one rule for every figure of railcosim: SI on the main axis, with
-convenient prefixes (mm, mrad, kN, J/m); the paper's units (in, lb, ft*lb/ft) on
-a second axis for the quantities the paper reports, so a value can be read
+convenient prefixes (mm, mrad, kN, J/m); the paper's units (in, deg, lb,
+ft*lb/ft; mph for the stability plots of study/stability_run.py) on a second
+axis for the quantities the paper reports, so a value can be read
 beside the paper's without converting. The reproduction report, whose tables
 hold the paper's numbers, uses the paper's units on the main axis and SI on the
 second (:mod:`~railcosim.orchestrator.report.figures`). Each file is written
@@ -82,7 +83,8 @@ def plot_all(result: Any, out_dir: Path) -> list[Path]:
     for fname, row, scale, unit, what, second in (
         ("lateral.png", "y_ws", 1e3, "mm", "wheelset lateral excursion",
          (1e-3 / IN_M, "y_ws [in]")),
-        ("aoa.png", "psi_ws", 1e3, "mrad", "wheelset angle of attack", None),
+        ("aoa.png", "psi_ws", 1e3, "mrad", "wheelset angle of attack",
+         (1e-3 * 180.0 / np.pi, "psi_ws [deg]")),
     ):
         plt, fig, ax = _figure()
         for i in range(1, N_WHEELSETS + 1):

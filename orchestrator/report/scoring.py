@@ -183,9 +183,16 @@ def _absence(run_id: str, runs: Mapping[str, RunData] | None) -> str:
     return f"run `{run_id}` failed: {err}"
 
 
+def n_published(rows: Sequence[TargetRow]) -> int:
+    """How many published numbers are judged (steady and peak of each judged row: 24)."""
+    return 2 * sum(r.judged for r in rows)
+
+
 def score(rows: Sequence[TargetRow], runs: Mapping[str, RunData] | None = None
           ) -> tuple[int, int, list[str]]:
-    """(passed, judged, misses): the 24 numbers within 20 %, each miss in words."""
+    """(passed, compared, misses): of the judged numbers that have a value of ours
+    (``compared``, at most :func:`n_published`), those within 20 %; each miss and each
+    number without a value in words."""
     passed, n, misses = 0, 0, []
     for r in rows:
         if not r.judged:
@@ -194,8 +201,8 @@ def score(rows: Sequence[TargetRow], runs: Mapping[str, RunData] | None = None
                 f"{pt.QUANTITY_LABEL[r.quantity]}")
         missing = []
         for which in ("steady", "peak"):
-            n += 1
             v = r.verdict(which)
+            n += v != "missing"
             ours = r.ours_steady if which == "steady" else r.ours_peak
             paper = r.paper_steady if which == "steady" else r.paper_peak
             d = r.diff_steady if which == "steady" else r.diff_peak
@@ -210,6 +217,38 @@ def score(rows: Sequence[TargetRow], runs: Mapping[str, RunData] | None = None
             misses.append(f"{what}, {' and '.join(missing)}: no value "
                           f"({_absence(f'{r.truck}_{r.profile}', runs)})")
     return passed, n, misses
+
+
+def score_sentence(passed: int, compared: int, total: int, bold: bool = False) -> str:
+    """The score in words: ``k of n`` counts only the numbers compared, and says how
+    many of the ``total`` published ones had no run (none: says so, no fraction)."""
+    if compared == 0:
+        return (f"None of the {total} published numbers of Tables 3 and 4 compared: no "
+                "main-comparison run (<truck>_<profile>) has results")
+    k_of_n = f"**{passed} of {compared}**" if bold else f"{passed} of {compared}"
+    rest = ("" if compared == total else
+            f" ({total - compared} of the {total} published numbers not compared: their "
+            "runs are missing or failed)")
+    return (f"{k_of_n} {'published' if compared == total else 'compared'} numbers of Tables "
+            f"3 and 4 within {pt.PASS_TOLERANCE:.0%}{rest}")
+
+
+def drift(run: RunData) -> float | None:
+    """The larger relative drift of the leading outer wheel's steady force and work per
+    0.5 s (summary.json's ``*_steady_drift``), or None when the summary has neither."""
+    lo = (run.summary or {}).get("leading_outer_wheel") or {}
+    drifts = [lo.get("lateral_force_steady_drift"), lo.get("work_steady_drift")]
+    return max((abs(d) for d in drifts if d is not None), default=None)
+
+
+def status(run: RunData) -> str:
+    """A run's status, the same in every table of the report: ``failed`` (missing,
+    incomplete or failed), ``not settled`` (complete, but :func:`drift` above
+    :data:`SETTLED_DRIFT`) or ``ok``."""
+    if not run.ok:
+        return "failed"
+    d = drift(run)
+    return "not settled" if d is not None and d > SETTLED_DRIFT else "ok"
 
 
 @dataclass

@@ -307,6 +307,18 @@ def _unknown(where: str, name: str, valid: list[str]) -> str:
             + f" (valid: {', '.join(valid)})")
 
 
+def _bare_set_problem(key: str, text: str) -> str:
+    """The message for ``--set key=value`` without its section, with the key it meant."""
+    secs = [sec for sec, keys in SCHEMA.items() if key.strip() in keys]
+    if len(secs) == 1:
+        hint = f"; did you mean --set {secs[0]}.{key.strip()}={text}?"
+    elif secs:
+        hint = f"; {key.strip()!r} is a key of " + ", ".join(f"[{s}]" for s in secs)
+    else:
+        hint = f"; sections: {', '.join([*SCHEMA, 'fmu'])}"
+    return f"--set {key}={text}: --set needs section.key (the TOML table and its key){hint}"
+
+
 def set_dotted(data: dict, dotted: str, text: str) -> None:
     """Apply ``--set key=value``: ``value`` read as a TOML value, else as a string."""
     try:
@@ -324,9 +336,13 @@ def set_dotted(data: dict, dotted: str, text: str) -> None:
 
 def load_scenario(path: Path | str, overrides: Mapping[str, str] | None = None) -> Scenario:
     """Read and validate a scenario file; ``overrides`` are ``dotted.key -> value text``."""
+    from .scenario_file import check_scenario_path
+
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"{path}: no such scenario file")
+    check_scenario_path(path)
+    bare = [_bare_set_problem(k, v) for k, v in (overrides or {}).items() if "." not in k]
+    if bare:
+        raise ScenarioError("\n".join(bare))
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -408,8 +424,11 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
     pol = values["step"].get("policy", "paper")
     for key in st:
         used = _COMMON_STEP + POLICY_KEYS.get(pol, ())
+        if "step.policy" in sets and f"step.{key}" not in sets:
+            continue  # --set step.policy replaces the file's policy and its step keys
         if key in SCHEMA["step"] and key not in used:
-            problems.append(f"{label}: step.{key} is not used by policy {pol!r} "
+            src = f"--set step.{key}" if f"step.{key}" in sets else f"{label}: step.{key}"
+            problems.append(f"{src} is not used by policy {pol!r} "
                             f"(its keys: {', '.join(POLICY_KEYS.get(pol, ()))})")
     # fmu overrides
     fmu_paths: dict[str, Path] = {}

@@ -262,6 +262,9 @@ def load_ssp(path: Path, workdir: Path) -> tuple[SystemDescription, bytes | None
     file (or None), the DefaultExperiment stop time (or None) and the stored overrides."""
     path = Path(path)
     where = path.name
+    if not path.is_file():
+        raise SspError(f"{path}: " + ("is a folder, not an SSP package" if path.is_dir()
+                                      else "no such file"))
     try:
         zf = zipfile.ZipFile(path)
     except (OSError, zipfile.BadZipFile) as exc:
@@ -279,6 +282,9 @@ def load_ssp(path: Path, workdir: Path) -> tuple[SystemDescription, bytes | None
         if system is None:
             raise SspError(f"{where}: SystemStructure.ssd has no ssd:System")
         comps: dict[str, Component] = {}
+        #: components of the SSD whose FMU is missing or unreadable: reported once, and
+        #: their connections are not reported again (one problem per cause)
+        unloaded: set[str] = set()
         variables: dict[str, dict[str, _Var]] = {}
         connectors: dict[str, dict[str, tuple[str, str | None]]] = {}
         workdir = Path(workdir)
@@ -289,6 +295,7 @@ def load_ssp(path: Path, workdir: Path) -> tuple[SystemDescription, bytes | None
                 fmus = sorted(n for n in names if n.endswith(".fmu"))
                 problems.append(f"component {role!r}: FMU {src!r} is not in the package "
                                 f"(has: {', '.join(fmus) or 'no FMU'})")
+                unloaded.add(role)
                 continue
             dest = workdir / role / Path(src).name
             dest.parent.mkdir(parents=True, exist_ok=True)
@@ -297,6 +304,7 @@ def load_ssp(path: Path, workdir: Path) -> tuple[SystemDescription, bytes | None
                 variables[role], _md = _variables(dest)
             except Exception as exc:
                 problems.append(f"component {role!r}: {src} is not a readable FMU: {exc}")
+                unloaded.add(role)
                 continue
             fvars = variables[role]
             connectors[role] = {}
@@ -373,6 +381,8 @@ def load_ssp(path: Path, workdir: Path) -> tuple[SystemDescription, bytes | None
                                c.get("endElement", ""), c.get("endConnector", ""))
             label = f"connection {se}.{sc_} -> {ee}.{ec}"
             bad = False
+            if unloaded & {se, ee}:
+                continue  # its component's FMU is already reported
             for el_name, conn in ((se, sc_), (ee, ec)):
                 if el_name not in connectors:
                     problems.append(f"{label}: no component {el_name!r} (components: "
@@ -402,8 +412,7 @@ def load_ssp(path: Path, workdir: Path) -> tuple[SystemDescription, bytes | None
                                 f"element by element from [1] (got {idx})")
                 continue
             conns.append(Connection(se, srow, ee, trow))
-        missing = [r for r in ROLES if r not in comps and r not in
-                   {p.split("'")[1] for p in problems if p.startswith("component '")}]
+        missing = [r for r in ROLES if r not in comps and r not in unloaded]
         if missing:
             problems.append(f"components {', '.join(missing)} are missing; an SSP for railcosim "
                             f"has the components {', '.join(ROLES)}")

@@ -155,15 +155,29 @@ def write_outputs(run: StabilityRun, out: Path, plots: bool = True) -> list[Path
 
 
 def _plots(run: StabilityRun, out: Path) -> list[Path]:
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for fig, name in ((root_locus_figure(run), "root_locus.png"),
+                      (growth_rate_figure(run), "growth_rate.png")):
+        fig.savefig(out / name)
+        plt.close(fig)
+        paths.append(out / name)
+    return paths
+
+
+def root_locus_figure(run: StabilityRun):  # noqa: ANN201 - a matplotlib Figure
+    """Eigenvalues below 15 Hz per damper reading, coloured by speed (mph: the paper's)."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    paths = []
     readings = list(run.scans)
+    # constrained layout: the figure title, the two-line panel titles and the colour bar
+    # each get their own room (with plt.subplots' default they overlapped)
     fig, axes = plt.subplots(1, len(readings), figsize=(6 * len(readings), 4.8), dpi=110,
-                             squeeze=False)
+                             squeeze=False, layout="constrained")
     for ax, reading in zip(axes[0], readings, strict=True):
         sc = run.scans[reading]
         for r in sc.results:
@@ -182,23 +196,28 @@ def _plots(run: StabilityRun, out: Path) -> list[Path]:
                                                                   run.speeds[-1] / MPH))
     fig.colorbar(sm, ax=axes[0].tolist(), label="speed [mph]")
     fig.suptitle(f"{run.scenario}: root locus on tangent track (modes below 15 Hz)")
-    p = out / "root_locus.png"
-    fig.savefig(p)
-    plt.close(fig)
-    paths.append(p)
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
+    return fig
+
+
+def growth_rate_figure(run: StabilityRun):  # noqa: ANN201 - a matplotlib Figure
+    """Largest real part against speed, m/s with the paper's mph on the top axis."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110, layout="constrained")
     for reading, sc in run.scans.items():
         ax.plot(np.array(sc.speeds), sc.growth(), "o-", ms=3, label=reading)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("speed [m/s]")
+    # the paper's unit on a second axis, as every railcosim plot (report/plots.py)
+    top = ax.secondary_xaxis("top", functions=(lambda v: v / MPH, lambda v: v * MPH))
+    top.set_xlabel("speed [mph]")
     ax.set_ylabel("largest real part [1/s]")
     ax.set_title(f"{run.scenario}: stability margin on tangent track")
     ax.legend()
-    p = out / "growth_rate.png"
-    fig.savefig(p)
-    plt.close(fig)
-    paths.append(p)
-    return paths
+    return fig
 
 
 def summary_lines(run: StabilityRun) -> list[str]:

@@ -127,5 +127,5 @@ def test_unwritable_output_folder_exit_2(fake_scenario_file, tmp_path):
     blocker.write_text("")
     res = invoke("run", str(fake_scenario_file()), "--out", str(blocker / "out"))
     assert res.exit_code == 2, res.output
-    assert res.output.strip() == (f"railcosim: --out {blocker / 'out'}: cannot create the "
+    assert res.output.strip() == (f"railcosim run: --out {blocker / 'out'}: cannot create the "
                                   f"folder {blocker / 'out'}: Not a directory")

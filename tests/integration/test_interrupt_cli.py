@@ -21,7 +21,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 RAILCOSIM = Path(sys.executable).parent / "railcosim"
-INTERRUPTED = re.compile(r"^railcosim: interrupted at t = (?P<t>[0-9.e+-]+) s; "
+INTERRUPTED = re.compile(r"^railcosim run: interrupted at t = (?P<t>[0-9.e+-]+) s; "
                          r"partial results in (?P<dir>.+)/$")
 
 
@@ -101,7 +101,7 @@ def test_sigint_on_reproduce_keeps_the_table_and_no_partial_files(tmp_path):
     proc.send_signal(signal.SIGINT)
     rc, _, err = finish(proc)
     assert rc == 130, err
-    assert re.match(r"^railcosim: interrupted with [0-2] of 2 run\(s\) finished; partial "
+    assert re.match(r"^railcosim reproduce: interrupted with [0-2] of 2 run\(s\) finished; partial "
                     rf"results in {re.escape(str(out / 'runs.csv'))} \(the same command "
                     r"resumes\)$", err[-1]), err
     assert not any("Traceback" in line for line in err)

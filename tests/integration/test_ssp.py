@@ -133,3 +133,21 @@ def test_bad_packages_give_clear_errors(ssp, tmp_path, kind, drop, edits, messag
         load_ssp(bad, tmp_path / "work")
     res = CliRunner().invoke(app, ["run", str(bad), "--out", str(tmp_path / "out"), "-q"])
     assert res.exit_code == 2, (kind, res.output)
+
+
+def test_a_missing_fmu_is_one_problem_not_one_per_connection(ssp, tmp_path):
+    """Issue 25 item 10: dropping Vehicle.fmu gave 109 problems (each of its connections
+    again); the cause is named once."""
+    bad = _edit(ssp, tmp_path / "no_vehicle.ssp", "resources/Vehicle.fmu")
+    with pytest.raises(SspError) as err:
+        load_ssp(bad, tmp_path / "work")
+    assert str(err.value).startswith("no_vehicle.ssp: 1 problem(s):\n  - component 'vehicle': "
+                                     "FMU 'resources/Vehicle.fmu' is not in the package")
+    assert "connection" not in str(err.value)
+
+
+def test_a_missing_package_is_no_such_file(tmp_path):
+    res = CliRunner().invoke(app, ["run", str(tmp_path / "gone.ssp"), "--out",
+                                   str(tmp_path / "out")])
+    assert res.exit_code == 2
+    assert res.stderr == f"railcosim run: {tmp_path / 'gone.ssp'}: no such file\n"

@@ -123,3 +123,35 @@ def test_large_disturbance_decays_below_and_grows_above_the_nonlinear_critical_s
     low, high = response(system, 50.0, t_end=2.0), response(system, 62.5, t_end=2.0)
     assert not low.limit_cycle and low.window_peaks[-1] < 0.3 * low.window_peaks[0]
     assert high.limit_cycle and high.window_peaks[-1] > high.window_peaks[1]
+
+
+def test_stability_figures_titles_apart_and_mph_beside_m_s(fmu_dir):
+    """Issue 25 item 11: the root locus's figure title overlapped both (two-line) panel
+    titles, and growth_rate.png had no paper-unit (mph) axis."""
+    import matplotlib.pyplot as plt
+
+    from railcosim.fmus.common.units import MPH
+    from railcosim.orchestrator.study.stability_run import (
+        growth_rate_figure,
+        root_locus_figure,
+        run_stability,
+        speed_grid,
+    )
+
+    run = run_stability(load_scenario(DEMO), speed_grid(80 * MPH, 140 * MPH, 3),
+                        fmu_dir=fmu_dir)
+    fig = root_locus_figure(run)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    top = fig._suptitle.get_window_extent(renderer)
+    panels = [ax for ax in fig.axes if ax.get_title()]
+    assert len(panels) == 2
+    for ax in panels:
+        assert not top.overlaps(ax.title.get_window_extent(renderer)), ax.get_title()
+    plt.close(fig)
+    fig = growth_rate_figure(run)
+    (ax,) = [a for a in fig.axes if a.get_xlabel() == "speed [m/s]"]
+    (sec,) = ax.child_axes
+    assert sec.get_xlabel() == "speed [mph]"
+    assert sec._functions[0](44.704) == pytest.approx(100.0, rel=1e-12)  # 100 mph
+    plt.close(fig)

@@ -219,7 +219,8 @@ def test_report_files(fixture_dir):
 def test_report_of_an_empty_folder_says_everything_is_missing(tmp_path):
     md, _ = document.write_report(tmp_path)
     text = md.read_text()
-    assert "**0 of 24**" in text and "0 run(s) found" in text
+    assert "None of the 24 published numbers of Tables 3 and 4 compared" in text
+    assert "0 of 24" not in text and "0 run(s) found" in text
     assert "lateral force, steady and peak: no value (run `conventional_new_aar` not run)" in text
     assert "**0 of 18** ordering checks hold on our results (0 fail, 18 cannot be checked" in text
     assert "No curvature-study runs found" in text
@@ -236,7 +237,9 @@ def test_a_failed_main_run_is_named_with_its_error(fixture_dir):
     assert ("forced-steered, Heumann, contact work, steady and peak: no value (run "
             "`forced_steered_heumann` failed: CoSimulationError: WheelRail fmi2DoStep at "
             "t = 2.1 s)") in text
-    assert "**18 of 24**" in text  # 22 of the fixture less its 4 numbers
+    # 22 of the fixture less its 4 numbers, out of the 20 that have a value
+    assert ("**18 of 20** compared numbers of Tables 3 and 4 within 20% (4 of the 24 "
+            "published numbers not compared: their runs are missing or failed)") in text
 
 
 def test_a_spiral_150ft_run_replaces_the_main_run_in_the_spiral_study(fixture_dir):
@@ -256,5 +259,66 @@ def test_a_run_that_ended_unsettled_is_flagged(fixture_dir):
     text = document.write_report(fixture_dir)[0].read_text()
     row = next(ln for ln in text.splitlines() if ln.startswith("| self_steered_new_aar |"))
     assert row.endswith("| not settled: steady values still drifting 3.4 % per 0.5 s |")
+    assert row.startswith("| self_steered_new_aar | not settled |")
     settled = next(ln for ln in text.splitlines() if ln.startswith("| conventional_new_aar |"))
     assert "not settled" not in settled  # no drift keys (older summaries): not flagged
+
+
+def test_study_tables_and_run_statistics_agree_on_an_unsettled_run(fixture_dir):
+    """A run flagged not settled in the run statistics is not "ok" in its study's table
+    (issue 25 item 11: curvature_2p5deg and spiral_25ft were "ok" there)."""
+    for rid in ("curvature_2p5deg", "spiral_25ft"):
+        d = fixture_dir / "runs" / rid
+        s = json.loads((d / "summary.json").read_text())
+        s["leading_outer_wheel"].update(lateral_force_steady_drift=0.015)
+        (d / "summary.json").write_text(json.dumps(s))
+    text = document.write_report(fixture_dir)[0].read_text()
+    lines = [ln for ln in text.splitlines() if ln.startswith(("| curvature_2p5deg |",
+                                                               "| spiral_25ft |"))]
+    assert len(lines) == 4  # a study table row and a run-statistics row each
+    for ln in lines:
+        assert "| not settled |" in ln and "| ok |" not in ln, ln
+    assert "| curvature_5deg |" in text  # the settled ones stay ok
+    assert all("| ok |" in ln for ln in text.splitlines()
+               if ln.startswith("| curvature_5deg |"))
+
+
+def test_score_counts_only_the_numbers_compared():
+    assert report.score_sentence(22, 24, 24) == (
+        "22 of 24 published numbers of Tables 3 and 4 within 20%")
+    assert report.score_sentence(3, 4, 24).startswith(
+        "3 of 4 compared numbers of Tables 3 and 4 within 20% (20 of the 24 published")
+    assert report.score_sentence(0, 0, 24).startswith("None of the 24 published numbers")
+
+
+def test_report_only_on_a_folder_without_runs_is_a_user_mistake(tmp_path):
+    from typer.testing import CliRunner
+
+    from railcosim.orchestrator.cli import app
+
+    res = CliRunner().invoke(app, ["reproduce", "--report-only", "--out", str(tmp_path)])
+    assert res.exit_code == 2
+    assert res.stderr.startswith(f"railcosim reproduce: --report-only: no results in {tmp_path}")
+    assert not (tmp_path / "report.md").exists()
+
+
+def test_report_only_on_a_partial_run_counts_what_was_compared(fixture_dir):
+    """A partial --only run said "0 of 24" (issue 25 item 11)."""
+    import shutil
+
+    from typer.testing import CliRunner
+
+    from railcosim.orchestrator.cli import app
+
+    for d in (fixture_dir / "runs").iterdir():
+        if d.name not in ("spiral_25ft", "conventional_new_aar"):
+            shutil.rmtree(d)
+    res = CliRunner().invoke(app, ["reproduce", "--report-only", "--out", str(fixture_dir)])
+    assert res.exit_code == 0, res.output
+    # conventional_new_aar: force and work, steady and peak; its force peak is +30 %
+    assert res.stdout.splitlines()[0] == (
+        "3 of 4 compared numbers of Tables 3 and 4 within 20% (20 of the 24 published "
+        "numbers not compared: their runs are missing or failed)")
+    shutil.rmtree(fixture_dir / "runs" / "conventional_new_aar")
+    res = CliRunner().invoke(app, ["reproduce", "--report-only", "--out", str(fixture_dir)])
+    assert res.stdout.startswith("None of the 24 published numbers of Tables 3 and 4 compared")

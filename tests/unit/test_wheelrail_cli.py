@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from railcosim.fmus.wheelrail.wheelrail_table import ContactTable
@@ -61,3 +63,59 @@ def test_contact_table_output_ending_in_json_is_refused(tmp_path):
                                    "-o", str(tmp_path / "t.json")])
     assert res.exit_code == 2
     assert "may not end in .json" in res.output
+
+
+def _readme_own_profile_command() -> list[str]:
+    """The README's own-profile `contact-table` example, as written there."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    line = next(ln for ln in readme.splitlines() if "contact-table --wheel MY_WHEEL.prw" in ln)
+    return line.split("#")[0].split()[1:]  # without .venv/bin/railcosim and the comment
+
+
+def test_the_readme_own_profile_example_runs_with_the_reference_profiles(shared_dir, tmp_path):
+    """Issue 25 item 8: with S1002/UIC60 (gauge face 14.57 mm deep) the README's example
+    failed on the 0.625 in default gauge depth."""
+    prof = shared_dir / "data" / "profiles"
+    args = [{"MY_WHEEL.prw": str(prof / "MBench_S1002_v3.prw"),
+             "MY_RAIL.prr": str(prof / "MBench_UIC60_v3.prr"),
+             "t.csv": str(tmp_path / "t.csv")}.get(a, a) for a in _readme_own_profile_command()]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert "tread conicity" in res.output and "--y-max-mm 16" in res.output
+
+
+def test_a_gauge_face_too_short_suggests_the_gauge_depth(shared_dir, tmp_path):
+    prof = shared_dir / "data" / "profiles"
+    res = CliRunner().invoke(app, ["contact-table", "--wheel", str(prof / "MBench_S1002_v3.prw"),
+                                   "--rail", str(prof / "MBench_UIC60_v3.prr"),
+                                   "--flange-back-mm", "70", "-o", str(tmp_path / "t.csv")])
+    assert res.exit_code == 2
+    assert res.stderr.startswith("railcosim contact-table: rail 'MBench_UIC60_v3': gauge face "
+                                 "does not reach 0.01588 m below the top (it reaches 0.01457 m)")
+    assert "give --gauge-depth-mm at most 14.57 (--gauge-depth-mm 14 for standard-gauge" in \
+        res.stderr
+
+
+def test_tread_conicity_does_not_depend_on_the_table_extent(shared_dir):
+    """C-24 fits |y| <= 2 mm: the rows at +/-2 mm are in it for any y_max (they fell out
+    with linspace rounding at 16 mm: 0.2580 there against 0.2541 at 10 mm)."""
+    from railcosim.fmus.wheelrail.preprocessing.geometry import (
+        PairSetup,
+        build_table,
+        tread_conicity,
+    )
+    from railcosim.fmus.wheelrail.preprocessing.profiles import load_profile
+
+    prof = shared_dir / "data" / "profiles"  # model.md §2.2's S1002 / UIC60 command
+    setup = PairSetup(load_profile(str(prof / "MBench_S1002_v3.prw"), "wheel"),
+                      load_profile(str(prof / "MBench_UIC60_v3.prr"), "rail"),
+                      r0=0.46, gauge=1.435, gauge_depth=0.014, back_to_back=1.36,
+                      back_offset=0.070)
+    tables = [build_table(setup, y_max=y, step=1e-4) for y in (0.016, 0.010)]
+    windows = [t.y[np.abs(t.y) <= 0.002 + 1e-9] for t in tables]
+    assert len(windows[0]) == len(windows[1]) and windows[0][-1] == pytest.approx(0.002)
+    assert tables[0].meta["tread_conicity"] == pytest.approx(tables[1].meta["tread_conicity"],
+                                                             rel=1e-9)
+    assert tables[0].meta["tread_conicity"] == tread_conicity(tables[0])

@@ -93,11 +93,23 @@ class PairSetup:
         yy, zz = rp.y[: ktop + 1], rp.z[: ktop + 1]
         below = np.nonzero(zz <= target)[0]
         if below.size == 0:
-            raise ProfileError(f"rail {rp.name!r}: gauge face does not reach {self.gauge_depth:.4g}"
-                               " m below the top; extend the profile")
+            reach = ztop - float(np.min(zz))
+            raise GaugeDepthError(f"rail {rp.name!r}: gauge face does not reach "
+                                  f"{self.gauge_depth:.4g} m below the top (it reaches "
+                                  f"{reach:.4g} m); measure the gauge higher or extend the "
+                                  "profile", reach)
         j = int(below[-1])
         yg = yy[j] + (target - zz[j]) * (yy[j + 1] - yy[j]) / (zz[j + 1] - zz[j])
         return 0.5 * self.gauge - yg, ztop
+
+
+class GaugeDepthError(ProfileError):
+    """The rail's gauge face ends above the depth where the gauge is measured;
+    ``reach`` [m] is how far below the top the profile's gauge side does go."""
+
+    def __init__(self, message: str, reach: float) -> None:
+        super().__init__(message)
+        self.reach = reach
 
 
 class _Solver:
@@ -399,10 +411,19 @@ def rolling_radius_difference(table: ContactTable) -> np.ndarray:
             - carrying(table, "right", "rolling_radius_m"))
 
 
+#: Rows within this distance of the fit window's edge belong to it: a grid row at
+#: ``y_fit`` is in whatever ``y_max`` the grid was built from (linspace rounding).
+FIT_EDGE_TOL = 1.0e-9
+
+
 def tread_conicity(table: ContactTable, y_fit: float = 0.002) -> float:
-    """Least-squares slope of ``(r_L - r_R)/2`` over ``|y| <= y_fit`` (C-24)."""
+    """Least-squares slope of ``(r_L - r_R)/2`` over ``|y| <= y_fit`` (C-24).
+
+    Independent of the table's ``y_max`` (any ``y_max >= y_fit``): the rows at
+    ``+/- y_fit`` are included to :data:`FIT_EDGE_TOL` (model.md §2.2, "Conicity").
+    """
     y = table.y
-    m = np.abs(y) <= y_fit
+    m = np.abs(y) <= y_fit + FIT_EDGE_TOL
     dr = rolling_radius_difference(table)[m]
     return float(np.sum(y[m] * dr) / (2.0 * np.sum(y[m] ** 2)))
 
