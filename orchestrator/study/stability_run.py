@@ -167,7 +167,8 @@ def _plots(run: StabilityRun, out: Path) -> list[Path]:
 
 
 def root_locus_figure(run: StabilityRun):  # noqa: ANN201 - a matplotlib Figure
-    """Eigenvalues below 15 Hz per damper reading, coloured by speed (mph: the paper's)."""
+    """Eigenvalues below 15 Hz per damper reading, coloured by speed (m/s, with the
+    paper's mph on the colour bar's other side)."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -184,17 +185,19 @@ def root_locus_figure(run: StabilityRun):  # noqa: ANN201 - a matplotlib Figure
             lam = np.array([m.eigenvalue for m in r.modes if m.frequency_Hz <= 15.0
                             and m.eigenvalue.real > -40.0])
             ax.scatter(lam.real, lam.imag / (2 * math.pi), s=6,
-                       c=np.full(len(lam), r.V / MPH), cmap="viridis",
-                       vmin=run.speeds[0] / MPH, vmax=run.speeds[-1] / MPH)
+                       c=np.full(len(lam), r.V), cmap="viridis",
+                       vmin=run.speeds[0], vmax=run.speeds[-1])
         ax.axvline(0.0, color="k", lw=0.6)
         vc = sc.critical_speed
         ax.set_title(f"{reading}\ncritical speed "
                      + ("none in range" if vc is None else f"{vc:.2f} m/s ({vc / MPH:.1f} mph)"))
         ax.set_xlabel("real part [1/s]")
         ax.set_ylabel("frequency [Hz]")
-    sm = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(run.speeds[0] / MPH,
-                                                                  run.speeds[-1] / MPH))
-    fig.colorbar(sm, ax=axes[0].tolist(), label="speed [mph]")
+    sm = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(run.speeds[0],
+                                                                  run.speeds[-1]))
+    bar = fig.colorbar(sm, ax=axes[0].tolist(), label="speed [m/s]")
+    mph = bar.ax.secondary_yaxis("left", functions=(lambda v: v / MPH, lambda v: v * MPH))
+    mph.set_ylabel("speed [mph]")
     fig.suptitle(f"{run.scenario}: root locus on tangent track (modes below 15 Hz)")
     return fig
 

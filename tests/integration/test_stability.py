@@ -148,6 +148,8 @@ def test_stability_figures_titles_apart_and_mph_beside_m_s(fmu_dir):
     assert len(panels) == 2
     for ax in panels:
         assert not top.overlaps(ax.title.get_window_extent(renderer)), ax.get_title()
+    (bar,) = [a for a in fig.axes if a.get_ylabel() == "speed [m/s]"]  # SI colour bar...
+    assert [c.get_ylabel() for c in bar.child_axes] == ["speed [mph]"]  # ...and the paper's
     plt.close(fig)
     fig = growth_rate_figure(run)
     (ax,) = [a for a in fig.axes if a.get_xlabel() == "speed [m/s]"]
