@@ -35,6 +35,7 @@ UNIT_BASE: dict[str, dict[str, int]] = {
     "m/s2": {"m": 1, "s": -2},
     "1/m": {"m": -1},
     "1/m2": {"m": -2},
+    "m2": {"m": 2},
     "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1},
     "rad/s2": {"rad": 1, "s": -2},

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..common.jit import jitable
+
 #: AGM iterations: convergence is quadratic; 12 reach rounding for m <= 1 - 1e-12.
 _AGM_ITER = 12
 
@@ -109,3 +111,15 @@ def hertz(a_curv, b_curv, normal_force, young: float = 2.1e11, poisson: float = 
     ca, cb = hertz_shape(a_curv, b_curv, effective_modulus(young, poisson))
     c = np.cbrt(np.maximum(n, 0.0))
     return ca * c, cb * c
+
+
+@jitable
+def contact_area(ca, cb, normal_force):
+    """Area ``pi*a*b`` [m^2] of the Hertz ellipse of a patch (model.md C-13a), 0 unloaded.
+
+    ``ca``, ``cb``: the semi-axes per unit load^(1/3) [m/N^(1/3)] of :func:`hertz_shape`
+    (the geometry table's ``ca``, ``cb``); ``normal_force`` [N], clamped at 0 (a patch
+    without contact has no area). ``a*b`` scales as ``N**(2/3)``.
+    """
+    c = np.cbrt(np.maximum(normal_force, 0.0))
+    return np.pi * ca * cb * c * c

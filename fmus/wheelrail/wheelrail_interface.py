@@ -26,16 +26,20 @@ def _out(name: str, unit: str, desc: str, type_: str = "Real") -> Var:
                type=type_, depends_on=_DEP)  # type: ignore[arg-type]
 
 
+_PATCH_NAMES = (("L1", "left main (tread) patch"), ("L2", "left flange patch (two-point)"),
+                ("R1", "right main (tread) patch"), ("R2", "right flange patch (two-point)"))
+
+
 def _patch_outputs() -> list[Var]:
     rows = []
-    for p, what in (("L1", "left main (tread) patch"), ("L2", "left flange patch (two-point)"),
-                    ("R1", "right main (tread) patch"), ("R2", "right flange patch (two-point)")):
+    for p, what in _PATCH_NAMES:
         rows += [
             _out(f"N_{p}", "N", f"normal force at the {what} (C-26..C-29)"),
             _out(f"xi_x_{p}", "1", f"longitudinal creepage at the {what} (C-17)"),
             _out(f"xi_y_{p}", "1", f"lateral creepage at the {what}, contact plane (C-18)"),
             _out(f"phi_{p}", "1/m", f"spin creepage at the {what} (C-19)"),
-            _out(f"W_{p}", "J/m", f"contact work (wear index) at the {what} (C-34)"),
+            _out(f"W_{p}", "J/m", f"contact work (wear index) at the {what}: its T-gamma, "
+                 "creep force x creepage (C-34)"),
         ]
     return rows
 
@@ -105,6 +109,10 @@ VARIABLES: tuple[Var, ...] = (
     *_patch_outputs(),
     _out("W_L", "J/m", "contact work of the left wheel (sum of its patches)"),
     _out("W_R", "J/m", "contact work of the right wheel (sum of its patches)"),
+    # Hertz patch areas for the wear and RCF indices (model.md §2.7): W_<patch> is the
+    # patch's T-gamma, A_<patch> the area the USFD wear function divides it by
+    *(_out(f"A_{p}", "m2", f"Hertz contact area pi*a*b of the {what}; 0 without contact "
+           "(C-13a)") for p, what in _PATCH_NAMES),
     # the wheelset state the contact outputs belong to (the Vehicle's linearisation point
     # of V-19 under any master), then the massless rails (this FMU's state, model.md §1.2)
     *(Var(f"{name}_eval", "output", unit, 0.0, f"{name} at which these outputs were "

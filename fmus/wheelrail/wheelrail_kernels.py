@@ -35,6 +35,7 @@ from .wheelrail_creep import (
     kalker_spin_ratio,
 )
 from .wheelrail_fastsim import patch_forces
+from .wheelrail_hertz import contact_area
 from .wheelrail_indices import contact_work, wheel_indices
 from .wheelrail_normal import (
     CREEP_LAWS,
@@ -73,7 +74,7 @@ from .wheelrail_table import (
 #: rows of the kinematics array the kernel takes: the :class:`Kinematics` fields in order
 KIN_FIELDS = tuple(f.name for f in fields(Kinematics))
 #: per-patch result quantities, each 4 rows (L1, L2, R1, R2) of the output array
-PATCH_QUANTITIES = ("N", "Fx", "Ft", "Mn", "xi_x", "xi_t", "phi", "work")
+PATCH_QUANTITIES = ("N", "Fx", "Ft", "Mn", "xi_x", "xi_t", "phi", "work", "area")
 #: per-wheelset result rows of the output array, after the per-patch block
 WHEELSET_ROWS = ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "Y_L", "Y_R",
                  "LV_L", "LV_R", "nadal_L", "nadal_R", "delta_L", "delta_R", "r_L", "r_R",
@@ -87,7 +88,7 @@ _ROW = {name: 4 * len(PATCH_QUANTITIES) + k for k, name in enumerate(WHEELSET_RO
     "V", "y", "vy", "psi", "dpsi", "omega", "Q_L", "y_rail_L", "v_rail_L", "k_rail_L",
     "c_rail_L", "kappa", "y_irr_L", "v_irr_L"))
 # first row of each per-patch quantity (+ 2 side + patch: L1, L2, R1, R2)
-(_O_N, _O_FX, _O_FT, _O_MN, _O_XI_X, _O_XI_T, _O_PHI, _O_WORK) = (
+(_O_N, _O_FX, _O_FT, _O_MN, _O_XI_X, _O_XI_T, _O_PHI, _O_WORK, _O_AREA) = (
     4 * PATCH_QUANTITIES.index(q) for q in PATCH_QUANTITIES)
 (_O_FY, _O_MZ, _O_TSPIN, _O_F_RAIL, _O_Y, _O_LV, _O_NADAL, _O_DELTA, _O_R, _O_DFY_DVY,
  _O_DFY_DY, _O_DMZ_DDPSI, _O_DTSPIN_DOMEGA, _O_W, _O_TWO_POINT_MARGIN, _O_ENTRY_MARGIN) = (
@@ -123,7 +124,7 @@ class KernelTable:
 
 
 #: FMU output names of the per-patch quantities that differ from the result's
-_FMU_QUANTITY = {"xi_y": "xi_t", "W": "work"}
+_FMU_QUANTITY = {"xi_y": "xi_t", "W": "work", "A": "area"}
 
 
 def output_source(name: str) -> tuple[str, str | None]:
@@ -418,6 +419,7 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
                 out[_O_XI_T + row, k] = xi_t
                 out[_O_PHI + row, k] = phi
                 out[_O_WORK + row, k] = contact_work(Fx, Ft, xi_x, xi_t)
+                out[_O_AREA + row, k] = contact_area(g[_CA, p, s, k], g[_CB, p, s, k], N)
                 dmax = max(dmax, d if active else 0.0)
                 if active:                      # (an unloaded patch adds 0)
                     spin, yaw, lat = rate_terms(g[_K11, p, s, k], g[_K22, p, s, k],
@@ -489,7 +491,8 @@ class CompiledContact:
             F_rail_L=rows["F_rail_L"], F_rail_R=rows["F_rail_R"],
             N=per_patch("N"), Fx=per_patch("Fx"), Ft=per_patch("Ft"), Mn=per_patch("Mn"),
             xi_x=per_patch("xi_x"), xi_t=per_patch("xi_t"), phi=per_patch("phi"),
-            work=per_patch("work"), Y_L=rows["Y_L"], Y_R=rows["Y_R"], LV_L=rows["LV_L"],
+            work=per_patch("work"), area=per_patch("area"),
+            Y_L=rows["Y_L"], Y_R=rows["Y_R"], LV_L=rows["LV_L"],
             LV_R=rows["LV_R"], nadal_L=rows["nadal_L"], nadal_R=rows["nadal_R"],
             delta_L=rows["delta_L"], delta_R=rows["delta_R"], r_L=rows["r_L"],
             r_R=rows["r_R"], modes=self.modes, derail=self.derail, out_of_range=self.oor,

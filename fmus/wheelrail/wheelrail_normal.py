@@ -31,6 +31,7 @@ from .wheelrail_creep import (
     saturation_scale,
 )
 from .wheelrail_fastsim import patch_forces
+from .wheelrail_hertz import contact_area
 from .wheelrail_indices import contact_work, wheel_indices
 from .wheelrail_table import RUN_FIELDS, RuntimeTable, outside_table
 
@@ -179,6 +180,7 @@ class ContactResult:
     entry_margin : (2, n) distance of each wheel's excursion to its two-point onset,
         ``e_L - y_fc,L`` and ``y_fc,R - e_R`` [m] (>= 0: onset reached; -inf without
         an onset): the event function for entering two-point contact
+    area : per patch (dict), Hertz contact area pi*a*b [m^2] (C-13a), 0 unloaded
     two_point_margin : (n,) smaller raw normal force [N] of the two-point solution
         where two-point contact was tried (< 0: rejected), +inf elsewhere: the event
         function for leaving it
@@ -217,6 +219,7 @@ class ContactResult:
     dFy_dy: np.ndarray | None = None
     dMz_ddpsi: np.ndarray | None = None
     dTspin_domega: np.ndarray | None = None
+    area: dict | None = None
 
     @property
     def W_L(self) -> np.ndarray:
@@ -493,6 +496,7 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
     active = N > 0
     xi = [np.where(active, c, 0.0) for c in cr]
     work = contact_work(Fx, Ft, xi[0], xi[1])
+    area = contact_area(geo["ca"], geo["cb"], N)
     dmax = np.where(active, d, 0.0).max(axis=0)                         # (side, n)
     Y, LV, nad, climbing = wheel_indices(fy_wheel, _SIDE, Q, dmax, params.mu)
     derail = np.where(out_of_range, DERAIL_RANGE,
@@ -509,7 +513,7 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
         F_rail_L=-fy_wheel[0], F_rail_R=-fy_wheel[1],
         N=per_patch(N), Fx=per_patch(Fx), Ft=per_patch(Ft), Mn=per_patch(Mn),
         xi_x=per_patch(xi[0]), xi_t=per_patch(xi[1]), phi=per_patch(xi[2]),
-        work=per_patch(work), Y_L=Y[0], Y_R=Y[1], LV_L=LV[0], LV_R=LV[1],
+        work=per_patch(work), area=per_patch(area), Y_L=Y[0], Y_R=Y[1], LV_L=LV[0], LV_R=LV[1],
         nadal_L=nad[0], nadal_R=nad[1], delta_L=d[0, 0], delta_R=d[0, 1],
         r_L=geo["r"][0, 0], r_R=geo["r"][0, 1],
         modes=cand.astype(np.int64), derail=derail.astype(np.int64),

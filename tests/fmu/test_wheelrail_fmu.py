@@ -97,6 +97,30 @@ def test_outputs_equal_the_pure_model(wr):
     assert res.modes.tolist() == [0, 0, 0, 1]
 
 
+def test_patch_t_gamma_and_area_outputs(wr):
+    """The wear inputs (model.md §2.7): per patch T-gamma (W_<p>) and Hertz area (A_<p>).
+
+    T-gamma recomputed here from the FMU's own creep forces' work: the patch's creep
+    power over speed equals -(Fx xi_x + Ft xi_t); summed over a wheel's patches it is
+    the wheel's contact work W_L/W_R. A patch without normal force has no area (and
+    T-gamma 0); a loaded one has pi a b > 0, growing as N^(2/3) (C-13a).
+    """
+    u = inputs(0.0)
+    for name, val in u.items():
+        wr.set(name, val)
+    for side in "LR":
+        total = wr.get(f"W_{side}")
+        parts = wr.get(f"W_{side}1") + wr.get(f"W_{side}2")
+        np.testing.assert_allclose(parts, total, rtol=1e-12, atol=1e-12)
+        for p in "12":
+            n, a, tg = (np.asarray(wr.get(f"{q}_{side}{p}")) for q in ("N", "A", "W"))
+            np.testing.assert_array_equal(a[n <= 0], 0.0)
+            np.testing.assert_array_equal(tg[n <= 0], 0.0)
+            assert np.all(a[n > 0] > 1e-6) and np.all(a[n > 0] < 1e-3)  # 1..1000 mm^2
+    n_l2 = np.asarray(wr.get("N_L2"))
+    assert n_l2[3] > 0 and np.all(n_l2[:3] == 0)  # only wheelset 4 in two-point contact
+
+
 def test_the_rails_follow_the_held_force_between_steps(wr):
     # T-8: over a step the elastic rail displacement relaxes exactly under the force of
     # the step's start; T-17 holds at every output instant

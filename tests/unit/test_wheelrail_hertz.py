@@ -9,6 +9,7 @@ import pytest
 from scipy.special import ellipe, ellipk
 
 from railcosim.fmus.wheelrail.wheelrail_hertz import (
+    contact_area,
     effective_modulus,
     ellip_ke,
     hertz,
@@ -65,3 +66,15 @@ def test_load_scaling_and_bad_input():
     assert a8[0] / a1[0] == pytest.approx(2.0, rel=1e-12)
     with pytest.raises(ValueError, match="curvature sums"):
         hertz_shape(np.array([0.0]), np.array([1.0]), 1e11)
+
+
+
+def test_contact_area_is_pi_a_b_and_zero_unloaded():
+    """The patch area of C-13a: circular contact, a^3 = 3 N R / (4 E*) as above, gives
+    pi a^2, scaling as N^(2/3); no load, no area (the shape from hertz_shape)."""
+    R, N = 0.3, 50e3
+    ca, cb = hertz_shape(np.array([0.5 / R]), np.array([0.5 / R]), effective_modulus(E, NU))
+    a = (3 * N * R / (4 * effective_modulus(E, NU))) ** (1 / 3)
+    assert contact_area(ca, cb, N)[0] == pytest.approx(math.pi * a * a, rel=1e-12)
+    assert contact_area(ca, cb, 8 * N)[0] == pytest.approx(4 * math.pi * a * a, rel=1e-12)
+    np.testing.assert_array_equal(contact_area(ca, cb, np.array([0.0, -5.0])), [0.0, 0.0])
