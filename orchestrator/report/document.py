@@ -146,6 +146,10 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
 
     doc.add(*stability_blocks(out))
 
+    from .wear_section import wear_blocks  # -- wear and RCF indices (docs/model.md §2.6)
+
+    doc.add(*wear_blocks(out, runs))
+
     # -- curvature study
     doc.add(Heading("Curvature study"))
     doc.add(Para("Conventional truck, new AAR wheels, 150 ft spiral, each curve at its "

@@ -74,7 +74,7 @@ def load_histories(run_dir: Path, hand: str = "left") -> dict[str, np.ndarray] |
     return out
 
 
-def _mode_times(run_dir: Path) -> list[float]:
+def mode_change_times(run_dir: Path) -> list[float]:
     try:
         ev = json.loads((Path(run_dir) / "events.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -97,7 +97,7 @@ def comparison_panel(profile: str, runs: Mapping[str, Path], path: Path,
         for ax, key in zip(axes, ("force_lb", "aoa_mrad", "work"), strict=True):
             if key in h:
                 ax.plot(h["t"], h[key], color=color, lw=1.0, label=TRUCK_LABEL.get(truck, truck))
-        for t in _mode_times(runs[truck]):
+        for t in mode_change_times(runs[truck]):
             for ax in axes:
                 ax.axvline(t, color=color, lw=0.8, ls=":", alpha=0.8)
     axes[0].set_ylabel("lead outer wheel\nlateral force [lb]")

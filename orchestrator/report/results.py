@@ -6,7 +6,8 @@ never leaves a half-written file under a final name); ``summary.json`` is
 written last:
 
 ``timeseries.parquet``
-    every recorded FMU output (columns ``role.row[i]``) and the contact modes,
+    every recorded FMU output (columns ``role.row[i]``), the contact modes and the
+    per-patch wear and RCF columns ``wear.<kind>_<patch>[i]`` (:mod:`.wear_results`),
     SI, time column ``t_s`` (and ``h_s``, the step that ended at ``t_s``); each
     field's metadata holds ``unit`` and ``description`` (the FMU's own), and the
     schema's ``PANDAS_ATTRS`` the same as ``{"units": ..., "descriptions": ...}``, so
@@ -17,7 +18,8 @@ written last:
 ``*.png``
     the plots of :mod:`~railcosim.orchestrator.report.plots`;
 ``summary.json``
-    the keys of ``summary.schema.json`` (:func:`validate_summary`), with
+    the keys of ``summary.schema.json`` (:func:`validate_summary`; the ``wear`` block:
+    :mod:`.wear_results`), with
     ``complete: false``, ``error`` and ``t_reached_s`` when the run stopped early,
     and ``timeseries_units`` (column -> unit).
 
@@ -53,6 +55,7 @@ import numpy as np
 
 from .columns import N_WHEELSETS, lateral_force_column, outer_side, work_columns
 from .files import atomic_write, write_json
+from .wear_results import scenario_coefficients, wear_columns, wear_summary
 
 SCHEMA_PATH = Path(__file__).resolve().parent / "summary.schema.json"
 STEADY_WINDOW_S = 0.5
@@ -228,7 +231,10 @@ def summarize(result: Result) -> dict:
         "error": result.error,
         "t_reached_s": float(getattr(stats, "t_reached_s", t[-1] if t.size else 0.0)),
         "steady_window_s": STEADY_WINDOW_S,
-        "timeseries_units": {k: result.column_info.get(k, ("", ""))[0] for k in cols},
+        "timeseries_units": {**{k: result.column_info.get(k, ("", ""))[0] for k in cols},
+                             **{k: v[1] for k, v in wear_columns(
+                                 cols, scenario_coefficients(sc)).items()}},
+        "wear": wear_summary(cols, scenario_coefficients(sc), side, steady, peak),
     }
 
 
@@ -333,6 +339,17 @@ def write_timeseries(path: Path, columns: Mapping[str, np.ndarray],
     return atomic_write(path, w)
 
 
+def with_wear_columns(result: Result) -> tuple[dict, dict]:
+    """The run's columns and column info plus the per-patch wear and RCF columns
+    (:mod:`.wear_results`, computed from the recorded T-gamma and area columns)."""
+    columns, info = dict(result.columns), dict(result.column_info)
+    for name, (values, unit, desc) in wear_columns(
+            columns, scenario_coefficients(result.scenario)).items():
+        columns[name] = values
+        info[name] = (unit, desc)
+    return columns, info
+
+
 def clear_results(out_dir: Path) -> None:
     """Remove the summary of an earlier run so a crash cannot leave it looking current."""
     (Path(out_dir) / "summary.json").unlink(missing_ok=True)
@@ -342,8 +359,8 @@ def write_results(result: Result, out_dir: Path, *, plots: bool = True) -> list[
     """Write every result file atomically, ``summary.json`` last; returns the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written = [write_timeseries(out / "timeseries.parquet", result.columns,
-                                result.column_info)]
+    columns, info = with_wear_columns(result)
+    written = [write_timeseries(out / "timeseries.parquet", columns, info)]
     events = {
         "mode_changes": [vars(m) for m in result.stats.mode_changes],
         "rejections": [{**vars(r), "wheelsets": list(r.wheelsets)}

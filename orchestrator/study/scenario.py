@@ -24,6 +24,8 @@ spiral at most a quarter circle, the cant angle) are the layout's own
     [run]                 # t_end, engine
     [output]              # decimation
     [step]                # policy + its params, switch_tolerance, max_rejections
+    [wear]                # coefficients: a built-in set ("usfd_r8t") or a .toml file
+                          # (relative to the scenario), model.md §2.6
     [fmu.<role>]          # path, parameters = {name = value-with-unit | number | string}
 """
 
@@ -42,6 +44,7 @@ from railcosim.fmus.common.parameters import Bounds
 from railcosim.fmus.common.units import FT
 
 from ..errors import ScenarioError
+from ..report.wear import DEFAULT_SET, CoefficientError, CoefficientSet, load_coefficients
 from . import parameter_binding as binding
 
 _UREG = None
@@ -156,6 +159,10 @@ SCHEMA: Mapping[str, Mapping[str, Key]] = MappingProxyType({
         "switch_tolerance": _q("s", 1.0e-5, low=1e-9, high=1e-2, low_inclusive=True),
         "max_rejections": Key("int", default=64, bounds=Bounds(1, 10**4, low_open=False)),
     },
+    "wear": {
+        "coefficients": Key("string", default=DEFAULT_SET,
+                            help="wear/RCF coefficient set: a built-in name or a .toml file"),
+    },
 })
 
 #: The vehicle's truck designs, the profiles, the creep laws (the FMU tables' choices)
@@ -220,6 +227,8 @@ class Scenario:
     fmu_paths: Mapping[str, Path] = field(default_factory=dict)
     fmu_parameters: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    #: the wear and RCF coefficient set of ``[wear] coefficients`` (model.md §2.6)
+    wear: CoefficientSet | None = None
 
     def with_updates(self, **changes: Any) -> Scenario:
         return replace(self, **changes)
@@ -448,6 +457,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
     speed = values["vehicle"].get("speed")
     t_end = values["run"].get("t_end")
     sp = values["track"]
+    wear = _wear_set(label, source, values["wear"].get("coefficients", DEFAULT_SET), problems)
     if problems:
         where = (f"the --set override(s) of scenario {label}" if from_sets == len(problems)
                  else f"scenario {label}" + (" and its --set override(s)" if from_sets else ""))
@@ -502,8 +512,18 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
         max_rejections=values["step"]["max_rejections"],
         fmu_paths=MappingProxyType(fmu_paths),
         fmu_parameters=MappingProxyType({k: MappingProxyType(v) for k, v in fmu_params.items()}),
-        raw=MappingProxyType(dict(data)),
+        raw=MappingProxyType(dict(data)), wear=wear,
     )
+
+
+def _wear_set(label: str, source: Path | None, spec: str,
+              problems: list[str]) -> CoefficientSet | None:
+    """The ``[wear] coefficients`` set, its problems (file and key named) appended."""
+    try:
+        return load_coefficients(spec, source.parent if source is not None else None)
+    except CoefficientError as exc:
+        problems.append(f"{label}: wear.coefficients = {_fmt(spec)}: {exc}")
+        return None
 
 
 _REQUIRED = {"vehicle": ("speed", "truck"), "contact": ("profile",), "run": ("t_end",)}

@@ -60,6 +60,7 @@ def fake_summary(name: str, truck: str = "conventional", profile: str = "new_aar
         "complete": complete, "error": error,
         "t_reached_s": t_end_s, "steady_window_s": 0.5,
         "timeseries_units": {"t_s": "s", "wheelrail.Y_R[1]": "N"},
+        "wear": None,
     }
 
 

@@ -98,7 +98,7 @@ def test_outputs_equal_the_pure_model(wr):
 
 
 def test_patch_t_gamma_and_area_outputs(wr):
-    """The wear inputs (model.md §2.7): per patch T-gamma (W_<p>) and Hertz area (A_<p>).
+    """The wear inputs (model.md §2.6): per patch T-gamma (W_<p>) and Hertz area (A_<p>).
 
     T-gamma recomputed here from the FMU's own creep forces' work: the patch's creep
     power over speed equals -(Fx xi_x + Ft xi_t); summed over a wheel's patches it is

@@ -92,6 +92,18 @@ def test_bad_scenario_gives_every_problem_and_exit_2(tmp_path):
     assert not (tmp_path / "o" / "summary.json").exists()
 
 
+def test_bad_wear_coefficients_exit_2_before_any_run(tmp_path, fake_scenario_file):
+    coef = tmp_path / "coef.toml"
+    coef.write_text("[wear]\nk_mild = 5.3\n[rcf]\nonset = 80.0\npeak_at = 65.0\n")
+    for value, said in ((str(coef), f"{coef}: rcf.peak_at = 65 must exceed rcf.onset = 80"),
+                        ("usfd_r9t", "unknown coefficient set 'usfd_r9t'")):
+        res = invoke("run", str(fake_scenario_file()), "--out", str(tmp_path / "o"),
+                     "--set", f'wear.coefficients="{value}"')
+        assert res.exit_code == 2, res.output
+        assert "wear.coefficients" in res.output and said in res.output
+        assert not (tmp_path / "o").exists()
+
+
 def test_bad_set_and_missing_file(tmp_path, fake_scenario_file):
     res = invoke("run", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o"))
     assert res.exit_code == 2 and "no such scenario file" in res.output

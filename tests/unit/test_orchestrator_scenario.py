@@ -194,3 +194,29 @@ def test_a_set_problem_names_the_override_and_what_was_parsed():
     assert "--set vehicle.sped=40ft/s: [vehicle]: unknown key 'sped'; did you mean 'speed'?" in msg
     assert ("--set vehicle.speed = \"45 fts\": read as 45 foot ('ft'), which has dimension "
             "[length]; expected [length] / [time]") in msg
+
+
+def test_wear_coefficient_set_default_name_and_file(tmp_path):
+    assert scenario_from_dict(with_()).wear.name == "usfd_r8t"
+    src = tmp_path / "curve.toml"
+    (tmp_path / "mine.toml").write_text(
+        'name = "mine"\n[wear]\nk_mild = 5.0\nmild_severe = 10.0\nsevere = 50.0\n'
+        'severe_catastrophic = 80.0\nk_catastrophic = 60.0\nc_catastrophic = 4700.0\n'
+        '[rcf]\nonset = 20.0\npeak_at = 60.0\nzero_at = 180.0\npeak = 1e-5\n')
+    sc = scenario_from_dict(with_(wear={"coefficients": "mine.toml"}), src)
+    assert sc.wear.name == "mine" and sc.wear.rcf.onset == 20.0
+
+
+def test_bad_wear_coefficient_sets_name_scenario_file_and_key(tmp_path):
+    text = problems(with_(wear={"coefficients": "usfd_r9t"}))
+    assert 'curve.toml: wear.coefficients = "usfd_r9t": unknown coefficient set' in text
+    assert "allowed: usfd_r8t" in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[wear]\nk_mild = 5.3\nmild_severe = 80.0\nsevere = 55.0\n'
+                   'severe_catastrophic = 77.2\nk_catastrophic = -61.9\nc_catastrophic = 0\n'
+                   '[rcf]\nonset = 15.0\npeak_at = 65.0\nzero_at = 175.0\npeak = 5e-5\n')
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(with_(wear={"coefficients": str(bad)}), tmp_path / "curve.toml")
+    text = str(info.value)
+    assert f"{bad}: wear.severe_catastrophic = 77.2 must exceed wear.mild_severe = 80" in text
+    assert f"{bad}: wear.k_catastrophic = -61.9: negative; allowed >= 0" in text
