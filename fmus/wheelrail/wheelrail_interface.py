@@ -109,7 +109,7 @@ VARIABLES: tuple[Var, ...] = (
     *_patch_outputs(),
     _out("W_L", "J/m", "contact work of the left wheel (sum of its patches)"),
     _out("W_R", "J/m", "contact work of the right wheel (sum of its patches)"),
-    # Hertz patch areas for the wear and RCF indices (model.md §2.7): W_<patch> is the
+    # Hertz patch areas for the wear and RCF indices (model.md §2.6): W_<patch> is the
     # patch's T-gamma, A_<patch> the area the USFD wear function divides it by
     *(_out(f"A_{p}", "m2", f"Hertz contact area pi*a*b of the {what}; 0 without contact "
            "(C-13a)") for p, what in _PATCH_NAMES),
