@@ -48,49 +48,51 @@ def _cases() -> list[tuple[str, str]]:
     return [(t, p) for p in pt.PROFILES for t in pt.TRUCKS]
 
 
-def ranking_table(runs: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:
-    """Header and rows of the six-case ranking table (leading outer wheel)."""
+#: the table's value columns: (label, unit, summary key of a patch or None, scale, format)
+_PATCH_COLUMNS = (
+    ("wear", "ug/(m.mm2)", "wear_rate_{w}_kg_per_m_m2", 1.0 / UG_PER_M_MM2, "{:.3g}"),
+    ("mass loss", "ug/m", "mass_loss_{w}_kg_per_m", 1.0e9, "{:.0f}"),
+    ("RCF", "1", "rcf_damage_{w}", 1.0, "{:.2e}"),
+)
+
+
+def _columns(runs: Mapping[str, Any]) -> list[tuple[str, list[float | None], str]]:
+    """(header, value per case, format) of every column, in table order."""
     cases = _cases()
-    cols: dict[str, list[float | None]] = {}
-    paper_work = {}
-    for truck, profile in cases:
-        paper_work[(truck, profile)] = pt.judged_values(
-            pt.paper_row(truck, profile, "flanging_wheel_work"))
-    for which in ("steady", "peak"):
-        cols[f"paper work {which}"] = [paper_work[c][0 if which == "steady" else 1]
-                                       for c in cases]
+    summaries = []
     for truck, profile in cases:
         r = runs.get(f"{truck}_{profile}")
-        s = r.summary if r is not None and r.ok else None
-        lo = (s or {}).get("leading_outer_wheel") or {}
-        lw = lead_wear(s) or {}
-        for which in ("steady", "peak"):
-            cols.setdefault(f"work {which}", []).append(lo.get(f"work_{which}_J_per_m"))
-            for patch in PATCHES:
-                pw = lw.get(patch) or {}
-                rate = pw.get(f"wear_rate_{which}_kg_per_m_m2")
-                cols.setdefault(f"{patch} wear {which}", []).append(
-                    None if rate is None else rate / UG_PER_M_MM2)
-                cols.setdefault(f"{patch} RCF {which}", []).append(
-                    pw.get(f"rcf_damage_{which}"))
-    order = ["paper work steady", "work steady", "paper work peak", "work peak",
-             *(f"{p} {q} {w}" for q in ("wear", "RCF") for p in PATCHES
-               for w in ("steady", "peak"))]
-    fmt = {"work": lambda v: f"{v:.0f}", "wear": lambda v: f"{v:.3g}",
-           "RCF": lambda v: f"{v:.2e}"}
-    rk = {k: ranks(cols[k]) for k in order}
-    rows = []
-    for i, (truck, profile) in enumerate(cases):
-        row = [f"{pt.TRUCK_LABEL[truck]}, {pt.PROFILE_LABEL[profile]}"]
-        for k in order:
-            v = cols[k][i]
-            kind = "work" if "work" in k else ("wear" if "wear" in k else "RCF")
-            row.append("—" if v is None else f"{fmt[kind](v)} ({rk[k][i]})")
-        rows.append(row)
-    unit = {"paper": " [ft*lb/ft]", "work": " [J/m]", "wear": " [ug/(m.mm2)]", "RCF": ""}
-    header = ["case"] + [k + unit[k.split()[0] if k.split()[0] in unit else k.split()[1]]
-                         for k in order]
-    return header, rows
+        summaries.append(r.summary if r is not None and r.ok else None)
+    out = []
+    for w in ("steady", "peak"):
+        k = 0 if w == "steady" else 1
+        out.append((f"paper work {w} [ft*lb/ft]", [pt.judged_values(pt.paper_row(
+            t, p, "flanging_wheel_work"))[k] for t, p in cases], "{:.0f}"))
+        out.append((f"work {w} [J/m]", [((s or {}).get("leading_outer_wheel") or {}).get(
+            f"work_{w}_J_per_m") for s in summaries], "{:.0f}"))
+    for label, unit, key, scale, fmt in _PATCH_COLUMNS:
+        for patch in PATCHES:
+            for w in ("steady", "peak"):
+                vals = []
+                for s in summaries:
+                    v = ((lead_wear(s) or {}).get(patch) or {}).get(key.format(w=w))
+                    vals.append(None if v is None else v * scale)
+                shown = "" if unit == "1" else f" [{unit}]"
+                out.append((f"{patch} {label} {w}{shown}", vals, fmt))
+    return out
+
+
+def ranking_table(runs: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of the six-case ranking table (leading outer wheel); ranks are
+    taken on the values as shown, so values equal to the shown digits tie."""
+    cols = _columns(runs)
+    rows = [[f"{pt.TRUCK_LABEL[t]}, {pt.PROFILE_LABEL[p]}"] for t, p in _cases()]
+    for _, vals, fmt in cols:
+        shown = [None if v is None else fmt.format(v) for v in vals]
+        rk = ranks([None if x is None else float(x) for x in shown])
+        for row, x, r in zip(rows, shown, rk, strict=True):
+            row.append("—" if x is None else f"{x} ({r})")
+    return ["case"] + [h for h, _, _ in cols], rows
 
 
 # ---------------------------------------------------------------------- figures

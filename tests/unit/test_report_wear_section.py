@@ -67,3 +67,13 @@ def test_panel_per_run_from_the_wear_columns(tmp_path: Path):
     figs = [b for b in blocks if type(b).__name__ == "Figure"]
     assert len(figs) == 1 and (tmp_path / "figures" / "wear_conventional_new_aar.png").is_file()
     assert "publishes no wear or RCF numbers" in blocks[1].text
+
+
+def test_values_equal_to_the_shown_digits_tie(tmp_path: Path):
+    runs = _runs(tmp_path)
+    for k, r in enumerate(runs.values()):  # 5.0004e-5 and 4.9996e-5 both show 5.00e-05
+        r.summary["wear"]["leading_outer_wheel"]["tread"]["rcf_damage_peak"] = 5e-5 + 4e-9 * (
+            -1) ** k
+    header, rows = ranking_table(runs)
+    col = header.index("tread RCF peak")
+    assert {r[col] for r in rows} == {"5.00e-05 (1)"}
