@@ -250,7 +250,10 @@ def _record(t: float, X: np.ndarray, res: Any, modes: np.ndarray,
             "wheelrail.Y_L": res.Y_L, "wheelrail.Y_R": res.Y_R,
             "wheelrail.F_rail_L": res.F_rail_L, "wheelrail.F_rail_R": res.F_rail_R,
             "wheelrail.W_L": res.work["L1"] + res.work["L2"],
-            "wheelrail.W_R": res.work["R1"] + res.work["R2"], "wheelrail.mode": modes}
+            "wheelrail.W_R": res.work["R1"] + res.work["R2"], "wheelrail.mode": modes,
+            # per patch: T-gamma and Hertz area, the wear indices' inputs (model.md §2.6)
+            **{f"wheelrail.W_{p}": w for p, w in res.work.items()},
+            **{f"wheelrail.A_{p}": a for p, a in (res.area or {}).items()}}
     for name, arr in rows.items():
         for i, value in enumerate(np.atleast_1d(arr), start=1):
             out.setdefault(f"{name}[{i}]", []).append(float(value))

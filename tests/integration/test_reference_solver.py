@@ -96,6 +96,11 @@ def test_cli_runs_the_reference_engine(built, tmp_path):
     assert validate_summary(summary) == []
     assert summary["complete"] is True
     assert summary["t_end_s"] == pytest.approx(0.05)
+    # the reference records the per-patch T-gamma and area too: the wear block is there
+    lead = summary["wear"]["leading_outer_wheel"]
+    assert lead["tread"]["t_gamma_steady_N"] == pytest.approx(
+        summary["leading_outer_wheel"]["work_steady_J_per_m"]
+        - lead["flange"]["t_gamma_steady_N"], rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.slow
