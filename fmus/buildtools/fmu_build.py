@@ -13,8 +13,8 @@ Steps for each :class:`~railcosim.fmus.buildtools.registry.FmuSpec` (docs/interf
    staged modules never enter this interpreter's ``sys.modules``;
 3. replace pythonfmu's modelDescription.xml by the complete one written from
    the variable table, with a GUID derived from the content, replace
-   pythonfmu's binary for this platform by the railcosim runtime compiled from
-   ``fmus/runtime/railcosim_fmi2.c`` (``runtime/native.py``; pythonfmu's binary
+   pythonfmu's binary for this platform by the railcosim loader and runtime
+   compiled from ``fmus/runtime/`` (``runtime/native.py``; pythonfmu's binary
    stays where no compiler exists and for the other platforms), and repack with
    fixed timestamps and sorted entries, so two builds from the same sources
    differ only in ``generationDateAndTime``;
@@ -183,7 +183,8 @@ FmuBuilder.build_FMU(script, dest=dest, project_files=[pkg],
 """
 
 
-def build_fmu(spec: FmuSpec, dest_dir: Path, binary: Path | None | str = "compile") -> Path:
+def build_fmu(spec: FmuSpec, dest_dir: Path,
+              binary: native.RuntimeBinaries | None | str = "compile") -> Path:
     """Build one FMU into ``dest_dir``; returns the FMU path.
 
     ``binary``: the compiled railcosim runtime packed for this platform, None for
@@ -234,10 +235,10 @@ def _warm(spec: FmuSpec, stage: Path, env: dict[str, str]) -> None:
               "the FMU compiles them in the background on its first run", file=sys.stderr)
 
 
-_COMPILED: list[Any] = []  # [TemporaryDirectory, binary or None]
+_COMPILED: list[Any] = []  # [TemporaryDirectory, binaries or None]
 
 
-def _process_binary() -> Path | None:
+def _process_binary() -> native.RuntimeBinaries | None:
     """The runtime compiled once per process (kept in a temporary folder)."""
     if not _COMPILED:
         tmp = tempfile.TemporaryDirectory(prefix="railcosim_runtime_")
@@ -247,7 +248,7 @@ def _process_binary() -> Path | None:
     return _COMPILED[1]
 
 
-def runtime_binary(work_dir: Path) -> tuple[Path | None, str]:
+def runtime_binary(work_dir: Path) -> tuple[native.RuntimeBinaries | None, str]:
     """The railcosim runtime compiled into ``work_dir`` (None: pythonfmu's), and a note."""
     try:
         return native.compile_runtime(work_dir)
@@ -256,7 +257,7 @@ def runtime_binary(work_dir: Path) -> tuple[Path | None, str]:
 
 
 def _repack(spec: FmuSpec, table, raw: Path, final: Path, version: str,
-            binary: Path | None | str = "compile") -> None:
+            binary: native.RuntimeBinaries | None | str = "compile") -> None:
     if isinstance(binary, str):
         binary = _process_binary()
     with zipfile.ZipFile(raw) as zin:
@@ -269,8 +270,7 @@ def _repack(spec: FmuSpec, table, raw: Path, final: Path, version: str,
         pythonfmu_md = zin.read("modelDescription.xml").decode()
     folder = native.platform_folder()
     if binary is not None and folder is not None:
-        name = f"binaries/{folder[0]}/{spec.identifier}{folder[1]}"
-        files[name] = binary.read_bytes()
+        files.update(binary.files(folder[0], spec.identifier))
     _check_value_references(spec, table, pythonfmu_md)
     guid = model_description.content_guid(spec, table, files, version)
     epoch = os.environ.get("SOURCE_DATE_EPOCH")

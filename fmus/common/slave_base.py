@@ -108,6 +108,9 @@ class ModelSlave(Fmi2Slave):
     """Base class: registers ``VARIABLES``, guards calls, captures full state."""
 
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
+    #: set True by the railcosim runtime, which writes an instance's first error to
+    #: stderr itself (fmus/runtime/fmu_report.c); pythonfmu's binary does not
+    RUNTIME_REPORTS_STDERR: ClassVar[bool] = False
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -338,7 +341,8 @@ class ModelSlave(Fmi2Slave):
         self.log(text, Fmi2Status.error)
         if self._failed is None:
             self._failed = message
-            if os.environ.get("RAILCOSIM_FMU_STDERR", "1") != "0":
+            if (os.environ.get("RAILCOSIM_FMU_STDERR", "1") != "0"
+                    and not self.RUNTIME_REPORTS_STDERR):
                 print(f"FMU error: {text}", file=sys.stderr, flush=True)
 
     def _guarded(self, what: str, fn: Any, *args: Any) -> bool:

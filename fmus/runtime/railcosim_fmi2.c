@@ -16,6 +16,13 @@
  *   exception becomes an fmi2Error (fmi2Instantiate: NULL) with the exception's
  *   type, message and place sent to the host's logger, plus the variables and
  *   values for a setter. The instance stays valid: fmi2FreeInstance is always safe.
+ * - The first error of an instance (load failures included) also goes to stderr as
+ *   one line naming the FMU, the FMI function and the cause (fmu_report.c), unless
+ *   RAILCOSIM_FMU_STDERR=0; the slave class is told so (RUNTIME_REPORTS_STDERR)
+ *   and does not print it again. A GUID other than modelDescription.xml's is
+ *   refused by fmi2Instantiate.
+ * - Loading: the FMU's binary is railcosim_loader.c, which makes sure the process
+ *   has the right libpython before it loads this library.
  * - Logging: the slave's log queue (``Fmi2Slave.log``) is drained after every
  *   call; messages of status warning and above always reach the host's logger,
  *   the others when logging is on. The status a call returns is at least the
@@ -35,6 +42,8 @@
 #include <unistd.h>
 
 #include "fmi2_cosim.h"
+#include "fmu_report.h"
+#include "site_paths.h"
 
 #define RUNTIME_VERSION "1"
 #define MSG_MAX 4096
@@ -66,7 +75,7 @@ static const char HELPER_SOURCE[] =
     "                           f'{describe(exc)}; the host Python is {sys.version.split()[0]} '\n"
     "                           f'at {sys.prefix}, its sys.path must reach the packages the FMU '\n"
     "                           'imports (numpy; numba optional): put the environment\\'s '\n"
-    "                           'site-packages on PYTHONPATH') from None\n"
+    "                           'site-packages on RAILCOSIM_PYTHONPATH (or PYTHONPATH)') from None\n"
     "    found = [c for c in vars(module).values() if isinstance(c, type)\n"
     "             and c.__module__ == module.__name__\n"
     "             and any(b.__name__ == 'Fmi2Slave' for b in c.__mro__[1:])]\n"
@@ -103,6 +112,9 @@ typedef struct {
     PyObject *slave;
     PyObject *queue;   /* the slave's log queue (a list) */
     PyObject *strings; /* bytes handed out by fmi2GetString, alive until the next call */
+    const char *calling; /* the FMI function being run, for the stderr line */
+    int reported;        /* the first error went to stderr */
+    char model[128];     /* the model identifier (modelDescription.xml) */
 } Instance;
 
 static int g_started_python; /* this library started the interpreter: a non-Python host */
@@ -141,6 +153,14 @@ static const char *status_category(fmi2Status s) {
     }
 }
 
+/* The instance's first error, once, to stderr (fmu_report.c). */
+static void report_first_error(Instance *in, fmi2Status status, const char *text) {
+    if (status < fmi2Error || in->reported)
+        return;
+    in->reported = 1;
+    fmu_report_stderr(in->model, in->name, in->calling, text);
+}
+
 static void say(Instance *in, fmi2Status status, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
@@ -153,6 +173,7 @@ static void say(Instance *in, fmi2Status status, const char *fmt, ...) {
     vsnprintf(text, sizeof text, fmt, ap);
     va_end(ap);
     emit(in->logger, in->env, in->name, status, status_category(status), text);
+    report_first_error(in, status, text);
 }
 
 static fmi2Status worse(fmi2Status a, fmi2Status b) { return a > b ? a : b; }
@@ -181,6 +202,7 @@ static fmi2Status drain_log(Instance *in) {
             emit(in->logger, in->env, in->name, (fmi2Status)status,
                  category ? category : status_category((fmi2Status)status),
                  text ? text : "(unprintable log message)");
+        report_first_error(in, (fmi2Status)status, text ? text : "(unprintable log message)");
         Py_XDECREF(msg);
         Py_XDECREF(cat);
         Py_XDECREF(st);
@@ -264,8 +286,8 @@ static int start_python(char *why, size_t size) {
         snprintf(cfg, sizeof cfg, "%s/pyvenv.cfg", home);
         if (access(cfg, F_OK) == 0) {
             snprintf(why, size, "PYTHONHOME=%s is a virtual environment; leave PYTHONHOME "
-                     "unset (or set it to the base prefix) and put the environment's "
-                     "site-packages on PYTHONPATH", home);
+                     "unset (or set it to the base prefix); the environment's site-packages "
+                     "recorded at build (or RAILCOSIM_PYTHONPATH) are put on sys.path", home);
             return 0;
         }
     }
@@ -301,7 +323,7 @@ static int start_python(char *why, size_t size) {
     PyConfig_Clear(&config);
     g_started_python = 1;
     PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
-    return 1;
+    return railcosim_add_site_packages(why, size);
 failed:
     snprintf(why, size, "cannot start Python %s: %s%s%s", compiled_version(),
              status.func ? status.func : "", status.func ? ": " : "",
@@ -435,10 +457,11 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
                                           fmi2Boolean visible, fmi2Boolean loggingOn) {
     char why[MSG_MAX] = "";
     PyGILState_STATE gil;
+    char guid[128];
     Instance *in = calloc(1, sizeof *in);
-    (void)fmuGUID;
     if (in == NULL)
         return NULL;
+    in->calling = "fmi2Instantiate";
     in->logger = functions ? functions->logger : NULL;
     in->env = functions ? functions->componentEnvironment : NULL;
     in->name = strdup(instanceName ? instanceName : "");
@@ -457,6 +480,14 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         return NULL;
     }
     in->resources = uri_to_path(fmuResourceLocation);
+    if (fmu_read_identity(in->resources, guid, sizeof guid, in->model, sizeof in->model) &&
+        (fmuGUID == NULL || strcmp(fmuGUID, guid) != 0)) {
+        say(in, fmi2Error, "%s: the host passed the GUID %s, but this FMU's GUID is %s "
+            "(modelDescription.xml): the host read another FMU's modelDescription, or the "
+            "FMU was rebuilt since", in->name, fmuGUID ? fmuGUID : "(null)", guid);
+        free_instance_memory(in);
+        return NULL;
+    }
     if (!is_dir(in->resources)) {
         say(in, fmi2Error, "%s: resources folder %s does not exist: the FMU archive is "
             "incomplete (it must hold resources/ with the slave's Python sources)",
@@ -494,6 +525,9 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         free_instance_memory(in);
         return NULL;
     }
+    /* this runtime writes the first error to stderr: the slave must not repeat it */
+    if (PyObject_SetAttrString(in->cls, "RUNTIME_REPORTS_STDERR", Py_True) != 0)
+        PyErr_Clear();
     in->strings = PyList_New(0);
     if (in->strings == NULL || !new_slave(in)) {
         fail(in, "instantiating the slave", NULL);
@@ -522,6 +556,7 @@ FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) {
         return;
     if (Py_IsInitialized()) { /* a Python host may already be past its finalization */
         PyGILState_STATE gil = PyGILState_Ensure();
+        in->calling = "fmi2FreeInstance";
         drain_log(in);
         Py_XDECREF(in->slave);
         Py_XDECREF(in->queue);
@@ -552,6 +587,7 @@ static fmi2Status call(Instance *in, const char *fmi_name, const char *method, P
     va_list ap;
     if (in == NULL)
         return fmi2Error;
+    in->calling = fmi_name;
     if (in->slave == NULL) {
         say(in, fmi2Error, "%s: %s on an instance without a slave", in->name, fmi_name);
         return fmi2Error;
@@ -628,6 +664,7 @@ FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     if (in == NULL)
         return fmi2Error;
     GIL_ENTER;
+    in->calling = "fmi2Reset";
     if (!new_slave(in))
         s = fail(in, "fmi2Reset (a new slave)", NULL);
     else

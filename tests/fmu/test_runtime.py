@@ -1,7 +1,9 @@
 """The railcosim FMU runtime (fmus/runtime/) in hosts other than our master.
 
 - a C program without Python of its own (tests/host/fmu_host.c) loads each FMU's
-  binary, instantiates, steps 100 times, frees and exits 0;
+  binary in an empty environment (no preload, no PYTHONPATH), instantiates,
+  steps 100 times, reads finite outputs, frees and exits 0 (more hosts and the
+  10-run count: tests/fmu/test_drop_in.py);
 - a malformed archive, a missing slave module, a venv as PYTHONHOME and a Python
   exception anywhere in a slave (instantiation, a setter, a step) reach the
   host's FMI logger with their message (and the value), never a crash;
@@ -30,14 +32,6 @@ HOST_DIR = Path(__file__).resolve().parents[1] / "host"
 FMUS = ["Track", "TrackIrregular", "WheelRail", "Vehicle"]
 
 
-@pytest.fixture(scope="module")
-def host_exe(tmp_path_factory):
-    why = c_host.supported()
-    if why:
-        pytest.skip(why)
-    return c_host.compile_host(tmp_path_factory.mktemp("c_host"))
-
-
 def _unpacked(fmu: Path, dest: Path, *, native: bool = True) -> tuple[Path, str, str]:
     folder, ident, guid = c_host.unpack(fmu, dest)
     if native and not c_host.carries_railcosim_runtime(folder, ident):
@@ -47,11 +41,24 @@ def _unpacked(fmu: Path, dest: Path, *, native: bool = True) -> tuple[Path, str,
 
 @pytest.mark.parametrize("identifier", FMUS)
 def test_c_host_runs_each_fmu(host_exe, fmu_path, tmp_path, identifier):
+    """``env -i PATH=/usr/bin:/bin``: the loader finds the recorded libpython and
+    site-packages itself."""
     folder, ident, guid = _unpacked(fmu_path(identifier), tmp_path / "fmu")
-    proc = c_host.run_host(host_exe, folder, ident, guid, 100)
+    outputs = c_host.real_outputs(folder)
+    proc = c_host.run_host(host_exe, folder, ident, guid, 100, outputs=outputs)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert "100 steps done" in proc.stdout
+    assert proc.stdout.count("OUTPUT ") == len(outputs) > 0
     assert "LOG 3" not in proc.stdout and "LOG 4" not in proc.stdout, proc.stdout[-2000:]
+
+
+def test_c_host_preloading_libpython_still_runs(host_exe, fmu_path, tmp_path):
+    """The older route (libpython preloaded, PYTHONPATH set): the loader uses the
+    preloaded interpreter."""
+    folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
+    proc = c_host.run_host(host_exe, folder, ident, guid, 100, env=c_host.host_env(),
+                           preload=True)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
 
 
 def _malformed(fmu: Path, dest: Path, drop: str) -> Path:
@@ -71,6 +78,10 @@ def test_archive_without_resources_is_a_logged_error(host_exe, fmu_path, tmp_pat
     assert proc.returncode == 3, proc.stdout + proc.stderr  # NULL from fmi2Instantiate
     assert "resources" in proc.stdout and "does not exist" in proc.stdout
     assert "incomplete" in proc.stdout
+    # and one line on stderr naming the FMU, the function and the cause
+    assert proc.stderr.count("FMU error: ") == 1, proc.stderr
+    assert "FMU error: Track (instance 'host') in fmi2Instantiate: resources folder " \
+        in proc.stderr
 
 
 def test_archive_without_resources_in_the_master(fmu_path, tmp_path):
@@ -89,7 +100,8 @@ def test_missing_slave_module_is_a_logged_error(host_exe, fmu_path, tmp_path):
     proc = c_host.run_host(host_exe, folder, ident, guid, 1)
     assert proc.returncode == 3
     assert "cannot import the slave module 'no_such_module_100%s_here'" in proc.stdout
-    assert "ModuleNotFoundError" in proc.stdout and "PYTHONPATH" in proc.stdout
+    assert "ModuleNotFoundError" in proc.stdout and "RAILCOSIM_PYTHONPATH" in proc.stdout
+    assert "in fmi2Instantiate: loading the slave raised cannot import" in proc.stderr
 
 
 def test_missing_numpy_is_a_logged_error(host_exe, fmu_path, tmp_path):
@@ -100,55 +112,37 @@ def test_missing_numpy_is_a_logged_error(host_exe, fmu_path, tmp_path):
     shadow.mkdir(parents=True)
     (shadow / "__init__.py").write_text(
         "raise ModuleNotFoundError(\"No module named 'numpy'\", name='numpy')\n")
-    env = c_host.host_env()
-    env["PYTHONPATH"] = os.pathsep.join([str(shadow.parent), env["PYTHONPATH"]])
+    env = dict(c_host.empty_env(), PYTHONPATH=str(shadow.parent))  # ahead of the recorded
     proc = c_host.run_host(host_exe, folder, ident, guid, 1, env=env)
     assert proc.returncode == 3, proc.stdout + proc.stderr
     assert "No module named 'numpy'" in proc.stdout
-
-
-def _other_libpython() -> Path | None:
-    """The shared libpython of another CPython minor version on PATH, if any."""
-    mine = f"{sys.version_info.major}.{sys.version_info.minor}"
-    code = ("import sysconfig as s; print(s.get_config_var('LIBDIR') + '/' + "
-            "(s.get_config_var('INSTSONAME') or ''))")
-    for minor in (12, 13, 10):
-        exe = shutil.which(f"python3.{minor}")
-        if exe is None or f"3.{minor}" == mine:
-            continue
-        proc = subprocess.run([exe, "-c", code], capture_output=True, text=True)
-        path = Path(proc.stdout.strip())
-        if proc.returncode == 0 and path.is_file():
-            return path
-    # side-by-side installations (pyenv: <root>/versions/3.12.1/lib/libpython3.12.so.1.0)
-    found = Path(sys.base_prefix).parent.glob("3.*/lib/libpython3.*.so.1.0")
-    for path in sorted(found, key=lambda p: -int(p.parent.parent.name.split(".")[1])):
-        if f"libpython{mine}." not in path.name:
-            return path
-    return None
+    assert proc.stderr.count("FMU error: ") == 1, proc.stderr
+    assert "No module named 'numpy'" in proc.stderr
 
 
 def test_libpython_of_another_version_is_a_logged_error(host_exe, fmu_path, tmp_path):
-    other = _other_libpython()
+    other = c_host.other_python()[1]
     if other is None:
         pytest.skip("no shared libpython of another Python version here")
     folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
     proc = subprocess.run([str(host_exe), str(folder), ident, guid, "1", str(other)],
-                          capture_output=True, text=True, env=c_host.host_env(), timeout=300)
-    if proc.returncode == 2:  # the loader refused the library: a clear message, no crash
-        assert "cannot load" in proc.stderr and "undefined symbol" in proc.stderr
-        return
+                          capture_output=True, text=True, env=c_host.empty_env(), timeout=300)
     assert proc.returncode == 3, proc.stdout + proc.stderr
-    assert f"compiled for Python {sys.version.split()[0]}" in proc.stdout
+    mine = sys.version.split()[0]
+    assert f"this FMU was built for Python {mine}, but the process runs Python 3." \
+        in proc.stdout
+    assert proc.stderr.count("FMU error: ") == 1, proc.stderr
+    assert f"built for Python {mine}, but the process runs Python 3." in proc.stderr
 
 
 @pytest.mark.skipif(sys.prefix == sys.base_prefix, reason="not running in a virtual environment")
 def test_venv_as_pythonhome_is_a_logged_error(host_exe, fmu_path, tmp_path):
     folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
-    env = dict(c_host.host_env(), PYTHONHOME=sys.prefix)
+    env = dict(c_host.empty_env(), PYTHONHOME=sys.prefix)
     proc = c_host.run_host(host_exe, folder, ident, guid, 1, env=env)
     assert proc.returncode == 3, proc.stdout + proc.stderr
     assert "is a virtual environment" in proc.stdout
+    assert "is a virtual environment" in proc.stderr
 
 
 # ---------------------------------------------------------------------- a raising slave
@@ -175,9 +169,10 @@ def raising_fmu(tmp_path_factory) -> Path:
     with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(final, "w") as zout:
         for info in zin.infolist():
             data = zin.read(info.filename)
-            if info.filename == "binaries/linux64/Raising.so":
-                data = binary.read_bytes()
-            zout.writestr(info, data)
+            if info.filename != "binaries/linux64/Raising.so":
+                zout.writestr(info, data)
+        for name, data in binary.files("linux64", "Raising").items():
+            zout.writestr(name, data)
     return final
 
 
@@ -325,8 +320,8 @@ def test_stock_binary_exits_cleanly_with_the_host_step(host_exe, stock_track, tm
     folder, ident, guid = _unpacked(stock_track, tmp_path / "fmu", native=False)
     assert not c_host.carries_railcosim_runtime(folder, ident)
     env = dict(c_host.host_env(), FMU_HOST_FINALIZE="1")
-    for _ in range(3):
-        proc = c_host.run_host(host_exe, folder, ident, guid, 100, env=env)
+    for _ in range(3):  # pythonfmu's binary needs libpython preloaded and PYTHONPATH
+        proc = c_host.run_host(host_exe, folder, ident, guid, 100, env=env, preload=True)
         assert proc.returncode == 0, proc.stdout[-1000:] + proc.stderr[-1000:]
 
 

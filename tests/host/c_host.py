@@ -1,9 +1,11 @@
 """Compile and run the C host ``fmu_host.c`` on an FMU (tests and benchmarks/crash_counter.py).
 
-The environment is exactly what docs/interfaces.md, "What a host needs", tells a
-non-Python host to set: libpython loaded with ``RTLD_GLOBAL`` before the FMU's
-library (the host's last argument), ``PYTHONHOME`` unset, and this
-environment's site-packages on ``PYTHONPATH``.
+By default the host runs as a tool that knows nothing of Python would, on the
+machine that built the FMUs: an empty environment (only ``PATH``, :func:`empty_env`),
+no libpython preloaded, no ``PYTHONPATH`` (docs/interfaces.md, "What a host
+needs"). ``preload=True`` with :func:`host_env` is the older route a host may
+still take: libpython loaded with ``RTLD_GLOBAL`` first and the environment's
+site-packages on ``PYTHONPATH``.
 """
 
 from __future__ import annotations
@@ -14,8 +16,11 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
+
+from railcosim.fmus.runtime.native import libpython
 
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE / "fmu_host.c"
@@ -33,22 +38,17 @@ def supported() -> str | None:
     return None
 
 
-def libpython() -> Path | None:
-    """The shared libpython of this interpreter (None for a static build)."""
-    name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
-    libdir = sysconfig.get_config_var("LIBDIR")
-    if not name or not libdir or not sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        return None
-    path = Path(libdir) / name
-    return path if path.is_file() else None
-
-
 def compile_host(out_dir: Path) -> Path:
     """Compile the host with ``cc`` into ``out_dir`` (not linked to Python)."""
     exe = Path(out_dir) / "fmu_host"
     subprocess.run(["cc", "-O1", "-Wall", "-Wextra", "-o", str(exe), str(SOURCE), "-ldl"],
                    check=True, capture_output=True, text=True)
     return exe
+
+
+def empty_env() -> dict[str, str]:
+    """What ``env -i PATH=/usr/bin:/bin`` leaves: a tool started with no environment."""
+    return {"PATH": "/usr/bin:/bin"}
 
 
 def host_env() -> dict[str, str]:
@@ -70,14 +70,46 @@ def unpack(fmu: Path, dest: Path) -> tuple[Path, str, str]:
     return Path(dest), md.coSimulation.modelIdentifier, md.guid
 
 
+def real_outputs(folder: Path) -> list[int]:
+    """Value references of the unpacked FMU's Real outputs."""
+    root = ET.parse(Path(folder) / "modelDescription.xml").getroot()
+    return [int(sv.get("valueReference")) for sv in root.iter("ScalarVariable")
+            if sv.get("causality") == "output" and sv.find("Real") is not None]
+
+
 def run_host(exe: Path, folder: Path, identifier: str, guid: str, steps: int = 100, *,
              wrapper: list[str] | None = None, env: dict[str, str] | None = None,
-             timeout: float = 600.0) -> subprocess.CompletedProcess:
-    """Run the host on an unpacked FMU (``wrapper``: e.g. valgrind and its options)."""
-    cmd = [*(wrapper or []), str(exe), str(folder), identifier, guid, str(steps),
-           str(libpython())]
-    return subprocess.run(cmd, capture_output=True, text=True, env=env or host_env(),
-                          timeout=timeout)
+             timeout: float = 600.0, preload: bool = False,
+             outputs: list[int] | None = None) -> subprocess.CompletedProcess:
+    """Run the host on an unpacked FMU, by default in :func:`empty_env` without a
+    preload (``wrapper``: e.g. valgrind and its options; ``outputs``: Real value
+    references read after the last step, which must be finite: exit code 5)."""
+    cmd = [*(wrapper or []), str(exe), str(folder), identifier, guid, str(steps)]
+    if outputs:
+        cmd += ["-o", ",".join(map(str, outputs))]
+    if preload:
+        cmd.append(str(libpython()))
+    return subprocess.run(cmd, capture_output=True, text=True,
+                          env=env if env is not None else empty_env(), timeout=timeout)
+
+
+def other_python() -> tuple[Path | None, Path | None]:
+    """``(python, libpython)`` of another CPython minor version installed beside this
+    one (pyenv: ``<root>/versions/3.12.1/``), the nearest minor first (the newer of
+    two equally near); Nones if there is none."""
+    mine = f"{sys.version_info.major}.{sys.version_info.minor}"
+
+    def distance(lib: Path) -> tuple[int, int]:
+        minor = int(lib.parent.parent.name.split(".")[1])
+        return abs(minor - sys.version_info.minor), -minor
+
+    for lib in sorted(Path(sys.base_prefix).parent.glob("3.*/lib/libpython3.*.so.1.0"),
+                      key=distance):
+        if f"libpython{mine}." not in lib.name:
+            minor = lib.name.removeprefix("libpython").split(".so")[0]
+            exe = lib.parent.parent / "bin" / f"python{minor}"
+            return (exe if exe.is_file() else None), lib
+    return None, None
 
 
 def carries_railcosim_runtime(folder: Path, identifier: str) -> bool:

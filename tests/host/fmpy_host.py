@@ -2,8 +2,9 @@
 
     python fmpy_host.py FMU UNPACK_DIR STEPS
 
-Prints ``LOG <status> <message>`` for every FMU log message and ``done`` at the
-end; returns 0. The process ends by the interpreter's normal teardown (no
+Prints ``LOG <status> <message>`` for every FMU log message, ``done`` and the
+libpython files mapped into the process (``libpython mapped: [...]``, from
+/proc/self/maps) at the end; returns 0. The process ends by the interpreter's normal teardown (no
 ``os._exit``), which is what the crash counter (benchmarks/crash_counter.py)
 watches. Used by tests/fmu/test_runtime.py as a second host beside the C one.
 """
@@ -41,6 +42,9 @@ def main(fmu: str, unpack_dir: str, steps: int) -> int:
     slave.terminate()
     slave.freeInstance()
     print("done", flush=True)
+    with open("/proc/self/maps", encoding="utf-8") as maps:
+        mapped = sorted({line.split()[-1] for line in maps if "libpython" in line})
+    print(f"libpython mapped: {mapped}", flush=True)
     return 0
 
 

@@ -2,18 +2,21 @@
  * non-Python host does to run a railcosim FMU (docs/interfaces.md, "What a host
  * needs").
  *
- *   fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS [LIBPYTHON]
+ *   fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS [-o VR,VR,...] [LIBPYTHON]
  *
- * Loads LIBPYTHON (if given) with RTLD_GLOBAL *before* the FMU's library, so the
- * library's Python symbols resolve, then binaries/linux64/<id>.so; instantiates
- * with a logger printing "LOG <status> <category>: <message>" lines; sets up,
- * initialises, does STEPS steps of 1 ms, terminates, frees, and returns 0.
+ * Loads binaries/linux64/<id>.so (railcosim's loader finds libpython itself; with
+ * LIBPYTHON given, that library is loaded with RTLD_GLOBAL first, as a host
+ * preloading Python would); instantiates with a logger printing
+ * "LOG <status> <category>: <message>" lines; sets up, initialises, does STEPS
+ * steps of 1 ms, reads the Reals given with -o (printing "OUTPUT <vr> <value>"),
+ * terminates, frees, and returns 0.
  * Exit codes: 2 usage or loading, 3 fmi2Instantiate returned NULL, 4 a call
- * returned fmi2Error or worse. Environment: PYTHONPATH must reach the
- * environment's site-packages; PYTHONHOME unset (or the base prefix);
- * FMU_HOST_FINALIZE set: call the library's finalizePythonInterpreter() after
- * freeing the instance (needed by pythonfmu's binary, a no-op for railcosim's). */
+ * returned fmi2Error or worse, 5 an output is not finite.
+ * Environment: none needed; FMU_HOST_FINALIZE set: call the library's
+ * finalizePythonInterpreter() after freeing the instance (needed by pythonfmu's
+ * binary, a no-op for railcosim's). */
 #include <dlfcn.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,6 +32,9 @@ typedef fmi2Status (*setup_t)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fm
 typedef fmi2Status (*simple_t)(fmi2Component);
 typedef fmi2Status (*step_t)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef void (*free_t)(fmi2Component);
+typedef fmi2Status (*get_real_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
+
+#define MAX_OUTPUTS 512
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -63,14 +69,29 @@ int main(int argc, char **argv) {
     char path[4096], uri[4200];
     void *lib;
     fmi2Component c;
-    int steps;
+    int steps, arg = 5, bad = 0;
+    const char *libpython = NULL;
+    fmi2ValueReference outputs[MAX_OUTPUTS];
+    fmi2Real values[MAX_OUTPUTS];
+    size_t n_outputs = 0;
     const fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     if (argc < 5) {
-        fprintf(stderr, "usage: fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS [LIBPYTHON]\n");
+        fprintf(stderr, "usage: fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS "
+                "[-o VR,VR,...] [LIBPYTHON]\n");
         return 2;
     }
-    if (argc > 5 && dlopen(argv[5], RTLD_NOW | RTLD_GLOBAL) == NULL) {
-        fprintf(stderr, "fmu_host: cannot load %s: %s\n", argv[5], dlerror());
+    if (argc > arg + 1 && strcmp(argv[arg], "-o") == 0) {
+        for (char *p = argv[arg + 1]; *p && n_outputs < MAX_OUTPUTS; ++p) {
+            outputs[n_outputs++] = (fmi2ValueReference)strtoul(p, &p, 10);
+            if (*p != ',')
+                break;
+        }
+        arg += 2;
+    }
+    if (argc > arg)
+        libpython = argv[arg];
+    if (libpython != NULL && dlopen(libpython, RTLD_NOW | RTLD_GLOBAL) == NULL) {
+        fprintf(stderr, "fmu_host: cannot load %s: %s\n", libpython, dlerror());
         return 2;
     }
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], argv[2]);
@@ -95,12 +116,24 @@ int main(int argc, char **argv) {
           "fmi2ExitInitializationMode");
     for (int k = 0; k < steps; ++k)
         check(((step_t)symbol(lib, "fmi2DoStep"))(c, k * 1e-3, 1e-3, fmi2True), "fmi2DoStep");
+    if (n_outputs > 0) {
+        check(((get_real_t)symbol(lib, "fmi2GetReal"))(c, outputs, n_outputs, values),
+              "fmi2GetReal");
+        for (size_t i = 0; i < n_outputs; ++i) {
+            printf("OUTPUT %u %.17g\n", outputs[i], values[i]);
+            bad += !isfinite(values[i]);
+        }
+    }
     check(((simple_t)symbol(lib, "fmi2Terminate"))(c), "fmi2Terminate");
     ((free_t)symbol(lib, "fmi2FreeInstance"))(c);
     if (getenv("FMU_HOST_FINALIZE") != NULL) { /* the host step pythonfmu's binary needs */
         void (*finalize)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
         if (finalize != NULL)
             finalize();
+    }
+    if (bad) {
+        fprintf(stderr, "fmu_host: %d of %zu outputs not finite\n", bad, n_outputs);
+        return 5;
     }
     printf("fmu_host: %d steps done\n", steps);
     return 0;
