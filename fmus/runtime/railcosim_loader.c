@@ -11,6 +11,7 @@
  *   libpythons in one process corrupt each other). A libpython some plugin loaded
  *   privately (RTLD_LOCAL) is made global, not loaded again.
  * - It has none (a C or C++ tool): the libpython named by RAILCOSIM_LIBPYTHON,
+ *   else the one of the virtual environment RAILCOSIM_PYTHONPATH points into,
  *   else the one recorded at build (BUILD_LIBPYTHON), is loaded with RTLD_GLOBAL
  *   before anything touches Python.
  * - The Python found must be the major.minor the FMU was built for; otherwise
@@ -162,16 +163,55 @@ static const char *(*process_python(void))(void) {
     return (const char *(*)(void))fn;
 }
 
+/* The libpython of the virtual environment whose site-packages RAILCOSIM_PYTHONPATH
+ * names first (<venv>/lib/pythonX.Y/site-packages; pyvenv.cfg's ``home`` is the base
+ * interpreter's bin folder, its libpython in <base>/lib), so that on another machine
+ * RAILCOSIM_PYTHONPATH alone suffices. Returns 1 with ``out`` written if found. */
+static int venv_libpython(char *out, size_t size) {
+    const char *env = getenv("RAILCOSIM_PYTHONPATH");
+    char prefix[PATH_MAX], line[PATH_MAX + 16], home[PATH_MAX] = "";
+    FILE *cfg;
+    if (env == NULL || *env == '\0')
+        return 0;
+    snprintf(prefix, sizeof prefix, "%.*s", (int)strcspn(env, ":"), env);
+    for (int up = 0; up < 3; ++up) { /* site-packages -> pythonX.Y -> lib -> prefix */
+        char *slash = strrchr(prefix, '/');
+        if (slash == NULL || slash == prefix)
+            return 0;
+        *slash = '\0';
+    }
+    snprintf(line, sizeof line, "%s/pyvenv.cfg", prefix);
+    cfg = fopen(line, "r");
+    if (cfg == NULL)
+        return 0;
+    while (fgets(line, sizeof line, cfg) != NULL)
+        if (sscanf(line, " home = %4095[^\n]", home) == 1)
+            break;
+    fclose(cfg);
+    if (*home == '\0' || strrchr(home, '/') == NULL)
+        return 0;
+    *strrchr(home, '/') = '\0'; /* <base>/bin -> <base> */
+    snprintf(out, size, "%s/lib/libpython%s.so.1.0", home, BUILD_PY_MINOR);
+    return 1;
+}
+
 /* Load the recorded (or RAILCOSIM_LIBPYTHON's) libpython with global symbols, after
  * checking its version with a private load (a wrong one never enters the global
  * scope). Returns 1, or 0 with g_why written. */
 static int load_libpython(void) {
     const char *env = getenv("RAILCOSIM_LIBPYTHON");
-    const char *path = env && *env ? env : BUILD_LIBPYTHON;
-    const char *source = env && *env ? "RAILCOSIM_LIBPYTHON" : "recorded at build";
+    const char *path = BUILD_LIBPYTHON, *source = "recorded at build";
     const char *(*version)(void);
-    char found[64];
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    char found[64], venv[PATH_MAX + 32];
+    void *lib;
+    if (env != NULL && *env != '\0') {
+        path = env;
+        source = "RAILCOSIM_LIBPYTHON";
+    } else if (venv_libpython(venv, sizeof venv)) {
+        path = venv;
+        source = "the base of the virtual environment of RAILCOSIM_PYTHONPATH";
+    }
+    lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (lib == NULL) {
         snprintf(g_why, sizeof g_why, "this process has no Python and the libpython %s (%s) "
                  "does not load: %s; set RAILCOSIM_LIBPYTHON to the libpython of a Python %s "

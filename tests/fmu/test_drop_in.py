@@ -4,6 +4,7 @@
   no PYTHONPATH) runs each FMU with finite outputs: 1 run per FMU here, 10 in the
   slow test;
 - RAILCOSIM_LIBPYTHON and RAILCOSIM_PYTHONPATH replace what the build recorded;
+  on another machine (simulated) RAILCOSIM_PYTHONPATH into a venv is enough;
 - a Python of another version, in the process or named by RAILCOSIM_LIBPYTHON,
   is refused with one stderr line naming both versions, never a crash;
 - a wrong GUID is refused naming both GUIDs;
@@ -97,6 +98,32 @@ def test_railcosim_pythonpath_replaces_the_recorded_site_packages(host_exe, fmu_
                            env=dict(c_host.empty_env(), RAILCOSIM_PYTHONPATH=str(site)))
     assert proc.returncode == 3, proc.stdout + proc.stderr
     assert "No module named 'numpy'" in _error_lines(proc.stderr)[0]
+
+
+def test_another_machine_needs_only_railcosim_pythonpath(host_exe, fmu_path, tmp_path):
+    """Another machine, simulated: a virtual environment (pyvenv.cfg) whose base
+    interpreter lives elsewhere. RAILCOSIM_PYTHONPATH naming its site-packages is
+    the one variable: the loader takes the libpython of the venv's base."""
+    folder, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "fmu")
+    minor = f"{sys.version_info.major}.{sys.version_info.minor}"
+    base, venv = tmp_path / "base", tmp_path / "venv"
+    (base / "lib").mkdir(parents=True)
+    (venv / "lib" / f"python{minor}").mkdir(parents=True)
+    (venv / "pyvenv.cfg").write_text(f"home = {base / 'bin'}\ninclude-system-site-packages = "
+                                     "false\n")
+    site = venv / "lib" / f"python{minor}" / "site-packages"
+    site.symlink_to(Path(sys.prefix) / "lib" / f"python{minor}" / "site-packages")
+    env = dict(c_host.empty_env(), RAILCOSIM_PYTHONPATH=str(site))
+    proc = c_host.run_host(host_exe, folder, ident, guid, 1, env=env)
+    assert proc.returncode == 3, proc.stdout + proc.stderr  # the base has no libpython yet
+    wanted = base / "lib" / f"libpython{minor}.so.1.0"
+    assert f"the libpython {wanted} (the base of the virtual environment of " \
+        "RAILCOSIM_PYTHONPATH) does not load" in proc.stderr
+    shutil.copyfile(c_host.libpython(), wanted)  # the base interpreter: library + stdlib
+    (base / "lib" / f"python{minor}").symlink_to(Path(sys.base_prefix) / "lib" / f"python{minor}")
+    proc = c_host.run_host(host_exe, folder, ident, guid, 10, env=env,
+                           outputs=c_host.real_outputs(folder))
+    assert proc.returncode == 0, proc.stdout[-1500:] + proc.stderr[-1500:]
 
 
 def test_python_of_another_version_in_the_process(fmu_path, tmp_path):
