@@ -63,7 +63,7 @@ def main() -> int:
         for ident in [s.strip() for s in args.only.split(",") if s.strip()]:
             folder, mid, guid = c_host.unpack(args.fmus / f"{ident}.fmu", Path(tmp) / ident)
             log = Path(tmp) / f"{ident}.valgrind.txt"
-            env = dict(c_host.host_env(), PYTHONMALLOC="malloc")
+            env = dict(c_host.empty_env(), PYTHONMALLOC="malloc")  # no preload, no PYTHONPATH
             proc = c_host.run_host(exe, folder, mid, guid, args.steps, env=env, timeout=7200,
                                    wrapper=["valgrind", "--leak-check=no",
                                             f"--log-file={log}"])

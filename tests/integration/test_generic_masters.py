@@ -217,8 +217,8 @@ def test_container_with_a_parameter_out_of_range_says_which(container, tmp_path)
     proc = _fmpy_simulate(fmu, 0.01, LEAD_OUTPUTS, tmp_path / "out.csv",
                           start_values={"track.spiral_length": -3.0})
     assert proc.returncode != 0
-    assert "track: exit initialization mode: spiral_length = -3.0 m; allowed: > 0" \
-        in proc.stderr
+    assert "FMU error: Track (instance 'track') in fmi2ExitInitializationMode: exit " \
+        "initialization mode: spiral_length = -3.0 m; allowed: > 0" in proc.stderr
     # the scenario file says the same, from the same table row (docs/interfaces.md)
     from railcosim.orchestrator.errors import ScenarioError
     from railcosim.orchestrator.study.scenario import load_scenario
