@@ -322,6 +322,8 @@ static int start_python(char *why, size_t size) {
         goto failed;
     PyConfig_Clear(&config);
     g_started_python = 1;
+    /* process-wide: another FMU's copy of this library learns the host formats */
+    PySys_SetObject("_railcosim_started_python", Py_True);
     PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
     return railcosim_add_site_packages(why, size);
 failed:
@@ -512,6 +514,8 @@ FMI2_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     }
     pthread_mutex_unlock(&g_lock);
     gil = PyGILState_Ensure();
+    if (!g_started_python && PySys_GetObject("_railcosim_started_python") != NULL)
+        g_started_python = 1; /* another FMU's runtime started it: a host without Python */
     if (!load_helper(why, sizeof why)) {
         PyGILState_Release(gil);
         say(in, fmi2Error, "%s: %s", in->name, why);
