@@ -1,8 +1,8 @@
 """The FMUs are drop-in (docs/interfaces.md, "What a host needs"; issue 22):
 
 - a C host started with no environment (``env -i PATH=/usr/bin:/bin``: no preload,
-  no PYTHONPATH) runs each FMU with finite outputs: 1 run per FMU here, 10 in the
-  slow test;
+  no PYTHONPATH) runs each FMU with finite outputs: 1 run per FMU
+  (tests/fmu/test_runtime.py), 10 in the slow test here; three FMUs in one process;
 - RAILCOSIM_LIBPYTHON and RAILCOSIM_PYTHONPATH replace what the build recorded;
   on another machine (simulated) RAILCOSIM_PYTHONPATH into a venv is enough;
 - a Python of another version, in the process or named by RAILCOSIM_LIBPYTHON,
@@ -64,6 +64,23 @@ def test_empty_environment_ten_of_ten_runs(host_exe, fmu_path, tmp_path, identif
         _finite_outputs(proc, len(outputs))
         assert not _error_lines(proc.stderr), proc.stderr
     assert codes == [0] * 10
+
+
+def test_three_fmus_in_one_process_without_python(host_exe, fmu_path, tmp_path):
+    """A tool with several FMUs (as ecos runs them): the first loader loads libpython,
+    the others find it; a later FMU's message with '%' reaches the printf-style
+    logger as itself."""
+    others = [_unpacked(fmu_path(i), tmp_path / i) for i in ("Track", "WheelRail")]
+    folder, ident, guid = _unpacked(fmu_path("Vehicle"), tmp_path / "Vehicle")
+    outputs = c_host.real_outputs(folder)
+    proc = c_host.run_host(host_exe, folder, ident, guid, 100, outputs=outputs, others=others)
+    assert proc.returncode == 0, proc.stdout[-1500:] + proc.stderr[-1500:]
+    _finite_outputs(proc, len(outputs))
+    bad, ident, guid = _unpacked(fmu_path("Track"), tmp_path / "bad")
+    (bad / "resources" / "slavemodule.txt").write_text("no_such_%s_%n_module")
+    proc = c_host.run_host(host_exe, bad, ident, guid, 1, others=others)
+    assert proc.returncode == 3, proc.stdout[-1500:] + proc.stderr[-1500:]
+    assert "cannot import the slave module 'no_such_%s_%n_module'" in proc.stdout
 
 
 def test_railcosim_libpython_is_the_one_loaded(host_exe, fmu_path, tmp_path):

@@ -80,11 +80,16 @@ def real_outputs(folder: Path) -> list[int]:
 def run_host(exe: Path, folder: Path, identifier: str, guid: str, steps: int = 100, *,
              wrapper: list[str] | None = None, env: dict[str, str] | None = None,
              timeout: float = 600.0, preload: bool = False,
-             outputs: list[int] | None = None) -> subprocess.CompletedProcess:
+             outputs: list[int] | None = None,
+             others: list[tuple[Path, str, str]] = ()) -> subprocess.CompletedProcess:
     """Run the host on an unpacked FMU, by default in :func:`empty_env` without a
     preload (``wrapper``: e.g. valgrind and its options; ``outputs``: Real value
-    references read after the last step, which must be finite: exit code 5)."""
+    references read after the last step, which must be finite: exit code 5;
+    ``others``: ``(folder, identifier, guid)`` of FMUs instantiated first, in the
+    same process, and stepped beside it)."""
     cmd = [*(wrapper or []), str(exe), str(folder), identifier, guid, str(steps)]
+    for other in others:
+        cmd += ["-f", str(other[0]), other[1], other[2]]
     if outputs:
         cmd += ["-o", ",".join(map(str, outputs))]
     if preload:

@@ -2,14 +2,17 @@
  * non-Python host does to run a railcosim FMU (docs/interfaces.md, "What a host
  * needs").
  *
- *   fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS [-o VR,VR,...] [LIBPYTHON]
+ *   fmu_host UNPACKED_DIR MODEL_IDENTIFIER GUID STEPS [-f DIR ID GUID]... [-o VR,VR,...]
+ *            [LIBPYTHON]
  *
  * Loads binaries/linux64/<id>.so (railcosim's loader finds libpython itself; with
  * LIBPYTHON given, that library is loaded with RTLD_GLOBAL first, as a host
  * preloading Python would); instantiates with a logger printing
  * "LOG <status> <category>: <message>" lines; sets up, initialises, does STEPS
  * steps of 1 ms, reads the Reals given with -o (printing "OUTPUT <vr> <value>"),
- * terminates, frees, and returns 0.
+ * terminates, frees, and returns 0. Each -f names another unpacked FMU, loaded,
+ * instantiated and initialised *before* the first one and stepped beside it (a
+ * host with several FMUs in one process).
  * Exit codes: 2 usage or loading, 3 fmi2Instantiate returned NULL, 4 a call
  * returned fmi2Error or worse, 5 an output is not finite.
  * Environment: none needed; FMU_HOST_FINALIZE set: call the library's
@@ -35,6 +38,13 @@ typedef void (*free_t)(fmi2Component);
 typedef fmi2Status (*get_real_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
 
 #define MAX_OUTPUTS 512
+#define MAX_OTHERS 7
+
+/* Load an unpacked FMU's library and instantiate it (exit 2 or 3 on failure). */
+static void *load_fmu(const char *dir, const char *id, const char *guid, fmi2Component *c,
+                      const fmi2CallbackFunctions *cb);
+
+static void *symbol(void *lib, const char *name);
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -65,11 +75,36 @@ static void check(fmi2Status s, const char *what) {
     }
 }
 
-int main(int argc, char **argv) {
+static void *load_fmu(const char *dir, const char *id, const char *guid, fmi2Component *c,
+                      const fmi2CallbackFunctions *cb) {
     char path[4096], uri[4200];
     void *lib;
-    fmi2Component c;
-    int steps, arg = 5, bad = 0;
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
+    lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (lib == NULL) {
+        fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, dlerror());
+        exit(2);
+    }
+    snprintf(uri, sizeof uri, "file://%s/resources", dir);
+    *c = ((instantiate_t)symbol(lib, "fmi2Instantiate"))("host", fmi2CoSimulation, guid, uri,
+                                                          cb, fmi2False, fmi2True);
+    if (*c == NULL) {
+        fprintf(stderr, "fmu_host: fmi2Instantiate returned NULL\n");
+        exit(3);
+    }
+    check(((setup_t)symbol(lib, "fmi2SetupExperiment"))(*c, fmi2False, 0.0, 0.0, fmi2False,
+                                                        0.0), "fmi2SetupExperiment");
+    check(((simple_t)symbol(lib, "fmi2EnterInitializationMode"))(*c),
+          "fmi2EnterInitializationMode");
+    check(((simple_t)symbol(lib, "fmi2ExitInitializationMode"))(*c),
+          "fmi2ExitInitializationMode");
+    return lib;
+}
+
+int main(int argc, char **argv) {
+    void *lib, *other_lib[MAX_OTHERS];
+    fmi2Component c, other[MAX_OTHERS];
+    int steps, arg = 5, bad = 0, n_others = 0;
     const char *libpython = NULL;
     fmi2ValueReference outputs[MAX_OUTPUTS];
     fmi2Real values[MAX_OUTPUTS];
@@ -80,6 +115,8 @@ int main(int argc, char **argv) {
                 "[-o VR,VR,...] [LIBPYTHON]\n");
         return 2;
     }
+    while (argc > arg + 3 && strcmp(argv[arg], "-f") == 0 && n_others < MAX_OTHERS)
+        arg += 4; /* loaded below, after the libpython argument is known */
     if (argc > arg + 1 && strcmp(argv[arg], "-o") == 0) {
         for (char *p = argv[arg + 1]; *p && n_outputs < MAX_OUTPUTS; ++p) {
             outputs[n_outputs++] = (fmi2ValueReference)strtoul(p, &p, 10);
@@ -94,28 +131,20 @@ int main(int argc, char **argv) {
         fprintf(stderr, "fmu_host: cannot load %s: %s\n", libpython, dlerror());
         return 2;
     }
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", argv[1], argv[2]);
-    lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (lib == NULL) {
-        fprintf(stderr, "fmu_host: cannot load %s: %s\n", path, dlerror());
-        return 2;
-    }
+    for (int a = 5; a + 3 < argc && strcmp(argv[a], "-f") == 0 && n_others < MAX_OTHERS;
+         a += 4, ++n_others)
+        other_lib[n_others] = load_fmu(argv[a + 1], argv[a + 2], argv[a + 3], &other[n_others],
+                                       &cb);
     steps = atoi(argv[4]);
-    snprintf(uri, sizeof uri, "file://%s/resources", argv[1]);
-    c = ((instantiate_t)symbol(lib, "fmi2Instantiate"))("host", fmi2CoSimulation, argv[3], uri,
-                                                         &cb, fmi2False, fmi2True);
-    if (c == NULL) {
-        fprintf(stderr, "fmu_host: fmi2Instantiate returned NULL\n");
-        return 3;
-    }
-    check(((setup_t)symbol(lib, "fmi2SetupExperiment"))(c, fmi2False, 0.0, 0.0, fmi2False, 0.0),
-          "fmi2SetupExperiment");
-    check(((simple_t)symbol(lib, "fmi2EnterInitializationMode"))(c),
-          "fmi2EnterInitializationMode");
-    check(((simple_t)symbol(lib, "fmi2ExitInitializationMode"))(c),
-          "fmi2ExitInitializationMode");
-    for (int k = 0; k < steps; ++k)
+    lib = load_fmu(argv[1], argv[2], argv[3], &c, &cb);
+    for (int k = 0; k < steps; ++k) {
         check(((step_t)symbol(lib, "fmi2DoStep"))(c, k * 1e-3, 1e-3, fmi2True), "fmi2DoStep");
+        for (int j = 0; j < n_others; ++j)
+            check(((step_t)symbol(other_lib[j], "fmi2DoStep"))(other[j], k * 1e-3, 1e-3,
+                                                               fmi2True), "fmi2DoStep");
+    }
+    for (int j = 0; j < n_others; ++j)
+        ((free_t)symbol(other_lib[j], "fmi2FreeInstance"))(other[j]);
     if (n_outputs > 0) {
         check(((get_real_t)symbol(lib, "fmi2GetReal"))(c, outputs, n_outputs, values),
               "fmi2GetReal");
