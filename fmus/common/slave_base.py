@@ -17,9 +17,14 @@ A concrete slave only declares its variable table (``VARIABLES``) and these hook
     write only the outputs without any dependency (``depends_on`` empty); lets a
     master read them before the instant's inputs are all set without the
     feedthrough outputs being computed twice.
-``model_state()`` / ``restore_model_state(state)``
-    return / take a dict of *all* internal state not held in ``self.v``
-    (pythonfmu's own snapshot only covers registered variables).
+model state
+    *all* internal state not held in ``self.v``, declared at class level as
+    :class:`StateArray` fields (``x = StateArray((34,))``) and assigned as plain
+    attributes: its values live in one memory block that the railcosim runtime
+    copies for ``fmi2GetFMUstate`` without entering Python (slave_memory.py).
+    Caches that a restore invalidates are :class:`Volatile` attributes. A slave
+    may instead override ``model_state()`` / ``restore_model_state(state)``
+    (a dict of its state); its snapshots then go through Python.
 
 All values live in ``self.v``: one numpy array per table row (0-d for scalars).
 
@@ -45,6 +50,7 @@ import os
 import pickle
 import sys
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -53,7 +59,11 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from . import jit
+from . import slave_memory as mem
+from .slave_memory import StateArray, Volatile
 from .variables import ScalarView, Var, check_table, expand
+
+__all__ = ["FmuInputError", "ModelSlave", "StateArray", "Volatile"]
 
 _CAUSALITY = {
     "parameter": Fmi2Causality.parameter,
@@ -109,7 +119,29 @@ class ModelSlave(Fmi2Slave):
 
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
 
+    # The staleness and mode flags live in ``self._flags``, which the C runtime reads
+    # and writes directly (slave_memory.py); these properties keep their old spelling.
+    _outputs_dirty = mem.flag_property(mem.DIRTY, "some output is stale")
+    _state_outputs_stale = mem.flag_property(
+        mem.STATE_STALE, "the outputs without direct feedthrough are stale")
+    _configured = mem.flag_property(mem.CONFIGURED, "the model is built")
+    _in_init = mem.flag_property(mem.IN_INIT, "in initialisation mode")
+    _initialized = mem.flag_property(
+        mem.INITIALIZED, "exit_initialization_mode was called: parameters are fixed")
+
+    @property
+    def _failed(self) -> str | None:
+        """The first error's message once the instance failed, else None."""
+        return self._failed_text if self._flags[mem.FAILED] else None
+
+    @_failed.setter
+    def _failed(self, message: str | None) -> None:
+        self._failed_text = message
+        self._flags[mem.FAILED] = 0 if message is None else 1
+
     def __init__(self, **kwargs: Any) -> None:
+        self._flags = mem.new_flags()
+        self._failed_text: str | None = None
         super().__init__(**kwargs)
         check_table(self.VARIABLES)
         self.v: dict[str, np.ndarray] = {}
@@ -121,8 +153,10 @@ class ModelSlave(Fmi2Slave):
         for var in self.VARIABLES:
             if var.type in flat_size:
                 flat_size[var.type] += var.size or 1
-        self._flat = {"Real": np.zeros(flat_size["Real"]),
-                      "Integer": np.zeros(flat_size["Integer"], dtype=np.int64)}
+        # read-only mapping: the runtime holds the arrays' memory, never rebind them
+        self._flat = MappingProxyType({
+            "Real": np.zeros(flat_size["Real"]),
+            "Integer": np.zeros(flat_size["Integer"], dtype=np.int64)})
         pos = {"Real": 0, "Integer": 0}
         #: the slice of its type's flat array that each Real / Integer row views
         self._flat_slice: dict[str, slice] = {}
@@ -148,8 +182,9 @@ class ModelSlave(Fmi2Slave):
         self._state_outputs_stale = True
         self._plans: dict[tuple[str, tuple[int, ...]], _Access] = {}
         self._configured = False
-        self._failed: str | None = None
         self._in_init = False
+        # the model state the subclass declares (slave_memory.StateArray), in one block
+        self._state_block, self._state_views = mem.state_block(type(self))
         n_vr = 0
         for sv in expand(self.VARIABLES):
             self._register(sv)
@@ -182,6 +217,29 @@ class ModelSlave(Fmi2Slave):
                 sv.var.causality == "input" and sv.var.name in feedthrough)
             self._state_output[sv.value_reference] = (
                 sv.var.causality == "output" and not sv.var.depends_on)
+        self._flags[mem.CAPS] = self._capabilities()
+
+    def _capabilities(self) -> int:
+        """The ``CAP_*`` bits of this class (slave_memory.py)."""
+        cls = type(self)
+        caps = 0 if self.update_state_outputs is None else mem.CAP_STATE_OUTPUTS
+        others = [v for v in self.VARIABLES if v.type not in self._flat]
+        if (cls.model_state is ModelSlave.model_state
+                and cls.restore_model_state is ModelSlave.restore_model_state
+                and all(v.causality == "parameter" for v in others)):
+            caps |= mem.CAP_MEMORY_STATE  # no state outside the flat arrays and the block
+        if others:
+            caps |= mem.CAP_OTHER_ROWS
+        return caps
+
+    def _runtime_tables(self) -> tuple:
+        """The memory the railcosim runtime reads and writes (slave_memory.py), in the
+        order it expects; called once per instance."""
+        self._vr_bits = mem.vr_bits(self._is_output, self._is_param,
+                                    self._feedthrough_input, self._state_output)
+        return (mem.TABLES_VERSION, self._flat["Real"], self._flat["Integer"],
+                self._flat_pos["Real"], self._flat_pos["Integer"], self._vr_bits,
+                self._flags, self._state_block)
 
     # ------------------------------------------------------------------ registration
     def _register(self, sv: ScalarView) -> None:
@@ -202,7 +260,10 @@ class ModelSlave(Fmi2Slave):
         setter = None
         if not is_output:
             def setter(value: Any, arr: np.ndarray = arr, idx: Any = idx,
-                       var: Var = var) -> None:
+                       var: Var = var, name: str = sv.fmi_name) -> None:
+                if var.causality == "parameter" and self._initialized:
+                    self._fail(self._fixed_parameter_message(name))
+                    return
                 arr[idx] = value
                 self._outputs_dirty = self._state_outputs_stale = True
                 if var.causality == "parameter" and self._in_init:
@@ -276,6 +337,10 @@ class ModelSlave(Fmi2Slave):
             self._fail(f"variable {self._vr_name[acc.idx[acc.first_output]]} is an output; "
                        "it cannot be set")
             return
+        if acc.sets_param and self._initialized:
+            k = int(np.argmax(self._is_param[acc.idx]))
+            self._fail(self._fixed_parameter_message(self._vr_name[acc.idx[k]]))
+            return
         if kind == "Real":
             vals = np.asarray(values, dtype=float)
             if not math.isfinite(float(vals.sum())):  # one test; the slow path names it
@@ -300,6 +365,11 @@ class ModelSlave(Fmi2Slave):
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         self._set_flat("Real", vrs, values)
 
+    @staticmethod
+    def _fixed_parameter_message(name: str) -> str:
+        return (f"variable {name} is a parameter (variability fixed); it can be set only "
+                "before fmi2ExitInitializationMode, not in step mode")
+
     def set_integer(self, vrs: list[int], values: list[int]) -> None:
         self._set_flat("Integer", vrs, values)
 
@@ -319,7 +389,11 @@ class ModelSlave(Fmi2Slave):
     update_state_outputs: Any = None
 
     def model_state(self) -> dict[str, Any]:
-        """Internal state beyond ``self.v`` (override; the base copies the values)."""
+        """Internal state beyond ``self.v`` and the declared :class:`StateArray` fields.
+
+        Prefer declaring the state (``x = StateArray((n,))`` at class level): a slave
+        that overrides this hook is snapshotted through Python (slave_memory.py).
+        """
         return {}
 
     def restore_model_state(self, state: dict[str, Any]) -> None:
@@ -401,6 +475,7 @@ class ModelSlave(Fmi2Slave):
 
     def exit_initialization_mode(self) -> None:
         self._in_init = False
+        self._initialized = True
         self._configured = False
         if self._guarded("exit initialization mode", self.configure):
             self._configured = True
@@ -432,6 +507,7 @@ class ModelSlave(Fmi2Slave):
             # Reals and Integers: the two flat arrays every row is a view of
             "flat": {k: a.copy() for k, a in self._flat.items()},
             "v": {k: a.copy() for k, a in self.v.items() if k in self._other_rows},
+            "block": self._state_block.copy(),  # the declared model state (StateArray)
             "configured": self._configured,
             "dirty": self._outputs_dirty,
             "state_stale": self._state_outputs_stale,
@@ -449,6 +525,8 @@ class ModelSlave(Fmi2Slave):
                 self._flat[k][...] = a
             for k, a in state["v"].items():
                 self.v[k][...] = a
+            self._state_block[...] = state["block"]
+            self._flags[mem.RESTORES] += 1  # drops every Volatile cache
             self._configured = state["configured"]
             if self._configured:
                 self.restore_model_state(_copied(state["model"]))

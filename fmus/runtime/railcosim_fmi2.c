@@ -27,6 +27,8 @@
 
 #include <dlfcn.h>
 #include <limits.h>
+#include <math.h>
+#include <stdint.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -90,6 +92,39 @@ static PyObject *g_describe; /* helper describe(exc) -> str */
 
 /* ------------------------------------------------------------------ instance */
 
+/* The slave's memory that the data path reads and writes without Python
+ * (fmus/common/slave_memory.py: these constants mirror it; RC_TABLES_VERSION too). */
+#define RC_TABLES_VERSION 1
+enum { RC_DIRTY, RC_STATE_STALE, RC_CONFIGURED, RC_FAILED, RC_IN_INIT, RC_INITIALIZED,
+       RC_RESTORES, RC_CAPS, RC_N_FLAGS };
+#define RC_N_STATE_FLAGS 3 /* DIRTY, STATE_STALE, CONFIGURED: part of an FMU state */
+#define RC_CAP_STATE_OUTPUTS 1
+#define RC_CAP_MEMORY_STATE 2
+#define RC_CAP_OTHER_ROWS 4
+#define RC_VR_OUTPUT 1
+#define RC_VR_PARAMETER 2
+#define RC_VR_FEEDTHROUGH_INPUT 4
+#define RC_VR_STATE_OUTPUT 8
+enum { RC_REAL, RC_INTEGER, RC_OTHER };
+/* _runtime_tables(): version, then these buffers in this order */
+enum { RC_BUF_REAL, RC_BUF_INTEGER, RC_BUF_POS_REAL, RC_BUF_POS_INTEGER, RC_BUF_BITS,
+       RC_BUF_FLAGS, RC_BUF_BLOCK, RC_N_BUFFERS };
+
+typedef struct {
+    int ready; /* 0: not asked yet; 1: the fields below; -1: the Python path only */
+    int held;  /* buffers held in buf[] */
+    Py_buffer buf[RC_N_BUFFERS];
+    double *real;           /* the flat Real values */
+    int64_t *integer;       /* the flat Integer values */
+    size_t n[2];            /* values in each (RC_REAL, RC_INTEGER) */
+    const int64_t *pos[2];  /* value reference -> position in its type's array, or -1 */
+    const uint8_t *bits;    /* value reference -> RC_VR_* bits */
+    size_t n_vr;
+    int64_t *flags;         /* RC_N_FLAGS slots, shared with the slave's properties */
+    uint8_t *block;         /* the declared model state (StateArray fields) */
+    size_t n_block;
+} Tables;
+
 typedef struct {
     fmi2CallbackLogger logger;
     fmi2ComponentEnvironment env;
@@ -103,7 +138,10 @@ typedef struct {
     PyObject *slave;
     PyObject *queue;   /* the slave's log queue (a list) */
     PyObject *strings; /* bytes handed out by fmi2GetString, alive until the next call */
+    Tables tab;        /* the slave's shared memory (the data path) */
 } Instance;
+
+static void drop_tables(Instance *in);
 
 static int g_started_python; /* this library started the interpreter: a non-Python host */
 
@@ -523,6 +561,7 @@ FMI2_EXPORT void fmi2FreeInstance(fmi2Component c) {
     if (Py_IsInitialized()) { /* a Python host may already be past its finalization */
         PyGILState_STATE gil = PyGILState_Ensure();
         drain_log(in);
+        drop_tables(in);
         Py_XDECREF(in->slave);
         Py_XDECREF(in->queue);
         Py_XDECREF(in->cls);
@@ -628,6 +667,7 @@ FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     if (in == NULL)
         return fmi2Error;
     GIL_ENTER;
+    drop_tables(in); /* asked again of the new slave */
     if (!new_slave(in))
         s = fail(in, "fmi2Reset (a new slave)", NULL);
     else
@@ -635,6 +675,120 @@ FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     in->terminated = 0;
     GIL_LEAVE;
     return s;
+}
+
+/* ------------------------------------------------------------------ shared memory */
+
+/* The buffer formats _runtime_tables() must give (the struct-module letter; numpy's
+ * int64 is 'l' on LP64) and which ones the runtime writes. */
+static int format_is(const Py_buffer *b, const char *letters, Py_ssize_t itemsize) {
+    const char *f = b->format ? b->format : "B";
+    size_t n = strlen(f);
+    return b->itemsize == itemsize && n > 0 && strchr(letters, f[n - 1]) != NULL &&
+           (n == 1 || strchr("@=<", f[0]) != NULL);
+}
+
+/* Release the tables (GIL held): before the slave they view is released or replaced. */
+static void drop_tables(Instance *in) {
+    for (int i = 0; i < in->tab.held; ++i)
+        PyBuffer_Release(&in->tab.buf[i]);
+    memset(&in->tab, 0, sizeof in->tab);
+}
+
+/* Ask the slave for its memory once (GIL held); a slave without it (not a railcosim
+ * ModelSlave) or with another layout runs on the Python path. */
+static void expose_tables(Instance *in) {
+    static const char *const letters[RC_N_BUFFERS] = {"d", "lq", "lq", "lq", "B", "lq", "B"};
+    static const Py_ssize_t sizes[RC_N_BUFFERS] = {8, 8, 8, 8, 1, 8, 1};
+    static const int writable[RC_N_BUFFERS] = {1, 1, 0, 0, 0, 1, 1};
+    Tables *t = &in->tab;
+    PyObject *out = NULL, *seq = NULL;
+    const char *why = NULL;
+    const char *choice = getenv("RAILCOSIM_FMU_DATA_PATH");
+    drop_tables(in);
+    t->ready = -1;
+    if (choice != NULL && strcmp(choice, "python") == 0)
+        return; /* the Python path asked for (tests compare the two) */
+    if (in->slave == NULL || !PyObject_HasAttrString(in->slave, "_runtime_tables"))
+        return;
+    out = PyObject_CallMethod(in->slave, "_runtime_tables", NULL);
+    seq = out ? PySequence_Fast(out, "_runtime_tables must return a sequence") : NULL;
+    if (seq == NULL || PySequence_Fast_GET_SIZE(seq) != RC_N_BUFFERS + 1 ||
+        PyLong_AsLong(PySequence_Fast_GET_ITEM(seq, 0)) != RC_TABLES_VERSION) {
+        why = "_runtime_tables gave no tables of this runtime's version";
+        goto off;
+    }
+    for (int i = 0; i < RC_N_BUFFERS; ++i) {
+        PyObject *obj = PySequence_Fast_GET_ITEM(seq, i + 1);
+        int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable[i] ? PyBUF_WRITABLE : 0);
+        if (PyObject_GetBuffer(obj, &t->buf[i], flags) != 0) {
+            why = "a table without a contiguous buffer";
+            goto off;
+        }
+        t->held = i + 1;
+        if (!format_is(&t->buf[i], letters[i], sizes[i])) {
+            why = "a table of another element type";
+            goto off;
+        }
+    }
+    t->real = t->buf[RC_BUF_REAL].buf;
+    t->integer = t->buf[RC_BUF_INTEGER].buf;
+    t->n[RC_REAL] = (size_t)(t->buf[RC_BUF_REAL].len / 8);
+    t->n[RC_INTEGER] = (size_t)(t->buf[RC_BUF_INTEGER].len / 8);
+    t->pos[RC_REAL] = t->buf[RC_BUF_POS_REAL].buf;
+    t->pos[RC_INTEGER] = t->buf[RC_BUF_POS_INTEGER].buf;
+    t->bits = t->buf[RC_BUF_BITS].buf;
+    t->n_vr = (size_t)t->buf[RC_BUF_BITS].len;
+    t->flags = t->buf[RC_BUF_FLAGS].buf;
+    t->block = t->buf[RC_BUF_BLOCK].buf;
+    t->n_block = (size_t)t->buf[RC_BUF_BLOCK].len;
+    if ((size_t)t->buf[RC_BUF_POS_REAL].len != 8 * t->n_vr ||
+        (size_t)t->buf[RC_BUF_POS_INTEGER].len != 8 * t->n_vr ||
+        t->buf[RC_BUF_FLAGS].len != 8 * RC_N_FLAGS) {
+        why = "tables of inconsistent lengths";
+        goto off;
+    }
+    for (size_t vr = 0; vr < t->n_vr; ++vr) /* checked once: the data path trusts them */
+        for (int k = RC_REAL; k <= RC_INTEGER; ++k)
+            if (t->pos[k][vr] >= (int64_t)t->n[k]) {
+                why = "a position outside its flat array";
+                goto off;
+            }
+    Py_DECREF(seq);
+    Py_DECREF(out);
+    t->ready = 1;
+    return;
+off:
+    if (PyErr_Occurred())
+        PyErr_Clear();
+    Py_XDECREF(seq);
+    Py_XDECREF(out);
+    drop_tables(in);
+    t->ready = -1;
+    say(in, fmi2OK, "%s: data path through Python only (%s)", in->name, why);
+}
+
+/* The tables, asked for at the first get, set or state call of a slave. */
+static int tables_ready(Instance *in) {
+    if (in->tab.ready == 0) {
+        GIL_ENTER;
+        expose_tables(in);
+        GIL_LEAVE;
+    }
+    return in->tab.ready > 0;
+}
+
+/* Whether a read of outputs needs the slave's _ensure_outputs (``feedthrough``: some
+ * output read has direct feedthrough) or _ensure_state_outputs: exactly when the one
+ * that ModelSlave._get_flat calls would do anything (slave_base.py). */
+static int refresh_due(const int64_t *f, int feedthrough) {
+    int outputs_due = f[RC_IN_INIT] ? (!f[RC_CONFIGURED] || f[RC_DIRTY])
+                                    : (f[RC_CONFIGURED] && f[RC_DIRTY]);
+    if (f[RC_FAILED])
+        return 0;
+    if (feedthrough || !(f[RC_CAPS] & RC_CAP_STATE_OUTPUTS) || f[RC_IN_INIT])
+        return outputs_due;
+    return f[RC_CONFIGURED] && f[RC_STATE_STALE] && f[RC_DIRTY];
 }
 
 /* ------------------------------------------------------------------ get / set */
@@ -736,13 +890,56 @@ static fmi2Status get_values_locked(Instance *in, const char *fmi_name, const ch
     return s;
 }
 
-/* fmi2GetReal / Integer / Boolean: ``method(vrs)`` converted element by element. */
-static fmi2Status get_values(Instance *in, const char *fmi_name, const char *method,
+/* fmi2GetReal / Integer from memory (``kind`` RC_REAL or RC_INTEGER); 0 (nothing done)
+ * unless every value reference is one of this type, and the Python path reports it.
+ * Python is entered once, and only when an output read is stale. */
+static int fast_get(Instance *in, int kind, const char *fmi_name, const fmi2ValueReference vr[],
+                    size_t nvr, void *values, fmi2Status *status) {
+    const Tables *t = &in->tab;
+    int outputs = 0, feedthrough = 0;
+    if (!tables_ready(in))
+        return 0;
+    for (size_t i = 0; i < nvr; ++i) {
+        if (vr[i] >= t->n_vr || t->pos[kind][vr[i]] < 0)
+            return 0;
+        if (t->bits[vr[i]] & RC_VR_OUTPUT) {
+            outputs = 1;
+            feedthrough |= !(t->bits[vr[i]] & RC_VR_STATE_OUTPUT);
+        }
+    }
+    *status = fmi2OK;
+    if (outputs && refresh_due(t->flags, feedthrough)) {
+        char context[512];
+        describe_vrs(context, sizeof context, vr, nvr);
+        GIL_ENTER;
+        *status = call(in, fmi_name, feedthrough ? "_ensure_outputs" : "_ensure_state_outputs",
+                       NULL, context, "()");
+        GIL_LEAVE;
+    }
+    if (kind == RC_REAL) {
+        fmi2Real *out = values;
+        for (size_t i = 0; i < nvr; ++i)
+            out[i] = t->real[t->pos[RC_REAL][vr[i]]];
+    } else {
+        fmi2Integer *out = values;
+        for (size_t i = 0; i < nvr; ++i)
+            out[i] = (fmi2Integer)t->integer[t->pos[RC_INTEGER][vr[i]]];
+    }
+    return 1;
+}
+
+/* fmi2GetReal / Integer / Boolean: from memory where fast_get can, else ``method(vrs)``
+ * converted element by element. */
+static fmi2Status get_values(Instance *in, int kind, const char *fmi_name, const char *method,
                              const fmi2ValueReference vr[], size_t nvr, void *values,
                              convert_fn convert) {
     fmi2Status s;
     if (in == NULL)
         return fmi2Error;
+    if (nvr == 0)
+        return fmi2OK;
+    if (kind != RC_OTHER && fast_get(in, kind, fmi_name, vr, nvr, values, &s))
+        return s;
     GIL_ENTER;
     s = get_values_locked(in, fmi_name, method, vr, nvr, values, convert);
     GIL_LEAVE;
@@ -751,17 +948,17 @@ static fmi2Status get_values(Instance *in, const char *fmi_name, const char *met
 
 FMI2_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                   fmi2Real value[]) {
-    return get_values(c, "fmi2GetReal", "get_real", vr, nvr, value, to_real);
+    return get_values(c, RC_REAL, "fmi2GetReal", "get_real", vr, nvr, value, to_real);
 }
 
 FMI2_EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                   fmi2Integer value[]) {
-    return get_values(c, "fmi2GetInteger", "get_integer", vr, nvr, value, to_int);
+    return get_values(c, RC_INTEGER, "fmi2GetInteger", "get_integer", vr, nvr, value, to_int);
 }
 
 FMI2_EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                   fmi2Boolean value[]) {
-    return get_values(c, "fmi2GetBoolean", "get_boolean", vr, nvr, value, to_bool);
+    return get_values(c, RC_OTHER, "fmi2GetBoolean", "get_boolean", vr, nvr, value, to_bool);
 }
 
 FMI2_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[],
@@ -841,11 +1038,45 @@ static PyObject *bool_item(const void *v, size_t i) {
     return PyBool_FromLong(((const fmi2Boolean *)v)[i]);
 }
 
-/* fmi2SetReal / Integer / Boolean: ``method(vrs, values)``; the message of an
- * exception names the value references and values. */
-static fmi2Status set_numbers(fmi2Component c, const char *fmi_name, const char *method,
-                              const fmi2ValueReference vr[], size_t nvr, const void *value,
-                              item_fn item) {
+/* fmi2SetReal / Integer into memory (``kind`` RC_REAL or RC_INTEGER), marking the
+ * outputs stale as ModelSlave._set_flat does; 0 (nothing done) unless every value
+ * reference is an input (or local) of this type, outside initialisation mode, with a
+ * finite value: every other case, each refusal included, takes the Python path. */
+static int fast_set(Instance *in, int kind, const fmi2ValueReference vr[], size_t nvr,
+                    const void *values) {
+    Tables *t = &in->tab;
+    int stales = 0;
+    if (!tables_ready(in) || t->flags[RC_IN_INIT])
+        return 0;
+    for (size_t i = 0; i < nvr; ++i) {
+        if (vr[i] >= t->n_vr || t->pos[kind][vr[i]] < 0 ||
+            (t->bits[vr[i]] & (RC_VR_OUTPUT | RC_VR_PARAMETER)))
+            return 0;
+        stales |= t->bits[vr[i]] & RC_VR_FEEDTHROUGH_INPUT;
+    }
+    if (kind == RC_REAL) {
+        const fmi2Real *v = values;
+        for (size_t i = 0; i < nvr; ++i)
+            if (!isfinite(v[i]))
+                return 0;
+        for (size_t i = 0; i < nvr; ++i)
+            t->real[t->pos[RC_REAL][vr[i]]] = v[i];
+    } else {
+        const fmi2Integer *v = values;
+        for (size_t i = 0; i < nvr; ++i)
+            t->integer[t->pos[RC_INTEGER][vr[i]]] = v[i];
+    }
+    if (stales)
+        t->flags[RC_DIRTY] = 1; /* the feedthrough outputs are stale */
+    return 1;
+}
+
+/* fmi2SetReal / Integer / Boolean: into memory where fast_set can, else
+ * ``method(vrs, values)``; the message of an exception names the value references
+ * and values. */
+static fmi2Status set_numbers(fmi2Component c, int kind, const char *fmi_name,
+                              const char *method, const fmi2ValueReference vr[], size_t nvr,
+                              const void *value, item_fn item) {
     Instance *in = c;
     fmi2Status s;
     PyObject *values;
@@ -853,6 +1084,8 @@ static fmi2Status set_numbers(fmi2Component c, const char *fmi_name, const char 
     if (in == NULL)
         return fmi2Error;
     if (nvr == 0)
+        return fmi2OK;
+    if (kind != RC_OTHER && fast_set(in, kind, vr, nvr, value))
         return fmi2OK;
     GIL_ENTER;
     if (item == real_item)
@@ -869,17 +1102,19 @@ static fmi2Status set_numbers(fmi2Component c, const char *fmi_name, const char 
 
 FMI2_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                    const fmi2Real value[]) {
-    return set_numbers(c, "fmi2SetReal", "set_real", vr, nvr, value, real_item);
+    return set_numbers(c, RC_REAL, "fmi2SetReal", "set_real", vr, nvr, value, real_item);
 }
 
 FMI2_EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[],
                                       size_t nvr, const fmi2Integer value[]) {
-    return set_numbers(c, "fmi2SetInteger", "set_integer", vr, nvr, value, int_item);
+    return set_numbers(c, RC_INTEGER, "fmi2SetInteger", "set_integer", vr, nvr, value,
+                       int_item);
 }
 
 FMI2_EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[],
                                       size_t nvr, const fmi2Boolean value[]) {
-    return set_numbers(c, "fmi2SetBoolean", "set_boolean", vr, nvr, value, bool_item);
+    return set_numbers(c, RC_OTHER, "fmi2SetBoolean", "set_boolean", vr, nvr, value,
+                       bool_item);
 }
 
 FMI2_EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[],
@@ -1026,19 +1261,161 @@ FMI2_EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind
 
 /* ------------------------------------------------------------------ FMU state */
 
-/* A state is the Python object the slave's _get_fmu_state returns (one reference). */
+/* A state is a State: in memory (RC_STATE_MEMORY) the slave's flat arrays, state block
+ * and state flags, copied without Python; otherwise (a slave that keeps state outside
+ * that memory, or a String parameter that may still change before initialisation is
+ * over) the object the slave's _get_fmu_state returns. Serialised, a memory state is
+ * RC_SERIAL_MAGIC, its layout and its bytes; a Python state is the slave's pickle. */
+#define RC_STATE_MAGIC 0x31534352u /* "RCS1" */
+#define RC_SERIAL_MAGIC "RCFMUST1"
+#define RC_SERIAL_HEADER (8 + 4 * 8)
+enum { RC_STATE_MEMORY = 1, RC_STATE_PYTHON = 2 };
+
+typedef struct {
+    uint32_t magic;
+    uint32_t kind;
+    PyObject *py;       /* RC_STATE_PYTHON: one reference */
+    uint64_t layout[4]; /* RC_STATE_MEMORY: Reals, Integers, block bytes, state flags */
+    size_t size;        /* bytes of data */
+    unsigned char data[];
+} State;
+
+static void state_layout(const Tables *t, uint64_t layout[4]) {
+    layout[0] = t->n[RC_REAL];
+    layout[1] = t->n[RC_INTEGER];
+    layout[2] = t->n_block;
+    layout[3] = RC_N_STATE_FLAGS;
+}
+
+static size_t layout_bytes(const uint64_t layout[4]) {
+    return (size_t)(8 * (layout[0] + layout[1] + layout[3]) + layout[2]);
+}
+
+static State *state_new(uint32_t kind, const uint64_t layout[4]) {
+    size_t size = layout ? layout_bytes(layout) : 0;
+    State *st = calloc(1, sizeof *st + size);
+    if (st == NULL)
+        return NULL;
+    st->magic = RC_STATE_MAGIC;
+    st->kind = kind;
+    st->size = size;
+    if (layout)
+        memcpy(st->layout, layout, sizeof st->layout);
+    return st;
+}
+
+static void state_release(State *st) {
+    if (st->py != NULL && Py_IsInitialized()) {
+        GIL_ENTER;
+        Py_DECREF(st->py);
+        GIL_LEAVE;
+    }
+    st->magic = 0;
+    free(st);
+}
+
+/* The memory path applies: the whole state is in the shared memory now. */
+static int memory_state(Instance *in) {
+    const int64_t *f;
+    if (!tables_ready(in))
+        return 0;
+    f = in->tab.flags;
+    return (f[RC_CAPS] & RC_CAP_MEMORY_STATE) &&
+           (!(f[RC_CAPS] & RC_CAP_OTHER_ROWS) || f[RC_INITIALIZED]);
+}
+
+static void copy_out(const Tables *t, unsigned char *p) {
+    memcpy(p, t->real, 8 * t->n[RC_REAL]);
+    p += 8 * t->n[RC_REAL];
+    memcpy(p, t->integer, 8 * t->n[RC_INTEGER]);
+    p += 8 * t->n[RC_INTEGER];
+    memcpy(p, t->block, t->n_block);
+    p += t->n_block;
+    memcpy(p, t->flags, 8 * RC_N_STATE_FLAGS);
+}
+
+static void copy_in(Tables *t, const unsigned char *p) {
+    memcpy(t->real, p, 8 * t->n[RC_REAL]);
+    p += 8 * t->n[RC_REAL];
+    memcpy(t->integer, p, 8 * t->n[RC_INTEGER]);
+    p += 8 * t->n[RC_INTEGER];
+    memcpy(t->block, p, t->n_block);
+    p += t->n_block;
+    memcpy(t->flags, p, 8 * RC_N_STATE_FLAGS);
+    t->flags[RC_RESTORES] += 1; /* drops the slave's Volatile caches */
+}
+
+/* ``st`` is a state of this runtime (0: error logged). */
+static int valid_state(Instance *in, const char *fmi_name, const State *st) {
+    if (st != NULL && st->magic == RC_STATE_MAGIC &&
+        (st->kind == RC_STATE_MEMORY || st->kind == RC_STATE_PYTHON))
+        return 1;
+    say(in, fmi2Error, "%s: %s: not an FMU state of this FMU (freed already, or from "
+        "another library)", in->name, fmi_name);
+    return 0;
+}
+
+/* A memory state's layout matches this instance (0: error logged). */
+static int same_layout(Instance *in, const char *fmi_name, const uint64_t layout[4]) {
+    uint64_t mine[4];
+    if (!tables_ready(in)) {
+        say(in, fmi2Error, "%s: %s: a memory FMU state for an instance without the data "
+            "path", in->name, fmi_name);
+        return 0;
+    }
+    state_layout(&in->tab, mine);
+    if (memcmp(mine, layout, sizeof mine) == 0)
+        return 1;
+    say(in, fmi2Error, "%s: %s: the FMU state is of another FMU or build (%llu Reals, %llu "
+        "Integers, %llu bytes of model state; this instance has %llu, %llu, %llu)", in->name,
+        fmi_name, (unsigned long long)layout[0], (unsigned long long)layout[1],
+        (unsigned long long)layout[2], (unsigned long long)mine[0],
+        (unsigned long long)mine[1], (unsigned long long)mine[2]);
+    return 0;
+}
 
 FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
     Instance *in = c;
+    State *old, *st;
     PyObject *out = NULL;
     fmi2Status s;
     if (in == NULL || state == NULL)
         return fmi2Error;
+    old = *state; /* FMI: a given state is overwritten */
+    if (old != NULL && !valid_state(in, "fmi2GetFMUstate", old))
+        return fmi2Error;
+    if (memory_state(in)) {
+        uint64_t layout[4];
+        state_layout(&in->tab, layout);
+        st = old;
+        if (st == NULL || st->kind != RC_STATE_MEMORY ||
+            memcmp(st->layout, layout, sizeof layout) != 0) {
+            st = state_new(RC_STATE_MEMORY, layout);
+            if (st == NULL) {
+                say(in, fmi2Error, "%s: fmi2GetFMUstate: out of memory", in->name);
+                return fmi2Error;
+            }
+            if (old != NULL)
+                state_release(old);
+        }
+        copy_out(&in->tab, st->data);
+        *state = st;
+        return fmi2OK;
+    }
     GIL_ENTER;
     s = call(in, "fmi2GetFMUstate", "_get_fmu_state", &out, NULL, "()");
     if (out != NULL) {
-        Py_XDECREF((PyObject *)*state); /* FMI: a given state is overwritten */
-        *state = out;
+        st = state_new(RC_STATE_PYTHON, NULL);
+        if (st == NULL) {
+            Py_DECREF(out);
+            say(in, fmi2Error, "%s: fmi2GetFMUstate: out of memory", in->name);
+            s = fmi2Error;
+        } else {
+            st->py = out;
+            if (old != NULL)
+                state_release(old);
+            *state = st;
+        }
     }
     GIL_LEAVE;
     return s;
@@ -1046,29 +1423,36 @@ FMI2_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
 
 FMI2_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     Instance *in = c;
+    State *st = state;
     fmi2Status s;
     if (in == NULL || state == NULL)
         return fmi2Error;
+    if (!valid_state(in, "fmi2SetFMUstate", st))
+        return fmi2Error;
+    if (st->kind == RC_STATE_MEMORY) {
+        if (!same_layout(in, "fmi2SetFMUstate", st->layout))
+            return fmi2Error;
+        copy_in(&in->tab, st->data);
+        return fmi2OK;
+    }
     GIL_ENTER;
-    s = call(in, "fmi2SetFMUstate", "_set_fmu_state", NULL, NULL, "(O)", (PyObject *)state);
+    s = call(in, "fmi2SetFMUstate", "_set_fmu_state", NULL, NULL, "(O)", st->py);
     GIL_LEAVE;
     return s;
 }
 
 FMI2_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)c;
+    Instance *in = c;
     if (state == NULL || *state == NULL)
         return fmi2OK;
-    if (Py_IsInitialized()) {
-        GIL_ENTER;
-        Py_DECREF((PyObject *)*state);
-        GIL_LEAVE;
-    }
+    if (in != NULL && !valid_state(in, "fmi2FreeFMUstate", *state))
+        return fmi2Error;
+    state_release(*state);
     *state = NULL;
     return fmi2OK;
 }
 
-/* The state's bytes (new reference) from the class's _fmu_state_to_bytes. */
+/* A Python state's bytes (new reference) from the class's _fmu_state_to_bytes. */
 static PyObject *state_bytes(Instance *in, const char *fmi_name, PyObject *state) {
     PyObject *out = PyObject_CallMethod(in->cls, "_fmu_state_to_bytes", "(O)", state);
     if (out != NULL && !PyBytes_Check(out)) {
@@ -1084,11 +1468,18 @@ static PyObject *state_bytes(Instance *in, const char *fmi_name, PyObject *state
 FMI2_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state,
                                                   size_t *size) {
     Instance *in = c;
+    State *st = state;
     PyObject *bytes;
     if (in == NULL || state == NULL || size == NULL)
         return fmi2Error;
+    if (!valid_state(in, "fmi2SerializedFMUstateSize", st))
+        return fmi2Error;
+    if (st->kind == RC_STATE_MEMORY) {
+        *size = RC_SERIAL_HEADER + st->size;
+        return fmi2OK;
+    }
     GIL_ENTER;
-    bytes = state_bytes(in, "fmi2SerializedFMUstateSize", state);
+    bytes = state_bytes(in, "fmi2SerializedFMUstateSize", st->py);
     if (bytes != NULL)
         *size = (size_t)PyBytes_GET_SIZE(bytes);
     Py_XDECREF(bytes);
@@ -1096,25 +1487,38 @@ FMI2_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate 
     return bytes ? fmi2OK : fmi2Error;
 }
 
+static fmi2Status size_mismatch(Instance *in, size_t given, size_t needed) {
+    say(in, fmi2Error, "%s: fmi2SerializeFMUstate: buffer of %zu bytes for a state of "
+        "%zu bytes (ask fmi2SerializedFMUstateSize first)", in->name, given, needed);
+    return fmi2Error;
+}
+
 FMI2_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state,
                                              fmi2Byte serializedState[], size_t size) {
     Instance *in = c;
+    State *st = state;
     PyObject *bytes;
     fmi2Status s = fmi2OK;
     if (in == NULL || state == NULL)
         return fmi2Error;
-    GIL_ENTER;
-    bytes = state_bytes(in, "fmi2SerializeFMUstate", state);
-    if (bytes == NULL) {
-        s = fmi2Error;
-    } else if ((size_t)PyBytes_GET_SIZE(bytes) != size) {
-        say(in, fmi2Error, "%s: fmi2SerializeFMUstate: buffer of %zu bytes for a state of "
-            "%zd bytes (ask fmi2SerializedFMUstateSize first)", in->name, size,
-            PyBytes_GET_SIZE(bytes));
-        s = fmi2Error;
-    } else {
-        memcpy(serializedState, PyBytes_AS_STRING(bytes), size);
+    if (!valid_state(in, "fmi2SerializeFMUstate", st))
+        return fmi2Error;
+    if (st->kind == RC_STATE_MEMORY) {
+        if (size != RC_SERIAL_HEADER + st->size)
+            return size_mismatch(in, size, RC_SERIAL_HEADER + st->size);
+        memcpy(serializedState, RC_SERIAL_MAGIC, 8);
+        memcpy(serializedState + 8, st->layout, sizeof st->layout);
+        memcpy(serializedState + RC_SERIAL_HEADER, st->data, st->size);
+        return fmi2OK;
     }
+    GIL_ENTER;
+    bytes = state_bytes(in, "fmi2SerializeFMUstate", st->py);
+    if (bytes == NULL)
+        s = fmi2Error;
+    else if ((size_t)PyBytes_GET_SIZE(bytes) != size)
+        s = size_mismatch(in, size, (size_t)PyBytes_GET_SIZE(bytes));
+    else
+        memcpy(serializedState, PyBytes_AS_STRING(bytes), size);
     Py_XDECREF(bytes);
     GIL_LEAVE;
     return s;
@@ -1124,20 +1528,45 @@ FMI2_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c,
                                                const fmi2Byte serializedState[], size_t size,
                                                fmi2FMUstate *state) {
     Instance *in = c;
+    State *st = NULL, *old;
     PyObject *bytes, *out = NULL;
-    if (in == NULL || state == NULL)
+    if (in == NULL || state == NULL || (serializedState == NULL && size > 0))
         return fmi2Error;
-    GIL_ENTER;
-    bytes = PyBytes_FromStringAndSize(serializedState, (Py_ssize_t)size);
-    if (bytes != NULL)
-        out = PyObject_CallMethod(in->cls, "_fmu_state_from_bytes", "(O)", bytes);
-    Py_XDECREF(bytes);
-    if (out == NULL) {
-        fail(in, "fmi2DeSerializeFMUstate", NULL);
+    old = *state;
+    if (old != NULL && !valid_state(in, "fmi2DeSerializeFMUstate", old))
+        return fmi2Error;
+    if (size >= RC_SERIAL_HEADER && memcmp(serializedState, RC_SERIAL_MAGIC, 8) == 0) {
+        uint64_t layout[4];
+        memcpy(layout, serializedState + 8, sizeof layout);
+        if (!same_layout(in, "fmi2DeSerializeFMUstate", layout))
+            return fmi2Error;
+        if (size != RC_SERIAL_HEADER + layout_bytes(layout)) {
+            say(in, fmi2Error, "%s: fmi2DeSerializeFMUstate: %zu bytes for a state of %zu "
+                "bytes (truncated?)", in->name, size, RC_SERIAL_HEADER + layout_bytes(layout));
+            return fmi2Error;
+        }
+        st = state_new(RC_STATE_MEMORY, layout);
+        if (st == NULL)
+            return fmi2Error;
+        memcpy(st->data, serializedState + RC_SERIAL_HEADER, st->size);
     } else {
-        Py_XDECREF((PyObject *)*state);
-        *state = out;
+        GIL_ENTER;
+        bytes = PyBytes_FromStringAndSize(serializedState, (Py_ssize_t)size);
+        if (bytes != NULL)
+            out = PyObject_CallMethod(in->cls, "_fmu_state_from_bytes", "(O)", bytes);
+        Py_XDECREF(bytes);
+        if (out == NULL)
+            fail(in, "fmi2DeSerializeFMUstate", NULL);
+        else if ((st = state_new(RC_STATE_PYTHON, NULL)) == NULL)
+            Py_DECREF(out);
+        else
+            st->py = out;
+        GIL_LEAVE;
+        if (st == NULL)
+            return fmi2Error;
     }
-    GIL_LEAVE;
-    return out ? fmi2OK : fmi2Error;
+    if (old != NULL)
+        state_release(old);
+    *state = st;
+    return fmi2OK;
 }

@@ -18,11 +18,9 @@ No speed input is needed, so the FMU is a drop-in replacement for Track.fmu.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
-from ..common.slave_base import FmuInputError
+from ..common.slave_base import FmuInputError, StateArray
 from .track_interface import N_WHEELSETS
 from .track_irregular_interface import VARIABLES
 from .track_irregularity import (
@@ -72,6 +70,12 @@ class TrackIrregularSlave(TrackSlave):
     description = ("railcosim track with lateral alignment and gauge irregularities "
                    "(FRA PSD or measured CSV)")
 
+    # the model state (FMU state, slave_memory.py): the stations and time of the last
+    # step (None before the first) and the along-track speed from them
+    s_prev = StateArray((N_WHEELSETS,), optional=True)
+    t_prev = StateArray()
+    s_dot = StateArray((N_WHEELSETS,))
+
     def configure(self) -> None:
         super().configure()
         try:
@@ -102,13 +106,3 @@ class TrackIrregularSlave(TrackSlave):
         y_l, y_r, d_l, d_r = cached[1]
         v["y_irr_L"][...], v["y_irr_R"][...] = y_l, y_r
         v["v_irr_L"][...], v["v_irr_R"][...] = d_l * self.s_dot, d_r * self.s_dot
-
-    def model_state(self) -> dict[str, Any]:
-        return {**super().model_state(), "s_prev": self.s_prev, "t_prev": self.t_prev,
-                "s_dot": self.s_dot.copy()}
-
-    def restore_model_state(self, state: dict[str, Any]) -> None:
-        super().restore_model_state(state)
-        self.s_prev = None if state["s_prev"] is None else state["s_prev"].copy()
-        self.t_prev = state["t_prev"]
-        self.s_dot = state["s_dot"].copy()

@@ -8,12 +8,10 @@ themselves are integrated by the contact FMU, where their force is computed
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from ..common.parameters import ParameterError, check
-from ..common.slave_base import FmuInputError, ModelSlave
+from ..common.slave_base import FmuInputError, ModelSlave, Volatile
 from .track_geometry import TrackParameterError, layout_from_values
 from .track_interface import N_WHEELSETS, VARIABLES
 from .track_parameters import PARAMETERS
@@ -24,6 +22,10 @@ class TrackSlave(ModelSlave):
 
     VARIABLES = VARIABLES
     description = "railcosim track: faired spirals, curve, rail stiffness and damping"
+
+    # no model state; the stations the geometry outputs were computed at, dropped by a
+    # restore (which brings back other outputs)
+    _geometry_key = Volatile()
 
     def configure(self) -> None:
         v = self.v
@@ -49,9 +51,3 @@ class TrackSlave(ModelSlave):
         w = N_WHEELSETS
         v["k_rail_L"][...], v["k_rail_R"][...] = self.k[:w], self.k[w:]
         v["c_rail_L"][...], v["c_rail_R"][...] = self.c[:w], self.c[w:]
-
-    def model_state(self) -> dict[str, Any]:
-        return {}
-
-    def restore_model_state(self, state: dict[str, Any]) -> None:
-        self._geometry_key = None

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..common import jit
 from ..common.parameters import ParameterError
-from ..common.slave_base import FmuInputError, ModelSlave
+from ..common.slave_base import FmuInputError, ModelSlave, StateArray, Volatile
 from . import vehicle_kernels as kernels
 from .vehicle_eom import (
     FrameTerms,
@@ -51,6 +51,12 @@ class VehicleSlave(ModelSlave):
 
     #: the inputs the track frame terms depend on (track_frame_terms)
     _GEOMETRY_NAMES = ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds", "axle_torque")
+
+    # the model state (FMU state, slave_memory.py): the body states and the model time
+    x = StateArray((N_STATES,))
+    t_now = StateArray()
+    t_start = StateArray()
+    _frame_key = Volatile()  # geometry inputs of _frame_cache; a restore drops it
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -209,13 +215,3 @@ class VehicleSlave(ModelSlave):
         else:
             out = output_array(self.x, self._track_frame(), self.params)
         self._flat["Real"][self._out_pos] = out
-
-    # ------------------------------------------------------------------ state
-    def model_state(self) -> dict[str, Any]:
-        return {"x": self.x.copy(), "t_now": self.t_now, "t_start": self.t_start}
-
-    def restore_model_state(self, state: dict[str, Any]) -> None:
-        self.x = state["x"].copy()
-        self._frame_key = None
-        self.t_now = state["t_now"]
-        self.t_start = state["t_start"]

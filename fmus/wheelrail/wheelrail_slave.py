@@ -21,7 +21,7 @@ import numpy as np
 from pythonfmu.enums import Fmi2Status
 
 from ..common import jit
-from ..common.slave_base import FmuInputError, ModelSlave
+from ..common.slave_base import FmuInputError, ModelSlave, StateArray, Volatile
 from .wheelrail_interface import N_WHEELSETS, VARIABLES
 from .wheelrail_kernels import KIN_FIELDS, CompiledContact, output_source
 from .wheelrail_normal import ContactInputError, Kinematics, evaluate_contact
@@ -48,6 +48,18 @@ class WheelRailSlave(ModelSlave):
     _REAL_OUTPUTS = tuple(var.name for var in VARIABLES if var.causality == "output"
                           and var.type == "Real" and var.name not in RAIL_OUTPUTS
                           and not var.name.endswith("_eval"))
+
+    # the model state (FMU state, slave_memory.py), described in __init__
+    modes = StateArray((N_WHEELSETS,), np.int64)
+    oor = StateArray((N_WHEELSETS,), np.bool_)
+    y_el = StateArray((2 * N_WHEELSETS,))
+    v_guess = StateArray((2 * N_WHEELSETS,))
+    slope_guess = StateArray((2 * N_WHEELSETS,))
+    v_hist = StateArray((2, 2 * N_WHEELSETS))
+    t_hist = StateArray((2,))
+    #: the evaluation at the current inputs (update_outputs), reused by step; a restore
+    #: drops it
+    _last = Volatile()
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -228,18 +240,3 @@ class WheelRailSlave(ModelSlave):
                      "contact); evaluated at the table edge, derail = 2", Fmi2Status.warning)
             self.oor = self.oor | new
 
-    # ------------------------------------------------------------------ state
-    def model_state(self) -> dict[str, Any]:
-        return {"modes": self.modes.copy(), "oor": self.oor.copy(), "y_el": self.y_el.copy(),
-                "v_guess": self.v_guess.copy(), "slope_guess": self.slope_guess.copy(),
-                "v_hist": self.v_hist.copy(), "t_hist": self.t_hist.copy()}
-
-    def restore_model_state(self, state: dict[str, Any]) -> None:
-        self.modes = np.array(state["modes"], dtype=np.int64)
-        self.oor = np.array(state["oor"], dtype=bool)
-        self.y_el = np.array(state["y_el"], dtype=float)
-        self.v_guess = np.array(state["v_guess"], dtype=float)
-        self.slope_guess = np.array(state["slope_guess"], dtype=float)
-        self.v_hist = np.array(state["v_hist"], dtype=float)
-        self.t_hist = np.array(state["t_hist"], dtype=float)
-        self._last = None
