@@ -23,6 +23,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 import c_host  # noqa: E402
+from logged_fmu import LoggedFmu  # noqa: E402
 
 from railcosim.fmus.buildtools import fmu_build  # noqa: E402
 
@@ -52,6 +53,53 @@ def test_c_host_runs_each_fmu(host_exe, fmu_path, tmp_path, identifier):
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert "100 steps done" in proc.stdout
     assert "LOG 3" not in proc.stdout and "LOG 4" not in proc.stdout, proc.stdout[-2000:]
+
+
+def _script(host_exe, folder: Path, ident: str, guid: str, script: str, path: str) -> list[str]:
+    """The C host's CALL lines and error LOG lines for ``script`` on one data path."""
+    env = dict(c_host.host_env(), FMU_HOST_SCRIPT=script, RAILCOSIM_FMU_DATA_PATH=path,
+               RAILCOSIM_FMU_STDERR="0")
+    proc = c_host.run_host(host_exe, folder, ident, guid, 0, env=env)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    return [ln for ln in proc.stdout.splitlines()
+            if ln.startswith(("CALL ", "LOG 3", "LOG 4"))]
+
+
+def test_c_host_gets_the_same_values_states_and_refusals_on_both_paths(host_exe, fmu_path,
+                                                                       tmp_path):
+    """The memory data path (default) and the Python one (RAILCOSIM_FMU_DATA_PATH=python)
+    in a host without Python: re-stepping from a saved (and from a serialised) state
+    repeats the values, and each refusal gives the same status and message."""
+    from fmpy import read_model_description
+
+    fmu = fmu_path("Vehicle")
+    folder, ident, guid = _unpacked(fmu, tmp_path / "fmu")
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    param = next(v for v in md.modelVariables if v.causality == "parameter" and v.type == "Real")
+    s1, fy = vr["s_station[1]"], vr["Fy_ws[2]"]
+    script = (f"sr:{fy}=1000 step gr:{s1} save step gr:{s1} step gr:{s1} restore step gr:{s1} "
+              f"step gr:{s1} ser restore step gr:{s1} "
+              f"sr:{s1}=1 sr:{fy}=nan sr:{param.valueReference}=1 sr:100000=1 gr:100000 "
+              f"gi:{fy} si:{fy}=3")
+    runs = {path: _script(host_exe, folder, ident, guid, script, path)
+            for path in ("memory", "python")}
+    assert runs["memory"] == runs["python"]
+    calls = [ln for ln in runs["memory"] if ln.startswith("CALL ")]
+    values = [ln.split("value=")[1] for ln in calls if ln.startswith(f"CALL gr:{s1} ")]
+    # after the save: v1, v2; restored: v3, v4; restored from the serialised state: v5
+    assert values[3] == values[1] and values[4] == values[2] and values[5] == values[1]
+    assert values[1] != values[2]  # the state moves: the repeat is not trivial
+    assert all(" status=0" in ln for ln in calls[:17]), calls[:17]
+    refused = calls[17:]
+    assert [ln.split("status=")[1][:1] for ln in refused] == ["3"] * 7, refused
+    text = "\n".join(runs["memory"])
+    for expected in ("variable s_station[1] is an output; it cannot be set",
+                     "variable Fy_ws[2] = nan is not finite; allowed: a finite value in N",
+                     f"variable {param.name} is a parameter (variability fixed)",
+                     "value reference out of range in [100000]",
+                     f"value reference {fy} (Fy_ws[2]) is not of type Integer"):
+        assert expected in text, expected
 
 
 def _malformed(fmu: Path, dest: Path, drop: str) -> Path:
@@ -181,53 +229,20 @@ def raising_fmu(tmp_path_factory) -> Path:
     return final
 
 
-class _Logged:
-    """An fmpy FMU2Slave of Raising.fmu with a logger that keeps its messages."""
-
-    def __init__(self, fmu: Path, unpack: Path) -> None:
-        from fmpy import extract, fmi2, read_model_description
-        from fmpy.fmi2 import FMU2Slave
-
-        md = read_model_description(str(fmu))
-        self.messages: list[tuple[int, str]] = []
-
-        def log(_env, _name, status, _category, message):
-            self.messages.append((status, message.decode()))
-
-        self.cb = fmi2.fmi2CallbackFunctions()
-        self.cb.logger = fmi2.fmi2CallbackLoggerTYPE(log)
-        self.cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
-        self.cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu), str(unpack)),
-                             modelIdentifier="Raising", instanceName="raising")
-
-    def initialized(self) -> _Logged:
-        """Instantiate (logging off: errors reach the logger regardless) and initialise."""
-        self.fmu.instantiate(loggingOn=False, callbacks=self.cb)
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        return self
-
-    def errors(self) -> str:
-        return " | ".join(m for s, m in self.messages if s >= 3)
-
-
 def test_exception_while_instantiating_reaches_the_logger(raising_fmu, tmp_path, monkeypatch):
     monkeypatch.setenv("RAILCOSIM_TEST_RAISE", "init")
-    inst = _Logged(raising_fmu, tmp_path / "u")
+    inst = LoggedFmu(raising_fmu, tmp_path / "u", "raising")
     with pytest.raises(Exception, match="instantiate"):
         inst.fmu.instantiate(loggingOn=False, callbacks=inst.cb)
-    assert "RuntimeError: raised while instantiating (test)" in inst.errors()
-    assert "raising_slave.py" in inst.errors()  # the place it was raised
+    assert "RuntimeError: raised while instantiating (test)" in inst.error_text()
+    assert "raising_slave.py" in inst.error_text()  # the place it was raised
 
 
 def test_exception_in_a_setter_names_variable_and_value(raising_fmu, tmp_path):
-    inst = _Logged(raising_fmu, tmp_path / "u").initialized()
+    inst = LoggedFmu(raising_fmu, tmp_path / "u", "raising").instantiate().initialised()
     with pytest.raises(Exception, match=r"fmi2SetReal failed with status 3 \(error\)"):
         inst.fmu.setReal([inst.vr["x"]], [2.5])
-    text = inst.errors()
+    text = inst.error_text()
     assert "ValueError: x = 2.5 is above 1 (test)" in text
     assert f"value reference {inst.vr['x']} = 2.5" in text
     # the instance stays usable after the error, and frees cleanly
@@ -239,12 +254,12 @@ def test_exception_in_a_setter_names_variable_and_value(raising_fmu, tmp_path):
 
 
 def test_exception_in_a_step_reaches_the_logger(raising_fmu, tmp_path):
-    inst = _Logged(raising_fmu, tmp_path / "u").initialized()
+    inst = LoggedFmu(raising_fmu, tmp_path / "u", "raising").instantiate().initialised()
     inst.fmu.setReal([inst.vr["x"]], [0.5])
     with pytest.raises(Exception, match=r"fmi2DoStep failed with status 3 \(error\)"):
         inst.fmu.doStep(0.0, 0.1)
-    assert "ZeroDivisionError: step raised at x = 0.5 (test)" in inst.errors()
-    assert "t = 0 s, h = 0.10000000000000001 s" in inst.errors()
+    assert "ZeroDivisionError: step raised at x = 0.5 (test)" in inst.error_text()
+    assert "t = 0 s, h = 0.10000000000000001 s" in inst.error_text()
     inst.fmu.freeInstance()
 
 
@@ -344,3 +359,36 @@ def test_master_with_the_stock_binary_exits_normally(stock_track, tmp_path):
         proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "Track.fmu")],
                               capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0 and "closed" in proc.stdout, proc.stderr[-1500:]
+
+
+def test_stock_binary_sets_gets_and_restores_on_the_python_path(stock_track, tmp_path):
+    """pythonfmu's binary calls the slave's get_real/set_real/_get_fmu_state (no shared
+    memory): values, a serialised state's restore and a refusal still work there."""
+    code = ("import sys, numpy as np\n"
+            "from railcosim.orchestrator.engine.fmu_instance import FmuInstance\n"
+            "from railcosim.orchestrator.errors import CoSimulationError\n"
+            "s = np.array([40.0, 38.0, 25.0, 23.0, 39.0, 24.0, 31.5])\n"
+            "with FmuInstance(sys.argv[1], 'track') as inst:\n"
+            "    inst.setup({})\n"
+            "    inst.set('s_station', s)\n"
+            "    inst.do_step(0.0, 1e-3)\n"
+            "    kappa = inst.get('kappa')\n"
+            "    state = inst.get_state()\n"
+            "    blob = inst.serialize_state(state)\n"
+            "    inst.set('s_station', s + 5.0)\n"
+            "    inst.do_step(1e-3, 1e-3)\n"
+            "    moved = inst.get('kappa')\n"
+            "    inst.set_state(inst.deserialize_state(blob), 1e-3)\n"
+            "    print('restored', bool((inst.get('kappa') == kappa).all()),\n"
+            "          bool((moved != kappa).any()))\n"
+            "    try:\n"
+            "        inst.set('s_station', s * np.array([1, np.nan, 1, 1, 1, 1, 1]))\n"
+            "    except CoSimulationError as exc:\n"
+            "        print('refused', exc)\n")
+    shutil.copy(stock_track, tmp_path / "Track.fmu")
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path / "Track.fmu")],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-1500:]
+    assert "restored True True" in proc.stdout
+    assert "variable s_station[2] = nan is not finite; allowed: a finite value in m" in \
+        proc.stdout

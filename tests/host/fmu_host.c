@@ -12,7 +12,9 @@
  * returned fmi2Error or worse. Environment: PYTHONPATH must reach the
  * environment's site-packages; PYTHONHOME unset (or the base prefix);
  * FMU_HOST_FINALIZE set: call the library's finalizePythonInterpreter() after
- * freeing the instance (needed by pythonfmu's binary, a no-op for railcosim's). */
+ * freeing the instance (needed by pythonfmu's binary, a no-op for railcosim's);
+ * FMU_HOST_SCRIPT: calls made after initialisation, before the STEPS steps (see
+ * run_script), each printing "CALL <call> status=<s>[ value=<v>]". */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -29,6 +31,13 @@ typedef fmi2Status (*setup_t)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fm
 typedef fmi2Status (*simple_t)(fmi2Component);
 typedef fmi2Status (*step_t)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
 typedef void (*free_t)(fmi2Component);
+typedef fmi2Status (*real_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
+typedef fmi2Status (*int_t)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
+typedef fmi2Status (*state_t)(fmi2Component, fmi2FMUstate *);
+typedef fmi2Status (*set_state_t)(fmi2Component, fmi2FMUstate);
+typedef fmi2Status (*size_t_)(fmi2Component, fmi2FMUstate, size_t *);
+typedef fmi2Status (*ser_t)(fmi2Component, fmi2FMUstate, fmi2Byte[], size_t);
+typedef fmi2Status (*deser_t)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate *);
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
@@ -57,6 +66,64 @@ static void check(fmi2Status s, const char *what) {
         fprintf(stderr, "fmu_host: %s returned status %d\n", what, (int)s);
         exit(4);
     }
+}
+
+/* FMU_HOST_SCRIPT: space-separated calls: "sr:VR=X" fmi2SetReal (X by strtod: nan, inf
+ * too), "si:VR=N" fmi2SetInteger, "gr:VR" fmi2GetReal, "gi:VR" fmi2GetInteger, "step"
+ * one 1 ms fmi2DoStep (from t = 0), "save" fmi2GetFMUstate, "restore" fmi2SetFMUstate
+ * (the next step from the saved time),
+ * "ser" the saved state serialised, freed and deserialised again. */
+static void run_script(void *lib, fmi2Component c, const char *script) {
+    char buf[8192], *save_ptr = NULL;
+    fmi2FMUstate state = NULL;
+    double t = 0.0, t_saved = 0.0;
+    snprintf(buf, sizeof buf, "%s", script);
+    for (char *tok = strtok_r(buf, " ", &save_ptr); tok; tok = strtok_r(NULL, " ", &save_ptr)) {
+        fmi2Status s = fmi2Error;
+        fmi2ValueReference vr = (fmi2ValueReference)strtoul(tok + 3, NULL, 10);
+        const char *eq = strchr(tok, '=');
+        char value[64] = "";
+        if (strncmp(tok, "sr:", 3) == 0 && eq) {
+            fmi2Real x = strtod(eq + 1, NULL);
+            s = ((real_t)symbol(lib, "fmi2SetReal"))(c, &vr, 1, &x);
+        } else if (strncmp(tok, "si:", 3) == 0 && eq) {
+            fmi2Integer n = atoi(eq + 1);
+            s = ((int_t)symbol(lib, "fmi2SetInteger"))(c, &vr, 1, &n);
+        } else if (strncmp(tok, "gr:", 3) == 0) {
+            fmi2Real x = 0.0;
+            s = ((real_t)symbol(lib, "fmi2GetReal"))(c, &vr, 1, &x);
+            snprintf(value, sizeof value, " value=%.17g", x);
+        } else if (strncmp(tok, "gi:", 3) == 0) {
+            fmi2Integer n = 0;
+            s = ((int_t)symbol(lib, "fmi2GetInteger"))(c, &vr, 1, &n);
+            snprintf(value, sizeof value, " value=%d", n);
+        } else if (strcmp(tok, "step") == 0) {
+            s = ((step_t)symbol(lib, "fmi2DoStep"))(c, t, 1e-3, fmi2False);
+            t += 1e-3;
+        } else if (strcmp(tok, "save") == 0) {
+            s = ((state_t)symbol(lib, "fmi2GetFMUstate"))(c, &state);
+            t_saved = t;
+        } else if (strcmp(tok, "restore") == 0) {
+            s = ((set_state_t)symbol(lib, "fmi2SetFMUstate"))(c, state);
+            t = t_saved; /* the next step starts at the state's time */
+        } else if (strcmp(tok, "ser") == 0) {
+            size_t n = 0;
+            fmi2Byte *bytes;
+            s = ((size_t_)symbol(lib, "fmi2SerializedFMUstateSize"))(c, state, &n);
+            bytes = malloc(n ? n : 1);
+            if (s == fmi2OK)
+                s = ((ser_t)symbol(lib, "fmi2SerializeFMUstate"))(c, state, bytes, n);
+            if (s == fmi2OK)
+                s = ((state_t)symbol(lib, "fmi2FreeFMUstate"))(c, &state);
+            if (s == fmi2OK)
+                s = ((deser_t)symbol(lib, "fmi2DeSerializeFMUstate"))(c, bytes, n, &state);
+            free(bytes);
+        }
+        printf("CALL %s status=%d%s\n", tok, (int)s, value);
+        fflush(stdout);
+    }
+    if (state != NULL)
+        ((state_t)symbol(lib, "fmi2FreeFMUstate"))(c, &state);
 }
 
 int main(int argc, char **argv) {
@@ -93,6 +160,8 @@ int main(int argc, char **argv) {
           "fmi2EnterInitializationMode");
     check(((simple_t)symbol(lib, "fmi2ExitInitializationMode"))(c),
           "fmi2ExitInitializationMode");
+    if (getenv("FMU_HOST_SCRIPT") != NULL)
+        run_script(lib, c, getenv("FMU_HOST_SCRIPT"));
     for (int k = 0; k < steps; ++k)
         check(((step_t)symbol(lib, "fmi2DoStep"))(c, k * 1e-3, 1e-3, fmi2True), "fmi2DoStep");
     check(((simple_t)symbol(lib, "fmi2Terminate"))(c), "fmi2Terminate");
