@@ -179,7 +179,8 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
 def _group(file: str) -> str | None:
     """Where code in ``file`` lives (None: numpy, builtins: charged to the caller)."""
     f = file.replace("\\", "/")
-    if "/common/slave_base" in f or "/common/variables" in f or "pythonfmu" in f:
+    if ("/common/slave_base" in f or "/common/slave_memory" in f or "/common/variables" in f
+            or "pythonfmu" in f):
         return "FMU slave base / pythonfmu"
     if "/fmus/vehicle/" in f or "railcosim_vehicle" in f:
         return "Vehicle FMU (Python model)"

@@ -17,9 +17,32 @@
  *   type, message and place sent to the host's logger, plus the variables and
  *   values for a setter. The instance stays valid: fmi2FreeInstance is always safe.
  * - Logging: the slave's log queue (``Fmi2Slave.log``) is drained after every
- *   call; messages of status warning and above always reach the host's logger,
- *   the others when logging is on. The status a call returns is at least the
- *   worst status the slave logged during it.
+ *   call that entered Python; messages of status warning and above always reach
+ *   the host's logger, the others when logging is on. The status a call returns is
+ *   at least the worst status the slave logged during it.
+ * - Data path (docs/interfaces.md, "The runtime's data path"): at an instance's
+ *   first get, set or state call (again after fmi2Reset) the runtime asks a
+ *   railcosim slave for its memory (``_runtime_tables``, fmus/common/slave_memory.py):
+ *   the flat Real and Integer arrays, per value reference its position and kind
+ *   bits, a flags array (staleness, mode, capabilities) and the state block of
+ *   the model state the slave declares. It holds their buffers (Py_buffer) for the
+ *   slave's life; the slave never rebinds them. Then, without the GIL:
+ *   fmi2GetReal/Integer copy from memory, entering Python once, only when an
+ *   output read is stale (the slave's _ensure_outputs or _ensure_state_outputs,
+ *   the choice its _get_flat makes); fmi2SetReal/Integer write memory and set the
+ *   staleness flag when every value reference is an input (or local) of the type,
+ *   outside initialisation mode, with a finite value; anything else (each refusal:
+ *   an output, a non-finite value, a parameter, an unknown value reference, a
+ *   wrong type) takes the Python path, which words the error. fmi2GetFMUstate /
+ *   SetFMUstate copy the flat arrays, the state block and three state flags (no
+ *   Python) when the slave's whole state is there; a restore bumps a counter that
+ *   drops the slave's Volatile caches. Such a state serialises as a header and its
+ *   bytes, no pickle. A slave without that memory (pythonfmu's own, one that
+ *   overrides model_state, String parameters before initialisation ends) and
+ *   RAILCOSIM_FMU_DATA_PATH=python use the Python path for everything, as
+ *   pythonfmu's binary does. Calls on one instance are serialised by the host
+ *   (FMI 2.0), so the memory needs no lock; Python is entered with
+ *   PyGILState_Ensure in a Python host and in one without.
  */
 #define PY_SSIZE_T_CLEAN
 #define _GNU_SOURCE
