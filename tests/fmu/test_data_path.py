@@ -210,3 +210,18 @@ def test_the_memory_path_enters_python_once_per_step_only(track):
     assert counts["memory"] == {"_ensure_outputs": 11}
     assert counts["python"] == {"get_real": 11, "set_real": 10, "_get_fmu_state": 1,
                                 "_set_fmu_state": 1, "_ensure_outputs": 11}
+
+
+def test_after_a_reset_the_memory_path_reads_the_new_slave(track):
+    """fmi2Reset makes a new slave: the runtime must take its memory, not keep the old
+    one's (whose values would still read as plausible numbers)."""
+    inst = track("memory")
+    s1, kappa = inst.vr["s_station[1]"], inst.vr["kappa[1]"]
+    inst.fmu.setReal([s1], [80.0])  # in the curve
+    curved = inst.fmu.getReal([kappa])
+    inst.fmu.reset()
+    inst.initialised()
+    inst.fmu.setReal([s1], [1.0])  # on the tangent
+    assert inst.fmu.getReal([kappa, s1]) == [0.0, 1.0]
+    assert curved[0] > 0.0
+    assert inst.errors() == []
