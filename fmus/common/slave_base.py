@@ -44,10 +44,8 @@ the host: there the failed instance's next ``fmi2DoStep`` returns ``fmi2Discard`
 
 from __future__ import annotations
 
-import copy
 import math
 import os
-import pickle
 import sys
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -61,6 +59,7 @@ from pythonfmu.variables import Boolean, Integer, Real, String
 from . import jit
 from . import slave_memory as mem
 from .slave_memory import StateArray, Volatile
+from .slave_snapshot import PythonSnapshots
 from .variables import ScalarView, Var, check_table, expand
 
 __all__ = ["FmuInputError", "ModelSlave", "StateArray", "Volatile"]
@@ -94,50 +93,18 @@ class _Access:
     stales: bool  # setting a feedthrough input makes the feedthrough outputs stale
 
 
-def _copied(state: dict[str, Any]) -> dict[str, Any]:
-    """A copy of a model-state dict that shares nothing mutable with it.
-
-    Arrays are copied, immutable scalars kept, anything else deep-copied.
-    """
-    out: dict[str, Any] = {}
-    for k, v in state.items():
-        if isinstance(v, np.ndarray):
-            out[k] = v.copy()
-        elif v is None or isinstance(v, (bool, int, float, str, bytes, np.generic)):
-            out[k] = v
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
-
-
 class FmuInputError(ValueError):
     """A parameter or input value outside its allowed range (names both)."""
 
 
-class ModelSlave(Fmi2Slave):
-    """Base class: registers ``VARIABLES``, guards calls, captures full state."""
+class ModelSlave(mem.SharedFlags, PythonSnapshots, Fmi2Slave):
+    """Base class: registers ``VARIABLES``, guards calls, captures full state.
+
+    The flags and the memory the runtime shares come from :class:`~.slave_memory.SharedFlags`,
+    the Python path of FMU states from :class:`~.slave_snapshot.PythonSnapshots`.
+    """
 
     VARIABLES: ClassVar[tuple[Var, ...]] = ()
-
-    # The staleness and mode flags live in ``self._flags``, which the C runtime reads
-    # and writes directly (slave_memory.py); these properties keep their old spelling.
-    _outputs_dirty = mem.flag_property(mem.DIRTY, "some output is stale")
-    _state_outputs_stale = mem.flag_property(
-        mem.STATE_STALE, "the outputs without direct feedthrough are stale")
-    _configured = mem.flag_property(mem.CONFIGURED, "the model is built")
-    _in_init = mem.flag_property(mem.IN_INIT, "in initialisation mode")
-    _initialized = mem.flag_property(
-        mem.INITIALIZED, "exit_initialization_mode was called: parameters are fixed")
-
-    @property
-    def _failed(self) -> str | None:
-        """The first error's message once the instance failed, else None."""
-        return self._failed_text if self._flags[mem.FAILED] else None
-
-    @_failed.setter
-    def _failed(self, message: str | None) -> None:
-        self._failed_text = message
-        self._flags[mem.FAILED] = 0 if message is None else 1
 
     def __init__(self, **kwargs: Any) -> None:
         self._flags = mem.new_flags()
@@ -231,15 +198,6 @@ class ModelSlave(Fmi2Slave):
         if others:
             caps |= mem.CAP_OTHER_ROWS
         return caps
-
-    def _runtime_tables(self) -> tuple:
-        """The memory the railcosim runtime reads and writes (slave_memory.py), in the
-        order it expects; called once per instance."""
-        self._vr_bits = mem.vr_bits(self._is_output, self._is_param,
-                                    self._feedthrough_input, self._state_output)
-        return (mem.TABLES_VERSION, self._flat["Real"], self._flat["Integer"],
-                self._flat_pos["Real"], self._flat_pos["Integer"], self._vr_bits,
-                self._flags, self._state_block)
 
     # ------------------------------------------------------------------ registration
     def _register(self, sv: ScalarView) -> None:
@@ -500,45 +458,3 @@ class ModelSlave(Fmi2Slave):
         # A contact-mode change or any event is signalled through outputs, never by
         # returning False (pythonfmu would mark the instance terminated for good).
         return True
-
-    # ------------------------------------------------------------------ state
-    def _get_fmu_state(self) -> dict[str, Any]:
-        state: dict[str, Any] = {
-            # Reals and Integers: the two flat arrays every row is a view of
-            "flat": {k: a.copy() for k, a in self._flat.items()},
-            "v": {k: a.copy() for k, a in self.v.items() if k in self._other_rows},
-            "block": self._state_block.copy(),  # the declared model state (StateArray)
-            "configured": self._configured,
-            "dirty": self._outputs_dirty,
-            "state_stale": self._state_outputs_stale,
-            "failed": self._failed,
-            "model": {},
-        }
-        if self._configured:
-            self._guarded("get FMU state", lambda: state.update(
-                model=_copied(self.model_state())))
-        return state
-
-    def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        def restore() -> None:
-            for k, a in state["flat"].items():
-                self._flat[k][...] = a
-            for k, a in state["v"].items():
-                self.v[k][...] = a
-            self._state_block[...] = state["block"]
-            self._flags[mem.RESTORES] += 1  # drops every Volatile cache
-            self._configured = state["configured"]
-            if self._configured:
-                self.restore_model_state(_copied(state["model"]))
-            self._outputs_dirty = state["dirty"]
-            self._state_outputs_stale = state["state_stale"]
-
-        self._guarded("set FMU state", restore)
-
-    @staticmethod
-    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
-        return pickle.loads(state)

@@ -86,6 +86,42 @@ def vr_bits(is_output: np.ndarray, is_param: np.ndarray, feedthrough_input: np.n
     return np.ascontiguousarray(bits, dtype=np.uint8)
 
 
+class SharedFlags:
+    """Mixin of the slave base: its staleness and mode flags as attributes stored in
+    ``self._flags`` (which ``__init__`` must create first, :func:`new_flags`), and the
+    tables the runtime asks for."""
+
+    _flags: array
+    _failed_text: str | None
+
+    _outputs_dirty = flag_property(DIRTY, "some output is stale")
+    _state_outputs_stale = flag_property(
+        STATE_STALE, "the outputs without direct feedthrough are stale")
+    _configured = flag_property(CONFIGURED, "the model is built")
+    _in_init = flag_property(IN_INIT, "in initialisation mode")
+    _initialized = flag_property(
+        INITIALIZED, "exit_initialization_mode was called: parameters are fixed")
+
+    @property
+    def _failed(self) -> str | None:
+        """The first error's message once the instance failed, else None."""
+        return self._failed_text if self._flags[FAILED] else None
+
+    @_failed.setter
+    def _failed(self, message: str | None) -> None:
+        self._failed_text = message
+        self._flags[FAILED] = 0 if message is None else 1
+
+    def _runtime_tables(self: Any) -> tuple:
+        """The memory the railcosim runtime reads and writes, in the order it expects
+        (its RC_BUF_*); called once per instance."""
+        self._vr_bits = vr_bits(self._is_output, self._is_param, self._feedthrough_input,
+                                self._state_output)
+        return (TABLES_VERSION, self._flat["Real"], self._flat["Integer"],
+                self._flat_pos["Real"], self._flat_pos["Integer"], self._vr_bits,
+                self._flags, self._state_block)
+
+
 # ---------------------------------------------------------------- model state
 class StateArray:
     """An array (or, with ``shape=()``, a scalar) of a slave's model state.
