@@ -15,11 +15,15 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ..common.jit import jitable
 from ..common.parameters import Bounds, plain
 from ..common.units import FT, G0
 from .track_parameters import ROWS
 
 _DEGREES, _RADIUS = ROWS["curve_degrees"], ROWS["curve_radius"]
+
+#: the outputs of :func:`station_geometry`, in its order (Track.fmu's names)
+GEOMETRY_OUTPUTS = ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds")
 
 CHORD_100FT = 100.0 * FT  #: chord of the degree-of-curvature definition [m]
 
@@ -89,18 +93,55 @@ def balance_speed(radius: float, superelevation: float, contact_spacing: float) 
     return math.sqrt(G0 * radius * math.tan(cant_angle(superelevation, contact_spacing)))
 
 
+@jitable
 def faired_ramp(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Quadratically faired ramp ``f(u)`` on ``[0, 1]`` and its slope ``f'(u)`` (T-4).
 
     ``f = 2u²`` for ``u <= 1/2``, ``f = 1 - 2(1-u)²`` above; ``f(0)=0``, ``f(1)=1``,
     ``f'(0) = f'(1) = 0``, value and slope continuous at ``u = 1/2``. Clipped to
-    ``[0, 1]`` outside.
+    ``[0, 1]`` outside. Written for arrays and scalars alike (``common/jit.py``
+    ``jitable``): ``m = min(u, 1-u)`` is the distance to the nearer end, so
+    ``f'= 4m`` on both halves, and the half is chosen by exact 0/1 weights.
     """
-    u = np.clip(u, 0.0, 1.0)
-    low = u <= 0.5
-    f = np.where(low, 2.0 * u**2, 1.0 - 2.0 * (1.0 - u) ** 2)
-    fp = np.where(low, 4.0 * u, 4.0 * (1.0 - u))
-    return f, fp
+    u = np.minimum(np.maximum(u, 0.0), 1.0)
+    m = np.minimum(u, 1.0 - u)  # u on the first half, 1 - u (exact there) on the second
+    rising = (u <= 0.5) * 1.0  # 1 on the first half, 0 on the second
+    g = 2.0 * m * m
+    return rising * g + (1.0 - rising) * (1.0 - g), 4.0 * m
+
+
+@jitable
+def layout_shape(s, spiral_start, spiral_length, curve_end, exit_end, exit_length):
+    """Normalised shape ``g(s)`` in [0, 1] and ``dg/ds`` [1/m] of the layout (T-5).
+
+    ``g`` rises along the entry spiral (``spiral_length`` [m] from ``spiral_start``)
+    by the faired ramp, is 1 in the body of the curve (up to ``curve_end``) and falls
+    along the exit spiral (``exit_length``, ending at ``exit_end``) by the mirrored
+    ramp. Arrays or scalars ``s`` [m] (``jitable``).
+    """
+    f_in, fp_in = faired_ramp((s - spiral_start) / spiral_length)
+    f_out, fp_out = faired_ramp((exit_end - s) / exit_length)
+    entry = (s < curve_end) * 1.0  # the entry half of the layout: exact 0/1 weights
+    return (np.minimum(f_in, f_out),
+            entry * (fp_in / spiral_length) + (1.0 - entry) * (-fp_out / exit_length))
+
+
+@jitable
+def station_geometry(s, spiral_start, spiral_length, curve_end, exit_end, exit_length,
+                     k_c, phi_c):
+    """Curvature, cant and their along-track rates at ``s`` [m] (T-6).
+
+    ``κ = κ_c g(s)``, ``φ_se = φ_c g(s)`` with the shape of :func:`layout_shape`;
+    ``k_c`` [1/m], ``phi_c`` [rad] the signed body-of-curve values. Returns
+    ``(kappa, dkappa_ds, phi_se, dphi_se_ds)``, arrays or scalars as ``s``.
+    """
+    g, dg = layout_shape(s, spiral_start, spiral_length, curve_end, exit_end, exit_length)
+    return k_c * g, k_c * dg, phi_c * g, phi_c * dg
+
+
+#: the order of the values :attr:`TrackLayout.shape_parameters` holds
+SHAPE_PARAMETERS = ("spiral_start", "spiral_length", "curve_end", "exit_end",
+                    "exit_spiral_length", "curvature", "cant")
 
 
 @dataclass(frozen=True)
@@ -196,35 +237,25 @@ class TrackLayout:
         return self.track_length if self.track_length > 0.0 else self.exit_end + 50.0
 
     # -------------------------------------------------------------- evaluation
-    def shape(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Normalised shape ``g(s)`` in [0, 1] and ``dg/ds`` [1/m] (T-5).
+    @property
+    def shape_parameters(self) -> np.ndarray:
+        """The arguments of :func:`station_geometry` after ``s``, in the order of
+        :data:`SHAPE_PARAMETERS` (the compiled kernel's array)."""
+        return np.array([float(getattr(self, name)) for name in SHAPE_PARAMETERS])
 
-        ``g`` rises along the entry spiral by the faired ramp, is 1 in the body of
-        the curve and falls along the exit spiral by the mirrored ramp.
-        """
-        s = np.asarray(s, dtype=float)
-        f_in, fp_in = faired_ramp((s - self.spiral_start) / self.spiral_length)
-        f_out, fp_out = faired_ramp((self.exit_end - s) / self.exit_spiral_length)
-        g = np.minimum(f_in, f_out)
-        entry = s < self.curve_end
-        dg = np.where(entry, fp_in / self.spiral_length, -fp_out / self.exit_spiral_length)
-        return g, dg
+    def shape(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normalised shape ``g(s)`` in [0, 1] and ``dg/ds`` [1/m] (T-5, :func:`layout_shape`)."""
+        return layout_shape(np.asarray(s, dtype=float), self.spiral_start, self.spiral_length,
+                            self.curve_end, self.exit_end, self.exit_spiral_length)
 
     def geometry(self, s: np.ndarray) -> dict[str, np.ndarray]:
         """Curvature, cant and their along-track rates at positions ``s`` [m] (T-6).
 
         Returns ``kappa`` [1/m], ``dkappa_ds`` [1/m2], ``phi_se`` [rad],
-        ``dphi_se_ds`` [rad/m], arrays shaped like ``s``. Both curvature and cant
-        follow the same faired law: ``κ = κ_c g(s)``, ``φ_se = φ_c g(s)``.
+        ``dphi_se_ds`` [rad/m], arrays shaped like ``s`` (:func:`station_geometry`).
         """
-        g, dg = self.shape(s)
-        k_c, phi_c = self.curvature, self.cant
-        return {
-            "kappa": k_c * g,
-            "dkappa_ds": k_c * dg,
-            "phi_se": phi_c * g,
-            "dphi_se_ds": phi_c * dg,
-        }
+        values = station_geometry(np.asarray(s, dtype=float), *self.shape_parameters)
+        return dict(zip(GEOMETRY_OUTPUTS, values, strict=True))
 
     def balance_speed(self) -> float:
         """Balance speed of the body of the curve [m/s] (T-3); 0 on tangent track."""

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..common.slave_base import FmuInputError
+from .kernels import irregularity_call
 from .track_interface import N_WHEELSETS
 from .track_irregular_interface import VARIABLES
 from .track_irregularity import (
@@ -65,6 +66,10 @@ def irregularity_from_values(v: dict[str, np.ndarray], resources: str | None) ->
     )
 
 
+#: the irregularity outputs, one contiguous block of the flat array in this order
+IRREGULAR_OUTPUTS = ("y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R")
+
+
 class TrackIrregularSlave(TrackSlave):
     """The smooth track's slave with irregular rails (model.md §1.3)."""
 
@@ -82,6 +87,13 @@ class TrackIrregularSlave(TrackSlave):
         self.t_prev = 0.0
         self.s_dot = np.zeros(N_WHEELSETS)
         self._irr_cache = None
+        # the compiled kernel and its arguments (kernels.irregularity_call), with the
+        # outputs y_irr_L, y_irr_R, v_irr_L, v_irr_R as one view of the flat array
+        self._irr_call = irregularity_call(self.irregularity) if self._compiled else None
+        rows = [self._flat_slice[n] for n in IRREGULAR_OUTPUTS]
+        if any(a.stop != b.start for a, b in zip(rows[:-1], rows[1:], strict=True)):
+            raise RuntimeError("TrackIrregular: the outputs are not contiguous in the table")
+        self._irr_out = self._flat["Real"][rows[0].start:rows[-1].stop]
 
     def step(self, t: float, h: float) -> None:
         super().step(t, h)
@@ -92,6 +104,10 @@ class TrackIrregularSlave(TrackSlave):
 
     def update_outputs(self) -> None:
         super().update_outputs()
+        if self._irr_call is not None:  # one call: the kernel writes the four outputs
+            kernel, args = self._irr_call
+            kernel(self._s, self.s_dot, *args, self._irr_out)
+            return
         v = self.v
         s = v["s_station"][:N_WHEELSETS]
         # a pure function of s: reuse it while s does not change

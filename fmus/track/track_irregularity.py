@@ -34,7 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .track_geometry import faired_ramp
+from .irregularity_terms import (
+    alignment_gauge_rails,
+    cosine_table,
+    run_in_window,
+    spline_value,
+    windowed_rails,
+)
 
 #: The FRA PSDs' constant ``k`` (T-9, T-10).
 K_FRA = 0.25
@@ -136,12 +142,7 @@ class RunIn:
                 raise IrregularityError(f"{name} = {value!r} m; allowed: finite and >= 0")
 
     def __call__(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        s = np.asarray(s, dtype=float)
-        if self.fade_length == 0.0:
-            w = (s >= self.run_in_length).astype(float)
-            return w, np.zeros_like(w)
-        f, fp = faired_ramp((s - self.run_in_length) / self.fade_length)
-        return f, fp / self.fade_length
+        return run_in_window(np.asarray(s, dtype=float), self.run_in_length, self.fade_length)
 
 
 # ---------------------------------------------------------------------- profiles
@@ -196,19 +197,13 @@ class CosineSum:
     def __call__(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self._table is None:
             return self.exact(s)
-        omega0, period, ds, m, b, db = self._table
-        s = np.asarray(s, dtype=float)
-        u = np.mod(s, period) / ds
-        j = np.minimum(np.floor(u).astype(np.int64), m - 1)
-        t = u - j
-        t2, t3 = t * t, t * t * t
-        b0, b1, d0, d1 = b[j], b[j + 1], db[j], db[j + 1]
-        bs = ((2 * t3 - 3 * t2 + 1) * b0 + (t3 - 2 * t2 + t) * ds * d0
-              + (3 * t2 - 2 * t3) * b1 + (t3 - t2) * ds * d1)
-        dbs = ((6 * t2 - 6 * t) / ds * (b0 - b1) + (3 * t2 - 4 * t + 1) * d0
-               + (3 * t2 - 2 * t) * d1)
-        rot = np.exp(1j * omega0 * s)
-        return (rot * bs).real, (rot * (1j * omega0 * bs + dbs)).real
+        return cosine_table(np.asarray(s, dtype=float), *self._table)
+
+    @property
+    def table(self) -> tuple | None:
+        """``(omega0, period, ds, m, b, db)``: the arguments of :func:`cosine_table` after
+        ``s`` (None: not equally spaced, summed directly)."""
+        return self._table
 
 
 class CubicSpline:
@@ -243,19 +238,7 @@ class CubicSpline:
         self.x, self.y, self.h, self.m = x, y, h, m
 
     def __call__(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        s = np.asarray(s, dtype=float)
-        x, y, h, m = self.x, self.y, self.h, self.m
-        inside = (s >= x[0]) & (s <= x[-1])
-        sc = np.clip(s, x[0], x[-1])
-        i = np.clip(np.searchsorted(x, sc, side="right") - 1, 0, x.size - 2)
-        hi = h[i]
-        a = (x[i + 1] - sc) / hi
-        b = (sc - x[i]) / hi
-        value = (a * y[i] + b * y[i + 1]
-                 + ((a**3 - a) * m[i] + (b**3 - b) * m[i + 1]) * hi**2 / 6.0)
-        slope = ((y[i + 1] - y[i]) / hi
-                 + ((1.0 - 3.0 * a**2) * m[i] + (3.0 * b**2 - 1.0) * m[i + 1]) * hi / 6.0)
-        return value, np.where(inside, slope, 0.0)
+        return spline_value(np.asarray(s, dtype=float), self.x, self.y, self.h, self.m)
 
 
 class Irregularity:
@@ -274,9 +257,7 @@ class Irregularity:
         """``(y_L, y_R, dy_L/ds, dy_R/ds)`` [m, m, 1, 1] at positions ``s`` [m] (T-14)."""
         s = np.asarray(s, dtype=float)
         w, dw = self.run_in(s)
-        y_l, y_r, d_l, d_r = self.profile(s)
-        k = self.scale
-        return (k * w * y_l, k * w * y_r, k * (dw * y_l + w * d_l), k * (dw * y_r + w * d_r))
+        return windowed_rails(w, dw, *self.profile(s), self.scale)
 
 
 class AlignmentGauge:
@@ -289,8 +270,7 @@ class AlignmentGauge:
         a, da = self.alignment(s)
         if self.gauge is None:
             return a, a, da, da
-        g, dg = self.gauge(s)
-        return a + 0.5 * g, a - 0.5 * g, da + 0.5 * dg, da - 0.5 * dg
+        return alignment_gauge_rails(a, da, *self.gauge(s))
 
 
 class TwoRails:

@@ -12,11 +12,21 @@ from typing import Any
 
 import numpy as np
 
+from ..common import jit
 from ..common.parameters import ParameterError, check
 from ..common.slave_base import FmuInputError, ModelSlave
-from .track_geometry import TrackParameterError, layout_from_values
+from .kernels import track_outputs
+from .track_geometry import (
+    GEOMETRY_OUTPUTS,
+    TrackParameterError,
+    layout_from_values,
+    station_geometry,
+)
 from .track_interface import N_WHEELSETS, VARIABLES
 from .track_parameters import PARAMETERS
+
+#: the outputs of a step, one contiguous block of the flat array in this order
+OUTPUT_BLOCK = (*GEOMETRY_OUTPUTS, "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R")
 
 
 class TrackSlave(ModelSlave):
@@ -24,6 +34,16 @@ class TrackSlave(ModelSlave):
 
     VARIABLES = VARIABLES
     description = "railcosim track: faired spirals, curve, rail stiffness and damping"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        rows = [self._flat_slice[name] for name in OUTPUT_BLOCK]
+        if any(a.stop != b.start for a, b in zip(rows[:-1], rows[1:], strict=True)):
+            raise RuntimeError("Track: the outputs are not contiguous in the table in the "
+                               "order of track_slave.OUTPUT_BLOCK")
+        flat = self._flat["Real"]
+        self._out = flat[rows[0].start:rows[-1].stop]  # views: written in place
+        self._s = self.v["s_station"]
 
     def configure(self) -> None:
         v = self.v
@@ -34,21 +54,27 @@ class TrackSlave(ModelSlave):
             raise FmuInputError(str(exc)) from exc
         self.k = np.full(2 * N_WHEELSETS, float(v["k_rail"]))  # [L1..L4, R1..R4]
         self.c = np.full(2 * N_WHEELSETS, float(v["c_rail"]))
+        self._rails = np.concatenate((self.k, self.c))  # the rail outputs, block order
+        self._shape = self.layout.shape_parameters
+        # the compiled kernel (kernels.py) when numba is available (common/jit.py)
+        self._compiled = jit.enabled()
         self._geometry_key: bytes | None = None  # s_station of the geometry outputs
 
     def step(self, t: float, h: float) -> None:
         """No state to advance: the outputs are functions of the inputs."""
 
     def update_outputs(self) -> None:
-        v = self.v
-        key = v["s_station"].tobytes()
-        if key != self._geometry_key:
-            for name, arr in self.layout.geometry(v["s_station"]).items():
-                v[name][...] = arr
-            self._geometry_key = key
-        w = N_WHEELSETS
-        v["k_rail_L"][...], v["k_rail_R"][...] = self.k[:w], self.k[w:]
-        v["c_rail_L"][...], v["c_rail_R"][...] = self.c[:w], self.c[w:]
+        """The geometry at the stations (T-6) and the rail properties: one kernel call,
+        or on the numpy path one vectorised evaluation and one assignment."""
+        key = self._s.tobytes()
+        if key == self._geometry_key:
+            return
+        if self._compiled:
+            track_outputs(self._s, self._shape, self._rails, self._out)
+        else:
+            self._out[...] = np.concatenate((*station_geometry(self._s, *self._shape),
+                                             self._rails))
+        self._geometry_key = key
 
     def model_state(self) -> dict[str, Any]:
         return {}
