@@ -19,20 +19,44 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..common.jit import jitable
 
+
+@jitable
 def rail_step(y: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray,
               h: float) -> np.ndarray:
     """Elastic rail displacement after ``h`` [s] with the force held (T-8).
 
-    ``y(t+h) = F/k + (y(t) - F/k) exp(-k h / c)``; arrays broadcast per wheel.
+    ``y(t+h) = F/k + (y(t) - F/k) exp(-k h / c)``; arrays broadcast per wheel, or
+    scalars (``jitable``: the compiled glue, ``rail_kernels.py``, calls it per rail).
     """
     y_static = force / k
     return y_static + (y - y_static) * np.exp(-k * h / c)
 
 
+@jitable
 def rail_velocity(y: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Elastic rail lateral velocity [m/s] at the current force (T-7): ``(F - k y)/c``."""
     return (force - k * y) / c
+
+
+@jitable
+def rail_residual(v, y, k, c, F):
+    """``g(v) = c v + k y - F(v)`` [N] of T-17 at the rail velocity ``v`` and force ``F``."""
+    return c * v + k * y - F
+
+
+@jitable
+def newton_correction(g, c, slope):
+    """The Newton-secant correction of the rail velocity, ``-g / (c - dF/dv)`` [m/s] (T-17)."""
+    return -g / (c - slope)
+
+
+@jitable
+def secant_slope(F_new, F, dv):
+    """The secant slope ``dF/dv`` of a rail's force over a correction ``dv``, taken as 0
+    where positive (a change of contact state between the two iterates) [N.s/m]."""
+    return np.minimum((F_new - F) / dv, 0.0)
 
 
 @dataclass(frozen=True)
@@ -78,24 +102,29 @@ def solve_rail_velocity(force: Callable[[np.ndarray], np.ndarray], y: np.ndarray
 
     Returns a :class:`RailSolution`; ``residual`` is ``inf`` when
     ``max_iterations`` corrections did not reach ``atol``.
+
+    The procedure is written twice (here over arrays with masks, in
+    ``rail_kernels.solve_rails`` as loops), around the same formulas
+    (:func:`rail_residual`, :func:`newton_correction`, :func:`secant_slope`);
+    ``tests/unit/test_wheelrail_rail_kernels.py`` ties the two.
     """
     v = np.array(v0, dtype=float)
     slope = np.minimum(slope0, 0.0)
     F = force(v)
-    g = c * v + k * y - F
+    g = rail_residual(v, y, k, c, F)
     err = np.abs(g) / c
     worst = float(err.max())
     iterations = 0
     while worst > atol:
         if iterations == max_iterations:
             return RailSolution(v, slope, iterations, float("inf"))
-        dv = -g / (c - slope)
+        dv = newton_correction(g, c, slope)
         dv[err <= atol] = 0.0  # the converged rails stay where they are
         F_new = force(v + dv)
         moved = dv != 0.0
-        slope[moved] = np.minimum((F_new[moved] - F[moved]) / dv[moved], 0.0)
+        slope[moved] = secant_slope(F_new[moved], F[moved], dv[moved])
         v, F = v + dv, F_new
-        g = c * v + k * y - F
+        g = rail_residual(v, y, k, c, F)
         err = np.abs(g) / c
         worst = float(err.max())
         iterations += 1

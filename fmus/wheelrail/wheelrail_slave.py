@@ -22,6 +22,7 @@ from pythonfmu.enums import Fmi2Status
 
 from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave
+from . import rail_kernels
 from .wheelrail_interface import N_WHEELSETS, VARIABLES
 from .wheelrail_kernels import KIN_FIELDS, CompiledContact, output_source
 from .wheelrail_normal import ContactInputError, Kinematics, evaluate_contact
@@ -34,8 +35,12 @@ RAIL_OUTPUTS = ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R")
 #: tolerance of the rail-velocity solve [m/s] (T-17): a creep-force error below 0.1 N,
 #: the reference solver's (model.md §1.2)
 RAIL_ATOL = 1.0e-7
+#: most Newton-secant corrections of one rail-velocity solve (T-17)
+RAIL_MAX_ITERATIONS = 30
 #: the inputs echoed as the linearisation point of the contact outputs (V-19)
 EVAL_ECHO = ("y_ws", "vy_ws", "dpsi_ws", "omega_ws")
+#: ``_last`` after a compiled evaluation: its result is in the compiled arrays
+_COMPILED = "compiled"
 
 
 class WheelRailSlave(ModelSlave):
@@ -65,7 +70,22 @@ class WheelRailSlave(ModelSlave):
             sl = self._flat_slice[fmu_name.get(f, f)]
             idx[k] = np.arange(sl.start, sl.stop) if sl.stop - sl.start > 1 else sl.start
         self._kin_idx = idx
+        # the first flat position of each block the compiled glue writes or reads
+        # (rail_kernels.P_*), each block checked contiguous in the table's order
+        self._glue_pos = np.array([self._block_start(names, kind) for names, kind in (
+            (RAIL_OUTPUTS, "Real"), (("y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R"), "Real"),
+            (("k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R"), "Real"),
+            (self._REAL_OUTPUTS, "Real"), (tuple(f"{n}_eval" for n in EVAL_ECHO), "Real"),
+            (("mode",), "Integer"), (("derail",), "Integer"))], dtype=np.int64)
+        self._echo_src = np.concatenate([np.arange(self._flat_slice[n].start,
+                                                   self._flat_slice[n].stop)
+                                         for n in EVAL_ECHO])
+        self._kin_work = np.empty((len(KIN_FIELDS), N_WHEELSETS))
+        self._rail_work = np.zeros((3, 2 * N_WHEELSETS))  # rail_kernels.W_* rows
         self._compiled: CompiledContact | None = None
+        #: with the compiled contact, also the glue around it compiled (rail_kernels); False:
+        #: the Python glue (the numpy path's), which the differential tests compare with
+        self.compiled_glue = True
         n = 2 * N_WHEELSETS
         self.y_el = np.zeros(n)  # elastic rail displacements [L1..L4, R1..R4] (T-7)
         self.v_guess = np.zeros(n)  # first guess of the next rail-velocity solve (T-17)
@@ -74,6 +94,15 @@ class WheelRailSlave(ModelSlave):
         self.t_hist = np.full(2, np.nan)  # ... and their times (nan: none yet)
         self.rail_iterations = 0  # Newton-secant corrections made (statistics only)
         self._rail_warned = False
+
+    def _block_start(self, names: tuple[str, ...], kind: str) -> int:
+        """The flat position of the first of ``names``, checked to be one contiguous
+        block of the ``kind`` array in this order."""
+        rows = [self._flat_slice[n] for n in names]
+        if any(a.stop != b.start for a, b in zip(rows[:-1], rows[1:], strict=True)) or (
+                self._flat[kind].size < rows[-1].stop):
+            raise RuntimeError(f"WheelRail: {', '.join(names)} are not contiguous in the table")
+        return rows[0].start
 
     def configure(self) -> None:
         v = self.v
@@ -164,18 +193,66 @@ class WheelRailSlave(ModelSlave):
             return last[1]
 
         sol = solve_rail_velocity(force, self.y_el, k, c, self.v_guess, self.slope_guess,
-                                  atol=RAIL_ATOL)
+                                  atol=RAIL_ATOL, max_iterations=RAIL_MAX_ITERATIONS)
         self.rail_iterations += sol.iterations
-        if not sol.converged and not self._rail_warned:
-            self._rail_warned = True
-            self.log(f"{self.instance_name}: rail velocities not converged to {RAIL_ATOL:g} m/s in "
-                     f"{sol.iterations} iterations (a contact state changing between "
-                     "iterates); the last iterate is used", Fmi2Status.warning)
+        if not sol.converged:
+            self._warn_rails(sol.iterations)
         res = last[0]
         oor = res.oor if self._compiled is not None else res.out_of_range
         return res, oor, last[1].copy(), sol, k, c
 
+    def _evaluate_compiled(self, log_excursion: bool) -> bool:
+        """Rails, contact and every output in one compiled call (``rail_kernels``);
+        False (nothing to keep) when an input is refused: the Python path names it."""
+        cc = self._compiled
+        assert cc is not None
+        t, p = cc.table, cc.params
+        status, iterations, new_oor = rail_kernels.evaluate_outputs(
+            self._flat["Real"], self._flat["Integer"], self._kin_idx, self._glue_pos,
+            self._out_rows, self._echo_src, self.y_el, self.v_guess, self.slope_guess,
+            self.modes, self.oor, t.y, t.coef, t.on_tread, t.on_flange, t.has_onset, t.yfc,
+            t.yfc0, float(p.mu), p.law_index, int(p.max_iter), float(p.tol), RAIL_ATOL,
+            RAIL_MAX_ITERATIONS, self._kin_work, cc.out, cc.modes, cc.derail, cc.oor,
+            self._rail_work)
+        if status >= rail_kernels.BAD_RAIL:
+            return False
+        self.rail_iterations += iterations
+        if status == rail_kernels.NOT_CONVERGED:
+            self._warn_rails(iterations)
+        self._last = _COMPILED
+        if new_oor and log_excursion:
+            self._log_excursion(cc.oor)
+        return True
+
+    def _warn_rails(self, iterations: int) -> None:
+        if not self._rail_warned:
+            self._rail_warned = True
+            self.log(f"{self.instance_name}: rail velocities not converged to {RAIL_ATOL:g} m/s in "
+                     f"{iterations} iterations (a contact state changing between "
+                     "iterates); the last iterate is used", Fmi2Status.warning)
+
+    def _log_excursion(self, oor: np.ndarray) -> None:
+        """Warn once per excursion of a wheelset outside the contact table."""
+        new = oor & ~self.oor
+        if np.any(new):
+            lo, hi = self.table.y_range
+            k = int(np.nonzero(new)[0][0])
+            self.log(f"{self.instance_name}: wheelset {k + 1}: excursion y_ws - y_rail outside "
+                     f"the contact table [{lo:.4g}, {hi:.4g}] m (flange climbing or lost "
+                     "contact); evaluated at the table edge, derail = 2", Fmi2Status.warning)
+            self.oor = self.oor | new
+
     def step(self, t: float, h: float) -> None:
+        cc = self._compiled
+        fresh = self._last is _COMPILED and not self._outputs_dirty  # evaluated at these inputs
+        if cc is not None and self.compiled_glue and (
+                fresh or self._evaluate_compiled(log_excursion=False)):
+            rail_kernels.advance_rails(self._flat["Real"], self._glue_pos[rail_kernels.P_KC],
+                                       cc.modes, cc.oor, self._rail_work, t, h, self.modes,
+                                       self.oor, self.y_el, self.v_hist, self.t_hist,
+                                       self.v_guess, self.slope_guess)
+            self._last = None
+            return
         if self._last is not None and not self._outputs_dirty:
             modes, oor, f_rail, sol, k, c = self._last  # evaluated already for these inputs
         else:
@@ -207,6 +284,9 @@ class WheelRailSlave(ModelSlave):
         return rows
 
     def update_outputs(self) -> None:
+        if (self._compiled is not None and self.compiled_glue
+                and self._evaluate_compiled(log_excursion=True)):
+            return
         res, oor, f_rail, sol, k_r, c_r = self._solve()  # also writes the rail outputs
         # the contact outputs are one contiguous block of the flat array: one assignment
         if self._compiled is not None:
@@ -219,14 +299,7 @@ class WheelRailSlave(ModelSlave):
         v["mode"][...] = res.modes
         v["derail"][...] = res.derail
         self._last = (res.modes.copy(), oor.copy(), f_rail, sol, k_r, c_r)
-        new = oor & ~self.oor
-        if np.any(new):
-            lo, hi = self.table.y_range
-            k = int(np.nonzero(new)[0][0])
-            self.log(f"{self.instance_name}: wheelset {k + 1}: excursion y_ws - y_rail outside "
-                     f"the contact table [{lo:.4g}, {hi:.4g}] m (flange climbing or lost "
-                     "contact); evaluated at the table edge, derail = 2", Fmi2Status.warning)
-            self.oor = self.oor | new
+        self._log_excursion(oor)
 
     # ------------------------------------------------------------------ state
     def model_state(self) -> dict[str, Any]:
