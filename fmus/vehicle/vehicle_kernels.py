@@ -283,3 +283,32 @@ def output_terms(x, u, V, m, out):
     f = element_magnitudes(m[_M_K], m[_M_C], d, dd, pv[P_CO], pv[P_TO])
     element_outputs(x, d, dd, f, d0, frame_acc, a_y, a_z, ddphi_T, m[_M_DTN], m[_M_IM],
                     pv, out)
+
+
+#: positions in the ``pos`` array of :func:`state_outputs`: the first station output,
+#: the speed output, the first of the gamma_s outputs and their number
+POS_STATION, POS_SPEED, POS_GAMMA_S, N_GAMMA_S = range(4)
+
+
+@njit
+def state_outputs(flat, x, state_pos, pos, stations0, s_lead, V):
+    """The outputs of the state and time alone into the slave's flat array ``flat``:
+    the stations ``s_lead + stations0`` (V-1), the speed, every state at its output
+    position ``state_pos`` and the steering angles ``gamma_s`` (0)."""
+    for i in range(stations0.shape[0]):
+        flat[pos[POS_STATION] + i] = s_lead + stations0[i]
+    flat[pos[POS_SPEED]] = V
+    for i in range(x.shape[0]):
+        flat[state_pos[i]] = x[i]
+    for i in range(pos[N_GAMMA_S]):
+        flat[pos[POS_GAMMA_S] + i] = 0.0
+
+
+@njit
+def all_outputs(flat, x, state_pos, pos, stations0, s_lead, V, u, m, out, out_pos):
+    """Every output at state ``x``, one call: :func:`state_outputs`, then
+    :func:`output_terms` into ``out`` and from there to the flat positions ``out_pos``."""
+    state_outputs(flat, x, state_pos, pos, stations0, s_lead, V)
+    output_terms(x, u, V, m, out)
+    for i in range(out.shape[0]):
+        flat[out_pos[i]] = out[i]

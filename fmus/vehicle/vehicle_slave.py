@@ -78,6 +78,10 @@ class VehicleSlave(ModelSlave):
         self._out_pos = np.concatenate(
             [np.arange(rows[n].start, rows[n].stop) for n, _ in OUTPUT_ROWS])
         self._kernel_out = np.empty(len(self._out_pos))
+        # kernels.state_outputs's positions (kernels.POS_*)
+        self._state_kernel_pos = np.array([rows["s_station"].start, rows["V"].start,
+                                           rows["gamma_s"].start,
+                                           rows["gamma_s"].stop - rows["gamma_s"].start])
         self._kernel: tuple[np.ndarray, ...] | None = None  # KernelModel.arrays()
         # (V-19) the linearisation-point inputs and the states they stand for
         self._eval_input_pos = np.concatenate(
@@ -188,27 +192,36 @@ class VehicleSlave(ModelSlave):
             raise FmuInputError(str(exc)) from exc
         self.t_now = t + h
 
+    def _s_lead(self) -> float:
+        """The leading wheelset's along-track position now (V-1) [m]."""
+        return float(self.v["s0"]) + self.speed * (self.t_now - self.t_start)
+
     def update_state_outputs(self) -> None:
         """The outputs of the state and time alone: stations and body motions."""
+        if self._kernel is not None:  # one call: kernels.state_outputs
+            kernels.state_outputs(self._flat["Real"], self.x, self._state_out_pos,
+                                  self._state_kernel_pos, self._stations_at_zero,
+                                  self._s_lead(), self.speed)
+            return
         v = self.v
         # (V-1) station_positions(p, s_lead) = s_lead + station_positions(p, 0)
-        v["s_station"][...] = (float(v["s0"]) + self.speed * (self.t_now - self.t_start)
-                               + self._stations_at_zero)
+        v["s_station"][...] = self._s_lead() + self._stations_at_zero
         v["V"][...] = self.speed
         self._flat["Real"][self._state_out_pos] = self.x
         v["gamma_s"][...] = 0.0
 
     def update_outputs(self) -> None:
-        self.update_state_outputs()
         # the outputs do not depend on the contact inputs (none is direct feedthrough:
         # the wheel loads use the truck accelerations, which the contact does not enter)
-        if self._kernel is not None:
-            kernels.output_terms(self.x, self._u_flat, self.speed, self._kernel,
-                                 self._kernel_out)
-            out = self._kernel_out
-        else:
-            out = output_array(self.x, self._track_frame(), self.params)
-        self._flat["Real"][self._out_pos] = out
+        if self._kernel is not None:  # one call: kernels.all_outputs
+            kernels.all_outputs(self._flat["Real"], self.x, self._state_out_pos,
+                                self._state_kernel_pos, self._stations_at_zero, self._s_lead(),
+                                self.speed, self._u_flat, self._kernel, self._kernel_out,
+                                self._out_pos)
+            return
+        self.update_state_outputs()
+        self._flat["Real"][self._out_pos] = output_array(self.x, self._track_frame(),
+                                                         self.params)
 
     # ------------------------------------------------------------------ state
     def model_state(self) -> dict[str, Any]:
