@@ -86,10 +86,12 @@ def test_outputs_equal_the_pure_model(track):
             s_dot = (s[:4] - s_prev) / (t - t_prev)
         s_prev, t_prev = s[:4], t
         y_l, y_r, d_l, d_r = irr(s[:4])
-        np.testing.assert_array_equal(track.get("y_irr_L"), y_l)
-        np.testing.assert_array_equal(track.get("y_irr_R"), y_r)
-        np.testing.assert_array_equal(track.get("v_irr_L"), d_l * s_dot)
-        np.testing.assert_array_equal(track.get("v_irr_R"), d_r * s_dot)
+        # to rounding: the FMU's compiled kernel (fmus/track/kernels.py) rounds the
+        # cosine sums' complex products in the last bit otherwise than numpy's array
+        # loops (tests/unit/test_track_kernels.py); the numpy path is bit-identical
+        for name, value in (("y_irr_L", y_l), ("y_irr_R", y_r), ("v_irr_L", d_l * s_dot),
+                            ("v_irr_R", d_r * s_dot)):
+            np.testing.assert_allclose(track.get(name), value, rtol=1e-13, atol=1e-18)
     # the irregularity is really there (class 3: about 12 mm RMS), the speed estimate right
     assert np.max(np.abs(track.get("y_irr_L"))) > 1e-4
     np.testing.assert_allclose(s_dot, SPEED, rtol=1e-9)
@@ -162,8 +164,10 @@ def test_run_in_measured_from_the_entry_spiral(fmu_path):
         inst.setup(params)
         for wheelsets in ([10.0, 22.9, 23.0, 24.5], [27.0, 40.0, 60.0, 25.0]):
             inst.set("s_station", np.concatenate([wheelsets, [0.0, 0.0, 0.0]]))
-            np.testing.assert_array_equal(inst.get("y_irr_L"), irr(np.array(wheelsets))[0])
-            np.testing.assert_array_equal(inst.get("y_irr_R"), irr(np.array(wheelsets))[1])
+            for side in (0, 1):  # to rounding (the compiled kernel, see above)
+                np.testing.assert_allclose(inst.get(("y_irr_L", "y_irr_R")[side]),
+                                           irr(np.array(wheelsets))[side], rtol=1e-13,
+                                           atol=1e-18)
         assert np.all(irr(np.array([10.0, 22.9, 23.0]))[0] == 0.0)
         assert np.all(irr(np.array([24.5, 27.0, 40.0]))[0] != 0.0)
 
