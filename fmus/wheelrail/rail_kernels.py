@@ -107,25 +107,15 @@ def evaluate_outputs(flat, flat_int, kin_idx, pos, out_rows, echo_src, y_el, v0,
     dv = np.empty(m)
     v_try = np.empty(m)
     for j in range(m):
-        v[j] = v0[j]
         slope[j] = min(slope0[j], 0.0)
-    if _contact(flat, kin_idx, v, pos, kin, ty, coef, on_tread, on_flange, has_onset, yfc,
-                yfc0, mu, law, max_iter, tol, modes_prev, out, modes, derail, oor, F) < 0:
-        return BAD_INPUT, 0, False
-    worst = 0.0
-    for j in range(m):  # (T-17) solve_rail_velocity, rail by rail
-        g[j] = rail_residual(v[j], y_el[j], k_r[j], c_r[j], F[j])
-        err[j] = abs(g[j]) / c_r[j]
-        worst = max(worst, err[j])
+        v_try[j] = v0[j]
+        dv[j] = 0.0
+    # (T-17) solve_rail_velocity, rail by rail; one contact call site (the first pass is
+    # the evaluation at v0), so the contact kernel is compiled into this one once
     iterations = 0
     status = CONVERGED
-    while worst > atol:
-        if iterations == max_iterations:
-            status = NOT_CONVERGED
-            break
-        for j in range(m):
-            dv[j] = 0.0 if err[j] <= atol else newton_correction(g[j], c_r[j], slope[j])
-            v_try[j] = v[j] + dv[j]
+    first = True
+    while True:
         if _contact(flat, kin_idx, v_try, pos, kin, ty, coef, on_tread, on_flange, has_onset,
                     yfc, yfc0, mu, law, max_iter, tol, modes_prev, out, modes, derail, oor,
                     F_new) < 0:
@@ -138,7 +128,17 @@ def evaluate_outputs(flat, flat_int, kin_idx, pos, out_rows, echo_src, y_el, v0,
             g[j] = rail_residual(v[j], y_el[j], k_r[j], c_r[j], F[j])
             err[j] = abs(g[j]) / c_r[j]
             worst = max(worst, err[j])
-        iterations += 1
+        if not first:
+            iterations += 1
+        first = False
+        if not worst > atol:
+            break
+        if iterations == max_iterations:
+            status = NOT_CONVERGED
+            break
+        for j in range(m):
+            dv[j] = 0.0 if err[j] <= atol else newton_correction(g[j], c_r[j], slope[j])
+            v_try[j] = v[j] + dv[j]
     p_out = pos[P_OUT]
     for i in range(out_rows.shape[0]):  # the contact outputs: one contiguous block
         for k in range(n):
