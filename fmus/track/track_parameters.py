@@ -14,6 +14,7 @@ Read by the variable table (``track_interface.py``), the slave's ``configure``,
 
 from __future__ import annotations
 
+from ..common.operating_point import TANGENT_LENGTH
 from ..common.parameters import Bounds, Param, rows
 from ..common.rails import C_RAIL, K_RAIL
 from ..common.units import FT, IN
@@ -33,7 +34,7 @@ PARAMETERS: tuple[Param, ...] = (
           description="'curve' (tangent, spiral, curve, exit spiral, tangent) or 'tangent'"),
     Param("hand", type="String", default="left", choices=HANDS,
           description="direction the curve turns: 'left' (kappa > 0) or 'right' (kappa < 0)"),
-    Param("tangent_length", "m", 100.0 * FT,
+    Param("tangent_length", "m", TANGENT_LENGTH,
           "tangent before the entry spiral; the spiral starts at s = tangent_length",
           bounds=Bounds(0.0, low_open=False)),
     Param("spiral_length", "m", 150.0 * FT, "entry spiral length (also <= pi R, T-4)",

@@ -5,7 +5,8 @@ by the variable table, the scenario loader and :func:`vehicle_from_values`);
 :func:`vehicle_from_values` is the pure function from parameter values to the
 parameter set and run constants, used by the slave's ``configure`` and by the
 in-process reference solver. The defaults are the study's runs (docs/model.md
-§3.1): 45 ft/s, 420 ft*lbf of drive torque on every axle.
+§3.1): 45 ft/s, 420 ft*lbf of drive torque on every axle, the leading wheelset
+at the start of the entry spiral (``common/operating_point.py``).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from ..common.operating_point import SPEED, TANGENT_LENGTH
 from ..common.parameters import Bounds, Param, ParameterError, check, plain
 from ..common.profiles import PROFILES
 from ..common.units import FT, LBF
@@ -44,10 +46,10 @@ PARAMETERS: tuple[Param, ...] = (
           "'k_px = 1.2e5 lbf/ft')"),
     Param("allow_gain_override", type="Boolean", default=False,
           description="accept a steering gain G more than 1% away from b/l_s"),
-    Param("speed", "m/s", 45.0 * FT, "constant forward speed; echoed as the output V",
+    Param("speed", "m/s", SPEED, "constant forward speed; echoed as the output V",
           bounds=Bounds(0.0, 100.0)),
-    Param("s0", "m", 0.0, "along-track position of the leading wheelset at the start time "
-          "(V-1)"),
+    Param("s0", "m", TANGENT_LENGTH, "along-track position of the leading wheelset at the "
+          "start time (V-1); default: the start of Track.fmu's default entry spiral"),
     Param("axle_torque", "N.m", 420.0 * LBF * FT,
           "drive torque on every axle, positive accelerates the spin (V-18)",
           bounds=Bounds(-1.0e5, 1.0e5, low_open=False)),

@@ -1,13 +1,14 @@
 """Variable table of WheelRail.fmu (docs/interfaces.md is generated from it; model.md §2).
 
 The parameters are the rows of ``wheelrail_parameters.py``; the rail inputs start
-at the rail rows' defaults (``common/rails.py``).
+at the rail rows' defaults (``common/rails.py``), the speed, spin and wheel loads
+at the demo's operating point (``common/operating_point.py``).
 """
 
 from __future__ import annotations
 
+from ..common.operating_point import ROLLING_RADIUS, SPEED, STATIC_WHEEL_LOAD
 from ..common.rails import C_RAIL, K_RAIL
-from ..common.units import FT, IN, LBF
 from ..common.variables import Var
 from .wheelrail_parameters import N_WHEELSETS, PARAMETERS
 
@@ -17,8 +18,6 @@ INPUTS = ("V", "y_ws", "vy_ws", "psi_ws", "dpsi_ws", "omega_ws", "Q_L", "Q_R",
           "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R", "kappa_ws", "phi_se_ws",
           "y_irr_L", "y_irr_R", "v_irr_L", "v_irr_R")
 _DEP = tuple(i for i in INPUTS if i != "phi_se_ws")
-_V0 = 45.0 * FT
-_Q0 = 0.25 * (70190 + 2 * 4697 + 4 * 4054) / 4 * LBF  # static wheel load
 
 
 def _out(name: str, unit: str, desc: str, type_: str = "Real") -> Var:
@@ -44,19 +43,19 @@ VARIABLES: tuple[Var, ...] = (
     # ---------------------------------------------------------------- parameters
     *(p.var() for p in PARAMETERS),
     # ---------------------------------------------------------------- inputs
-    Var("V", "input", "m/s", _V0, "forward speed of the vehicle (>= 0)"),
+    Var("V", "input", "m/s", SPEED, "forward speed of the vehicle (>= 0)"),
     Var("y_ws", "input", "m", 0.0, "wheelset lateral displacement from the centreline",
         size=_W),
     Var("vy_ws", "input", "m/s", 0.0, "wheelset lateral velocity", size=_W),
     Var("psi_ws", "input", "rad", 0.0, "wheelset yaw from the local tangent", size=_W),
     Var("dpsi_ws", "input", "rad/s", 0.0, "wheelset yaw rate relative to the track frame",
         size=_W),
-    Var("omega_ws", "input", "rad/s", _V0 / (14.0 * IN),
+    Var("omega_ws", "input", "rad/s", SPEED / ROLLING_RADIUS,
         "wheelset spin speed about +y (> 0 rolling forward)", size=_W),
-    Var("Q_L", "input", "N", _Q0, "track-normal load of the left wheel on its rail (> 0)",
-        size=_W),
-    Var("Q_R", "input", "N", _Q0, "track-normal load of the right wheel on its rail (> 0)",
-        size=_W),
+    Var("Q_L", "input", "N", STATIC_WHEEL_LOAD,
+        "track-normal load of the left wheel on its rail (> 0)", size=_W),
+    Var("Q_R", "input", "N", STATIC_WHEEL_LOAD,
+        "track-normal load of the right wheel on its rail (> 0)", size=_W),
     Var("k_rail_L", "input", "N/m", K_RAIL.default,
         "lateral stiffness of the left rail", size=_W),
     Var("k_rail_R", "input", "N/m", K_RAIL.default,
