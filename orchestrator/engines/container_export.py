@@ -222,16 +222,34 @@ def export_container(scenario: Scenario, out: Path, *, fmu_dir: Path | None = No
 _HOST_TYPES = {"Real": "Float64", "Integer": "Int32"}
 
 
+def nested_platforms(names: Sequence[str]) -> set[str]:
+    """The platforms (``binaries/<platform>/`` folders) every nested FMU of a container
+    archive with entries ``names`` has (nested FMUs unpacked in ``resources/<name>/``)."""
+    nested: dict[str, set[str]] = {}
+    for name in names:
+        parts = name.split("/")
+        if len(parts) > 4 and parts[0] == "resources" and parts[2] == "binaries" and parts[4]:
+            nested.setdefault(parts[1], set()).add(parts[3])
+    return set.intersection(*nested.values()) if nested else set()
+
+
 def _repack(src: Path, dst: Path) -> None:
-    """Copy fmpy's archive with two defects of fmpy 0.3.32's ``create_container_fmu``
+    """Copy fmpy's archive with three defects of fmpy 0.3.32's ``create_container_fmu``
     mended: the connections' ``variableType`` written as the FMI 2.0 name (``Real``),
-    which the host refuses at instantiation ("unknown variant `Real`"), and the stray
-    ``Container.zip`` the archive picks up of itself. Entries sorted, fixed timestamps."""
+    which the host refuses at instantiation ("unknown variant `Real`"); the stray
+    ``Container.zip`` the archive picks up of itself; and the container's binaries for
+    every platform fmpy ships (darwin64, linux64, win64) whether or not the nested FMUs
+    have one, so that the archive declared a platform it cannot run on: only the
+    platforms every nested FMU has are kept (:func:`nested_platforms`). Entries
+    sorted, fixed timestamps."""
     import json
     import zipfile
 
     with zipfile.ZipFile(src) as zin:
         names = sorted(n for n in zin.namelist() if n != "Container.zip")
+        keep = nested_platforms(names)
+        names = [n for n in names if not (n.startswith("binaries/") and n.count("/") >= 2
+                                          and n.split("/")[1] not in keep)]
         tmp = dst.with_name(dst.name + ".tmp")
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
             for name in names:

@@ -85,3 +85,19 @@ def test_container_parameter_changes_reach_the_nested_fmu(fake_container, tmp_pa
     k = rows[0].index("wheelrail.mode[1]")
     mode = np.array([float(r[k]) for r in rows[1:]])
     assert not mode.any()  # 2 * 0.08128 s > 0.1 s
+
+
+def test_container_declares_only_the_platforms_its_nested_fmus_have(fake_container):
+    """fmpy ships the container host for darwin64, linux64 and win64; the archive keeps
+    the host only for the platforms every nested FMU has a binary for."""
+    import zipfile
+
+    from railcosim.orchestrator.engines.container_export import nested_platforms
+
+    with zipfile.ZipFile(fake_container) as zf:
+        names = zf.namelist()
+    own = {n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2}
+    nested = {n.split("/")[1] for n in names if n.startswith("resources/") and n.endswith(".so")}
+    assert len(nested) == 3  # Track, WheelRail, Vehicle: each with a linux64 binary
+    assert "linux64" in own and "darwin64" not in own
+    assert own == nested_platforms(names)
