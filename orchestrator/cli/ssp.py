@@ -24,7 +24,7 @@ def export_ssp_cmd(
     from ..errors import RailcosimError
     from ..study.runner import build_system
     from ..study.scenario import load_scenario
-    from ..study.ssp import export_ssp, validate_ssp
+    from ..study.ssp import export_ssp, parameter_set_name, validate_ssp
     from .common import parse_sets
     from .output_check import output_file
 
@@ -36,7 +36,8 @@ def export_ssp_cmd(
     except RailcosimError as exc:
         typer.echo(f"railcosim: {exc}", err=True)
         raise typer.Exit(2) from exc
-    typer.echo(f"wrote {path}")
+    typer.echo(f"wrote {path}; parameter set {parameter_set_name(sc)!r} (every component's "
+               "parameters; ecos applies it only by name: docs/interfaces.md, \"Other hosts\")")
     if validate:
         problems = validate_ssp(path)
         if problems:

@@ -11,7 +11,9 @@ An ``.ssp`` written by :func:`export_ssp` is a zip holding
     ``y_ws[1] -> y_ws[1]`` ...); the ``Units`` used; ``DefaultExperiment`` with the
     scenario's end time;
 ``resources/<role>.ssv``
-    the parameter values the scenario maps onto that FMU (SI, with units);
+    the parameter values the scenario maps onto that FMU (SI, with units), every
+    one a ``ParameterSet`` named after the scenario (:func:`parameter_set_name`):
+    hosts that apply parameter sets by name (ecos) apply all three with one name;
 ``resources/<File>.fmu``
     the FMUs themselves;
 ``resources/railcosim_scenario.toml``, ``resources/railcosim_overrides.json``
@@ -103,9 +105,16 @@ def value_text(value: Any, typ: str) -> str:
     return str(value)
 
 
-def _ssv(role: str, params: Mapping[str, Any], variables: Mapping[str, _Var],
+def parameter_set_name(scenario: Any) -> str:
+    """The name of the exported parameter set: the scenario's name, the same in every
+    component's SSV (ecos gathers the components' sets of one name into one set and
+    applies it only when given that name, ``init(parameter_set=...)``)."""
+    return str(scenario.name)
+
+
+def _ssv(set_name: str, params: Mapping[str, Any], variables: Mapping[str, _Var],
          units: dict[str, Any]) -> bytes:
-    root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": role})
+    root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": set_name})
     ps = ET.SubElement(root, _q("ssv", "Parameters"))
     for name, value in params.items():
         names = _scalar_names(variables, name) or [name]
@@ -193,7 +202,8 @@ def export_ssp(scenario: Any, system: SystemDescription, out: Path, *,
         pb = ET.SubElement(el, _q("ssd", "ParameterBindings"))
         ET.SubElement(pb, _q("ssd", "ParameterBinding"),
                       {"source": f"resources/{role}.ssv"})
-        files[f"resources/{role}.ssv"] = _ssv(role, comp.parameters, variables[role], units)
+        files[f"resources/{role}.ssv"] = _ssv(parameter_set_name(scenario), comp.parameters,
+                                              variables[role], units)
         files[src] = Path(comp.path).read_bytes()
     cel = ET.SubElement(sysel, _q("ssd", "Connections"))
     for c in conns:
