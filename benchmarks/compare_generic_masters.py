@@ -9,7 +9,10 @@ same code (results.summarize):
 1. railcosim's master (``railcosim run``, the default engine);
 2. libcosim's own master (``railcosim run --engine libcosim``);
 3. the whole system as one FMU (``railcosim export-fmu``) under ``fmpy simulate``
-   (a fresh interpreter), recording the outputs the summary reads.
+   (a fresh interpreter), recording the outputs the summary reads at every 0.5 ms
+   step (``--output-interval``: fmpy's default doubles the DefaultExperiment's step
+   until at most 1000 samples remain, 16 ms for the demo, and fmpy also steps the
+   container by that interval).
 
 Wall times are of each run alone (numba compilation included for 2 and 3: both
 hosts unpack the FMUs into fresh folders).
@@ -47,8 +50,8 @@ def run_container(sc, workdir: Path):
     names = [f"{role}.{row}[{i + 1}]" for role, row, i in columns]
     out_csv = workdir / "container.csv"
     cmd = [sys.executable, "-c", "import sys; from fmpy.cli import main; sys.exit(main())",
-           "simulate", str(fmu), "--stop-time", repr(sc.t_end_s), "--output-file",
-           str(out_csv), "--output-variables", *names]
+           "simulate", str(fmu), "--stop-time", repr(sc.t_end_s), "--output-interval",
+           repr(STEP_S), "--output-file", str(out_csv), "--output-variables", *names]
     wall0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - wall0
