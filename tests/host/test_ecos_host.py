@@ -6,8 +6,8 @@ given its name (ecos's simulation.cpp); the export names every component's set a
 the scenario, so one name applies all three, and the FMUs' defaults are the demo's
 operating point, so the plain ``init()`` runs the demo too (docs/interfaces.md,
 "Other hosts"). Targets against railcosim's master on the demo (issue 22): first
-two-point contact times within 2 ms, steady force of the leading outer wheel within
-0.01 %.
+two-point contact times within 2 ms (met at a 0.25 ms step), steady force of the
+leading outer wheel within 0.01 %.
 """
 
 from __future__ import annotations
@@ -91,29 +91,22 @@ def test_ecos_command_line_runs_the_ssp(tmp_path):
 
 
 @pytest.mark.usefixtures("ecos")
-def test_ecos_plain_init_matches_the_masters_on_the_demo(tmp_path):
-    """The steady force within 0.01 % of railcosim's master (issue 22's target); the
-    first two-point contacts where libcosim, the other fixed-step Jacobi master run on
-    the same package, has them: one step later in libcosim's record, whose observer
-    reads a feedthrough output before the step's transfer ("Recording" above). Against
-    the master's located instants they are 0.0-2.4 ms late (issue 22 asks 2 ms;
-    wheelset 2 misses by 0.4 ms at 0.5 ms: docs/interfaces.md, "Host matrix")."""
+def test_ecos_plain_init_matches_the_master_on_the_demo(tmp_path):
+    """Issue 22's targets for ecos's plain ``init()`` on the exported demo: first
+    two-point contacts within 2 ms of railcosim's master's located instants, steady
+    force within 0.01 %. At a 0.25 ms step (at 0.5 ms wheelset 2 comes 2.42 ms late,
+    a Jacobi master's lag on the slow flange approach: docs/interfaces.md, "Host
+    matrix"); never before the located instant."""
     import host_matrix
 
     from railcosim.orchestrator.study.runner import run_scenario
 
     sc = load_scenario(DEMO)
     ref = run_scenario(sc).summary
-    second = run_scenario(sc.with_updates(engine="libcosim")).summary
-    got = host_matrix.run_host("ecos", sc, tmp_path)[0].summary
-    h = host_matrix.STEP_S
-    for ws_ref, ws_second, ws in zip(ref["wheelsets"], second["wheelsets"], got["wheelsets"],
-                                     strict=True):
+    got = host_matrix.run_host("ecos", sc, tmp_path, step_s=0.25e-3)[0].summary
+    for ws_ref, ws in zip(ref["wheelsets"], got["wheelsets"], strict=True):
         t, t_ref = ws["first_two_point_time_s"], ws_ref["first_two_point_time_s"]
-        assert t == pytest.approx(ws_second["first_two_point_time_s"] - h, abs=1e-6)
-        assert t_ref <= t + 1e-9 and t - t_ref < 6 * h  # never before the located instant
-    assert got["wheelsets"][0]["first_two_point_time_s"] == pytest.approx(
-        ref["wheelsets"][0]["first_two_point_time_s"], abs=2e-3)
+        assert t_ref - 1e-9 <= t <= t_ref + 2e-3
     lo_ref, lo = ref["leading_outer_wheel"], got["leading_outer_wheel"]
     assert lo["lateral_force_steady_N"] == pytest.approx(lo_ref["lateral_force_steady_N"],
                                                         rel=1e-4)
