@@ -2,7 +2,7 @@
 environment a non-Python host needs to load the FMUs.
 
 ``preload_env(fmus)``: an FMU whose library loads libpython itself (the railcosim
-loader, recognised by its exported ``railcosimLoaderInfo``) needs nothing; one that
+loader: ``self_loading``) needs nothing; one that
 does not needs libpython preloaded and the environment's site-packages on
 ``PYTHONPATH`` (docs/interfaces.md, "What a host needs"). ``RAILCOSIM_HOST_PRELOAD=1``
 forces the preload, ``=0`` forbids it (to test the self-loading runtime alone).
@@ -22,7 +22,8 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-LOADER_SYMBOL = "railcosimLoaderInfo"
+#: the railcosim runtime library that the loader packed as the FMU binary loads
+RUNTIME_LIBRARY = "railcosim_fmi2.so"
 ECOSPY = "ecospy==0.7.2"
 FMU_MANIPULATION_TOOLBOX = "fmu-manipulation-toolbox==2.0"
 
@@ -81,16 +82,21 @@ def libpython() -> Path | None:
 
 
 def self_loading(fmu: Path) -> bool:
-    """Whether the FMU's linux64 library exports the railcosim loader's symbol."""
+    """Whether the FMU's linux64 binary is railcosim's loader: the runtime library
+    (``RUNTIME_LIBRARY``) packed beside it, and the FMU's own library needing no
+    Python symbol from the process (it loads libpython itself when there is none)."""
     nm = shutil.which("nm")
     with zipfile.ZipFile(fmu) as zf, tempfile.TemporaryDirectory() as tmp:
-        libs = [n for n in zf.namelist() if n.startswith("binaries/linux64/") and n.endswith(".so")]
-        if not libs or nm is None:
+        names = zf.namelist()
+        libs = [n for n in names if n.startswith("binaries/linux64/") and n.endswith(".so")
+                and not n.endswith("/" + RUNTIME_LIBRARY)]
+        if nm is None or len(libs) != 1 or f"binaries/linux64/{RUNTIME_LIBRARY}" not in names:
             return False
         lib = Path(zf.extract(libs[0], tmp))
-        out = subprocess.run([nm, "-D", "--defined-only", str(lib)], capture_output=True,
+        out = subprocess.run([nm, "-D", "--undefined-only", str(lib)], capture_output=True,
                              text=True).stdout
-    return LOADER_SYMBOL in out
+    return not any(line.split()[-1].startswith(("Py", "_Py")) for line in out.splitlines()
+                   if line.split())
 
 
 def preload_env(fmus: list[Path]) -> dict[str, str]:
