@@ -21,3 +21,7 @@ class CoSimulationError(RailcosimError):
 
 class SweepError(RailcosimError, ValueError):
     """A sweep definition (``--vary`` key, value or range) is invalid; lists every problem."""
+
+
+class ClusterError(RailcosimError):
+    """The Dask scheduler given by ``--scheduler`` cannot be reached or used."""

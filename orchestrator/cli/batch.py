@@ -72,7 +72,8 @@ def execute_with_progress(tasks: list, out: Path, *, table: str, workers: int | 
                           scheduler: str | None, quiet: bool, run_fn=None,
                           folder: str = "runs") -> list[dict]:
     """``sweep.execute`` with the progress display; Ctrl-C exits 130 (the table holds
-    what finished; the same command resumes)."""
+    what finished; the same command resumes); a scheduler that does not answer exits 2."""
+    from ..errors import ClusterError
     from ..study.sweep import BatchInterrupted, execute
 
     try:
@@ -81,6 +82,8 @@ def execute_with_progress(tasks: list, out: Path, *, table: str, workers: int | 
                            run_fn=run_fn, on_record=on_record)
     except BatchInterrupted as exc:
         raise fail(str(exc), EXIT_INTERRUPTED) from None
+    except ClusterError as exc:
+        raise fail(str(exc)) from None
     except KeyboardInterrupt:
         raise fail("interrupted twice: stopped at once; finished runs are in "
                     f"{out / folder}/; the same command resumes", EXIT_INTERRUPTED) from None

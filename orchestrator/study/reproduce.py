@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError, SweepError
-from .sweep import RunFn, RunTask, default_workers, execute, inputs_digest
+from .cluster import default_workers
+from .sweep import RunFn, RunTask, execute, inputs_digest
 
 PAPER_DIR = Path("scenarios") / "paper"
 TABLE = "runs"

@@ -35,7 +35,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
 import re
 import time
 import traceback
@@ -46,6 +45,7 @@ from typing import Any
 
 from .. import interrupt
 from ..errors import RailcosimError, ScenarioError, SweepError
+from .cluster import make_client
 
 #: Shorthands accepted by ``--vary`` besides ``section.key`` and unique bare keys.
 KEY_ALIASES = {
@@ -465,26 +465,6 @@ def _failure_record(task: RunTask, exc: BaseException, *, worker_died: bool) -> 
     return RunRecord(run_id=task.run_id, status=STATUS_FAILED, error=error, wall_time_s=wall,
                      params=dict(task.params), attempts=attempts, worker_died=worker_died,
                      out_dir=str(out), inputs_digest=task.inputs_digest).as_dict()
-
-
-def default_workers() -> int:
-    return max(1, os.cpu_count() or 1)
-
-
-def make_client(workers: int | None = None, scheduler: str | None = None):
-    """``(client, cluster)``: a Client on ``scheduler``, or on a new LocalCluster."""
-    import logging
-
-    import dask
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        return Client(scheduler), None
-    n = workers or default_workers()
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
-        cluster = LocalCluster(n_workers=n, processes=True, threads_per_worker=1,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
-    return Client(cluster), cluster
 
 
 def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "sweep",
