@@ -25,6 +25,7 @@ Bundled into every FMU: standard library only.
 
 from __future__ import annotations
 
+import re
 from types import MappingProxyType
 from typing import NamedTuple
 
@@ -82,3 +83,15 @@ TABLE1_POUND_FORCE: MappingProxyType[str, str] = MappingProxyType({
     "ft*lb*s/rad": "ft*lbf*s/rad",
     "ft*lb": "ft*lbf",
 })
+
+
+def starts_with_number(text: str) -> bool:
+    """Whether ``text`` begins with a number: how every quantity is written, ``"25 ft"``.
+
+    A unit alone is not a value: pint reads ``"ft"`` as 1 ft, and the scenario loader
+    refuses it as it refuses a number without its unit (docs/orchestrator.md).
+    """
+    return _NUMBER_FIRST.match(text) is not None
+
+
+_NUMBER_FIRST = re.compile(r"^\s*[-+]?(?:[0-9]|\.[0-9])")

@@ -30,7 +30,6 @@ spiral at most a quarter circle, the cant angle) are the layout's own
 from __future__ import annotations
 
 import difflib
-import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -39,7 +38,7 @@ from types import MappingProxyType
 from typing import Any
 
 from railcosim.fmus.common.parameters import Bounds
-from railcosim.fmus.common.units import FT
+from railcosim.fmus.common.units import FT, starts_with_number
 
 from ..errors import ScenarioError
 from . import parameter_binding as binding
@@ -236,6 +235,9 @@ def parse_quantity(text: Any, unit: str) -> tuple[float | None, str | None]:
         return None, f"expected a quantity with a unit, e.g. \"1 {unit}\""
     if isinstance(text, (int, float)):
         return None, f"missing unit (write e.g. \"{text} {_example_unit(unit)}\")"
+    if not starts_with_number(text):  # pint reads a bare "ft" as 1 ft
+        return None, (f"missing number (a unit alone is not a value; write e.g. "
+                      f"\"25 {_example_unit(unit)}\")")
     u = ureg()
     try:
         q = u.Quantity(text.strip())
@@ -509,9 +511,6 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
 _REQUIRED = {"vehicle": ("speed", "truck"), "contact": ("profile",), "run": ("t_end",)}
 
 
-_NUMBER_FIRST = re.compile(r"^\s*[-+]?(\d|\.\d)")
-
-
 def _fmu_value(where: str, value: Any, problems: list[str]) -> Any:
     """An extra FMU parameter: numbers and plain strings as given; '<number> <unit>' to SI.
 
@@ -520,7 +519,7 @@ def _fmu_value(where: str, value: Any, problems: list[str]) -> Any:
     that name (``"csv"`` would read as centisievert·volt).
     """
     if isinstance(value, str):
-        if not _NUMBER_FIRST.match(value):
+        if not starts_with_number(value):
             return value
         try:
             q = ureg().Quantity(value)

@@ -72,6 +72,20 @@ def test_missing_unit():
     assert "track.spiral = 150: missing unit" in msg
 
 
+@pytest.mark.parametrize("key,text", [("spiral", "ft"), ("spiral", " ft"), ("tangent", "m"),
+                                      ("rail_stiffness", "lbf/ft"), ("degrees", "deg")])
+def test_a_unit_without_a_number_is_refused_like_a_number_without_a_unit(key, text):
+    """pint alone reads "ft" as 1 ft, a value nobody wrote."""
+    msg = problems(with_(track={key: text}))
+    assert f'track.{key} = "{text}": missing number (a unit alone is not a value' in msg
+
+
+@pytest.mark.parametrize("text,metres", [("25 ft", 25 * FT), ("+25ft", 25 * FT),
+                                         (".5 m", 0.5), ("1e2 m", 100.0), (" 3 m", 3.0)])
+def test_a_number_first_reads_with_or_without_a_space(text, metres):
+    assert parse_quantity(text, "m") == (pytest.approx(metres), None)
+
+
 def test_wrong_dimension_and_pound_mass_hint():
     msg = problems(with_(track={"rail_stiffness": "1.0e7 lb/ft", "spiral": "3 s"}))
     assert "use 'lbf' for pound force" in msg
