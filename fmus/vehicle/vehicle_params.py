@@ -50,6 +50,12 @@ def units_of(dimension: str) -> list[str]:
     return [u for u in (*UNITS, *TABLE1_POUND_FORCE) if unit_of(u, dimension) is not None]
 
 
+def si_spelling(dimension: str) -> str:
+    """The spelling of the SI unit of ``dimension`` (factor 1) in :data:`UNITS`."""
+    return next(u for u, unit in UNITS.items()
+                if unit.dimension == dimension and unit.factor == 1.0)
+
+
 class VehicleParameterError(ValueError):
     """A vehicle parameter file or override is invalid (names file, key, value, allowed)."""
 

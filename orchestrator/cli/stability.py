@@ -37,24 +37,6 @@ def _pairs(items: list[str] | None, option: str) -> dict[str, str]:
     return out
 
 
-def _vehicle_params(items: dict[str, str]) -> dict[str, float]:
-    from railcosim.fmus.vehicle.vehicle_params import VehicleParams
-
-    fields = set(VehicleParams.__dataclass_fields__)
-    out = {}
-    for k, v in items.items():
-        if k not in fields:
-            raise _fail(f"--vehicle-param {k}: not a vehicle parameter; allowed: "
-                        + ", ".join(sorted(fields)))
-        try:
-            out[k] = float(v)
-        except ValueError:
-            raise _fail(f"--vehicle-param {k}={v!r}: expected a number in SI units") from None
-        if not out[k] >= 0.0:
-            raise _fail(f"--vehicle-param {k}={v!r}: allowed >= 0 (SI)")
-    return out
-
-
 @app.command()
 def stability(
     scenario: Path = typer.Argument(..., help="scenario TOML file (vehicle, profile, rails)"),
@@ -66,8 +48,10 @@ def stability(
                                     "damper_removed"),
     set_: list[str] = typer.Option(None, "--set", help="scenario override section.key=value"),
     vehicle_param: list[str] = typer.Option(None, "--vehicle-param",
-                                            help="vehicle parameter override NAME=VALUE (SI), "
-                                            "e.g. k_b2=1355.8"),
+                                            help="vehicle parameter override NAME=VALUE, a "
+                                            "Table 1 key, SI without a unit (k_b2=1355.8) "
+                                            "or with one (k_px=1.2e5lbf/ft); checked as "
+                                            "the Vehicle FMU checks its overrides"),
     saturated: bool = typer.Option(False, "--saturated-tangent",
                                    help="linearise the saturated creep law at the centred "
                                    "state instead of linear creep"),
@@ -89,23 +73,34 @@ def stability(
         summary_lines,
         write_outputs,
     )
+    from ..study.vehicle_overrides import (
+        vehicle_param_pieces,
+        vehicle_problem,
+        with_vehicle_overrides,
+    )
     from .output_check import output_dir
 
     try:
         output_dir(out, "--out")  # before any work: a bad output location is one line
         lo, hi = parse_speed_range(speeds)
         grid = speed_grid(lo, hi, n_speeds)
-        sc = load_scenario(scenario, _pairs(set_, "--set"))
+        sets = _pairs(set_, "--set")
+        sc = load_scenario(scenario, sets)
+        pieces = vehicle_param_pieces(_pairs(vehicle_param, "--vehicle-param"))
+        if pieces:
+            sc = load_scenario(scenario, with_vehicle_overrides(sets, sc, pieces))
+            problem = vehicle_problem(sc, fmu_dir)
+            if problem:
+                raise _fail(f"--vehicle-param {'; '.join(pieces)}: {problem}")
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
-    overrides = _vehicle_params(_pairs(vehicle_param, "--vehicle-param"))
     readings = DAMPER_READINGS if reading is Reading.both else (reading.value,)
     if sc.track.layout != "tangent" and not on_scenario_track:
         typer.echo(f"note: the scenario's {sc.track.layout} track is not used: the analysis "
                    "is about centred running on tangent track (the scenario gives the vehicle, "
                    "the profile pair and the rails)")
     try:
-        run = run_stability(sc, grid, readings=readings, overrides=overrides,
+        run = run_stability(sc, grid, readings=readings,
                             linear_creep=not saturated, use_scenario_track=on_scenario_track,
                             fmu_dir=fmu_dir)
     except RailcosimError as exc:

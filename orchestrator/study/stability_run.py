@@ -91,6 +91,8 @@ class StabilityRun:
     wall_time_s: float
     overrides: Mapping[str, float]
     linear_creep: bool
+    #: the Vehicle FMU's ``overrides`` text the scenario gives (``--vehicle-param`` included)
+    vehicle_overrides: str = ""
 
 
 def run_stability(sc: Scenario, speeds: Sequence[float], *,
@@ -107,7 +109,9 @@ def run_stability(sc: Scenario, speeds: Sequence[float], *,
         scans[reading] = scan(sm.linearise, speeds, reading)
     return StabilityRun(scenario=sc.name, speeds=np.asarray(speeds), scans=scans,
                         wall_time_s=time.perf_counter() - wall,
-                        overrides=dict(overrides or {}), linear_creep=linear_creep)
+                        overrides=dict(overrides or {}), linear_creep=linear_creep,
+                        vehicle_overrides=str(sc.fmu_parameters.get("vehicle", {})
+                                              .get("overrides", "") or ""))
 
 
 def paper_reading_note() -> str:
@@ -123,7 +127,8 @@ def to_json(run: StabilityRun) -> dict[str, Any]:
         "scenario": run.scenario, "track": "tangent",
         "creep": "linear (Kalker, no saturation)" if run.linear_creep
         else "saturated law, tangent at the centred state",
-        "overrides_SI": dict(run.overrides), "wall_time_s": run.wall_time_s,
+        "overrides_SI": dict(run.overrides), "vehicle_overrides": run.vehicle_overrides,
+        "wall_time_s": run.wall_time_s,
         "paper_reading": paper_reading_note(),
     }
     for reading, sc in run.scans.items():

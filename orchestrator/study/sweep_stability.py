@@ -38,15 +38,15 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from ..errors import RailcosimError, ScenarioError, SweepError
+from ..errors import ScenarioError, SweepError
 from .scenario import Scenario, load_scenario, parse_quantity
 from .sweep import RunTask, axis_values, build_grid, inputs_digest, resolve_key, run_id
+from .vehicle_overrides import vehicle_override, vehicle_problem, with_vehicle_overrides
 
 KIND = "stability"
 TABLE = "stability_sweep"
 POINTS = "points"
 SPEED_KEY = "vehicle.speed"
-VEHICLE_OVERRIDES_KEY = "fmu.vehicle.parameters.overrides"
 DEFAULT_SPEEDS = "20..250 mph"
 DEFAULT_N_SPEEDS = 24
 #: scenario keys that read something the linear model has (model.md §5.1); the
@@ -148,47 +148,6 @@ def speed_value(item: str, text: str) -> tuple[float | None, str | None]:
     if not (math.isfinite(v) and v > 0.0):
         return None, f"--vary {item!r}: speed {text!r} ({v:g} m/s): allowed > 0 m/s"
     return v, None
-
-
-def vehicle_override(name: str, text: str) -> str:
-    """``k_px`` and ``"1.2e5lb/ft"`` -> ``"k_px = 1.2e5 lb/ft"`` (the Vehicle FMU's form)."""
-    import re
-
-    m = re.match(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$", text)
-    return f"{name} = {m.group(1)} {m.group(2)}".rstrip() if m else f"{name} = {text.strip()}"
-
-
-def with_vehicle_overrides(sc_overrides: Mapping[str, str], base: Scenario,
-                           pieces: Sequence[str]) -> dict[str, str]:
-    """The scenario overrides with ``pieces`` appended to the Vehicle FMU's ``overrides``
-    (after the scenario's own, which they replace key by key)."""
-    if not pieces:
-        return dict(sc_overrides)
-    own = str(base.fmu_parameters.get("vehicle", {}).get("overrides", "") or "")
-    text = "; ".join([p for p in (own.strip(),) if p] + list(pieces))
-    return {**sc_overrides, VEHICLE_OVERRIDES_KEY: json.dumps(text)}
-
-
-def vehicle_problem(sc: Scenario, fmu_dir: str | None) -> str | None:
-    """The Vehicle FMU's own complaint about ``sc``'s vehicle parameters, or None.
-
-    The values go through the Vehicle's parameter table and ``vehicle_from_values``,
-    the pure functions its ``configure`` runs. The speed is left out: a stability point
-    sets it in the linear model, over a range the run's bound does not cover."""
-    from railcosim.fmus.common.parameters import ParameterError, defaults
-    from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS, vehicle_from_values
-
-    from .stability_run import tangent_system
-
-    system = tangent_system(sc, fmu_dir=None if fmu_dir is None else Path(fmu_dir))
-    values = defaults(PARAMETERS)
-    values.update({k: v for k, v in system.components["vehicle"].parameters.items()
-                   if k in values and k != "speed"})
-    try:
-        vehicle_from_values(values)
-    except (ParameterError, RailcosimError, ValueError) as exc:
-        return str(exc)
-    return None
 
 
 # ---------------------------------------------------------------------- grid

@@ -105,6 +105,15 @@ def test_unstable_at_every_speed_is_stated(fmu_dir, tmp_path):
     (["--speeds", "20..30 parsecs"], "--speeds"),
     (["--on-scenario-track"], "tangent track"),
     (["--vehicle-param", "k_nope=1"], "not a vehicle parameter"),
+    # the Vehicle FMU's own check of its overrides, as a run applies it
+    (["--vehicle-param", "px_breakpoints=1"], "px_breakpoints.value = 1.0; allowed: a list"),
+    (["--vehicle-param", "k_px=-1"], "k_px = -1.0 N/m; allowed: > 0.0"),
+    (["--vehicle-param", "k_px=1e5 lbf"], "is a force; k_px needs a stiffness"),
+    # names that are not Table 1 keys the model reads: where they are set instead
+    (["--vehicle-param", "profile=5"], "set it with the scenario key contact.profile"),
+    (["--vehicle-param", "truck_design=1"], "set it with the scenario key vehicle.truck"),
+    (["--vehicle-param", "m_w=1000"], "override W_w in N"),
+    (["--vehicle-param", "h_c=1"], "the model does not use it"),
 ])
 def test_bad_input_exits_2_without_traceback(args, message, tmp_path):
     res = CliRunner().invoke(app, ["stability", str(DEMO), "--out", str(tmp_path), *args])
@@ -123,3 +132,29 @@ def test_large_disturbance_decays_below_and_grows_above_the_nonlinear_critical_s
     low, high = response(system, 50.0, t_end=2.0), response(system, 62.5, t_end=2.0)
     assert not low.limit_cycle and low.window_peaks[-1] < 0.3 * low.window_peaks[0]
     assert high.limit_cycle and high.window_peaks[-1] > high.window_peaks[1]
+
+
+def test_a_vehicle_param_reaches_the_model_in_si_or_in_its_unit(fmu_dir, tmp_path):
+    """k_px in lbf/ft and the same value bare (SI) give the eigenvalues of the model with
+    k_px set directly (not those of Table 1's k_px)."""
+    from railcosim.fmus.common.units import FT, LBF
+
+    k_px = 2.0e5  # lbf/ft (Table 1's conventional truck: 1.0e6 lb/ft)
+    runs = {}
+    for name, value in (("unit", f"{k_px:g}lbf/ft"), ("si", f"{k_px * LBF / FT!r}")):
+        out = tmp_path / name
+        res = CliRunner().invoke(app, ["stability", str(DEMO), "--speeds", "40..50 m/s",
+                                       "--n-speeds", "2", "--reading", "damper_removed",
+                                       "--no-plots", "--out", str(out), "--fmu-dir",
+                                       str(fmu_dir), "--vehicle-param", f"k_px={value}"])
+        assert res.exit_code == 0, res.output
+        runs[name] = json.loads((out / "stability.json").read_text())
+    assert runs["unit"]["vehicle_overrides"].endswith(f"k_px = {k_px:g} lbf/ft")
+    assert runs["si"]["vehicle_overrides"].endswith(" N/m")
+    direct = StabilityModel(_system(fmu_dir), "damper_removed",
+                            {"k_px": k_px * LBF / FT}).linearise(40.0).least_damped
+    table1 = StabilityModel(_system(fmu_dir), "damper_removed").linearise(40.0).least_damped
+    for data in runs.values():
+        first = data["damper_removed"]["speeds"][0]["eigenvalues"][0]
+        assert complex(first["re"], first["im"]) == pytest.approx(direct.eigenvalue, rel=1e-9)
+    assert abs(direct.eigenvalue - table1.eigenvalue) > 1e-3  # the parameter matters

@@ -19,13 +19,12 @@ from railcosim.orchestrator.study.sweep import build_grid, run_id
 from railcosim.orchestrator.study.sweep_stability import (
     POINTS,
     SPEED_KEY,
-    VEHICLE_OVERRIDES_KEY,
     build_stability_grid,
     make_study,
     point_summary,
     table_lines,
-    vehicle_override,
 )
+from railcosim.orchestrator.study.vehicle_overrides import VEHICLE_OVERRIDES_KEY, vehicle_override
 
 REPO = Path(__file__).resolve().parents[2]
 DEMO = REPO / "scenarios" / "paper" / "conventional_new_aar.toml"
