@@ -15,7 +15,7 @@ def export_fmu_cmd(
     out: Path = typer.Option(..., "--out", "-o", help="the .fmu file to write"),
     set_: list[str] = typer.Option(None, "--set", help="override: section.key=value"),
     validate: bool = typer.Option(True, "--validate/--no-validate",
-                                  help="run fmpy's validator on the written FMU"),
+                                  help="check the written FMU as `railcosim validate` does"),
 ) -> None:
     """Pack the scenario's three FMUs and their connections into one FMI 2.0
     co-simulation FMU (fmpy's container, fixed step 0.5 ms).
@@ -39,11 +39,12 @@ def export_fmu_cmd(
     params, outputs = exposed_names(path, "parameter"), exposed_names(path, "output")
     typer.echo(f"wrote {path}: {len(params)} parameters, {len(outputs)} outputs; "
                f"fixed step {STEP_S:g} s, stop time {sc.t_end_s:g} s")
-    if validate:
-        from fmpy.validation import validate_fmu
+    if validate:  # the check `railcosim validate` applies to it
+        from railcosim.fmus.buildtools.fmu_validate import validate as validate_fmu
+        from railcosim.fmus.buildtools.fmu_validate import verdict_text
 
-        problems = validate_fmu(str(path))
-        if problems:
-            typer.echo("fmpy validate:\n  " + "\n  ".join(problems), err=True)
+        verdict = validate_fmu(path)
+        typer.echo(verdict_text(verdict), err=not verdict.compliant)
+        if not verdict.compliant:
             raise typer.Exit(1)
-        typer.echo(f"{path.name}: valid (fmpy validate); run it with `fmpy simulate {path}`")
+        typer.echo(f"run it with `fmpy simulate {path}`")

@@ -48,6 +48,7 @@ def validate(
     """Check FMUs with fmpy's validator and railcosim's interface promises, and the
     wiring of a system (the default one, or --scenario's) for algebraic loops."""
     from railcosim.fmus.buildtools.fmu_validate import validate as validate_one
+    from railcosim.fmus.buildtools.fmu_validate import verdict_text
 
     paths = fmus or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
     if not paths and scenario is None:
@@ -57,14 +58,8 @@ def validate(
     failed = 0 if fmus or scenario is not None else _check_wiring(None)
     for p in paths:
         verdict = validate_one(p)
-        if verdict.compliant:
-            typer.echo(f"{p.name}: compliant ({verdict.n_variables} variables; "
-                       "fmpy validate: no problems)")
-        else:
-            failed += 1
-            typer.echo(f"{p.name}: NOT compliant, {len(verdict.problems)} problem(s):")
-            for problem in verdict.problems:
-                typer.echo(f"  - {problem}")
+        failed += not verdict.compliant
+        typer.echo(verdict_text(verdict))
     if scenario is not None:
         failed += _check_wiring(scenario)
     if failed:
@@ -77,6 +72,7 @@ def _check_wiring(scenario: Path | None) -> int:
     from fmpy import read_model_description
 
     from ..engine.fmu_instance import rows_of
+    from ..engine.interface_check import connections_made, fmu_file_problems
     from ..engine.system import default_system
     from ..engine.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
     from ..errors import RailcosimError
@@ -86,6 +82,9 @@ def _check_wiring(scenario: Path | None) -> int:
     try:
         system = (default_system(DEFAULT_FMU_DIR) if scenario is None
                   else build_system(load_scenario(scenario)))
+        unreadable = fmu_file_problems({r: c.path for r, c in system.components.items()})
+        if unreadable:
+            raise RailcosimError("; ".join(unreadable))
         deps, rows = {}, {}
         for role, comp in system.components.items():
             md = read_model_description(str(comp.path))
@@ -94,8 +93,7 @@ def _check_wiring(scenario: Path | None) -> int:
     except (RailcosimError, OSError) as exc:
         typer.echo(f"railcosim validate: {exc}", err=True)
         raise typer.Exit(2) from exc
-    conns = [c for c in system.connections if not c.optional
-             or (c.output in rows[c.source] and c.input in rows[c.target])]
+    conns = connections_made(system.connections, rows)
     where = f"system of {scenario}" if scenario is not None else "default system"
     loops = algebraic_loops(conns, deps)
     if not loops:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..errors import InterfaceError
 from .connections import DEFAULT_CONNECTIONS, Connection
@@ -118,6 +119,35 @@ def role_interface(role: str, connections: Iterable[Connection] = DEFAULT_CONNEC
     for extra in extras.get(role, ()):
         rows[(extra.name, extra.causality)] = extra
     return list(rows.values())
+
+
+def fmu_file_problems(paths: Mapping[str, Path | str]) -> list[str]:
+    """One line per role whose FMU file is missing or not a readable, undamaged FMU
+    archive (``fmu_validate.archive_problem``), naming the role, the file and the cause;
+    checked before any other check of the system, which would only blame the others."""
+    from railcosim.fmus.buildtools.fmu_validate import archive_problem
+
+    problems = []
+    for role, path in paths.items():
+        if not Path(path).is_file():
+            problems.append(f"{role}: FMU file {path} does not exist (run `railcosim build`, "
+                            f"or set fmu.{role}.path)")
+            continue
+        problem = archive_problem(path)
+        if problem is not None:
+            problems.append(f"{role}: {problem}")
+    return problems
+
+
+def connections_made(connections: Iterable[Connection],
+                     rows: Mapping[str, Mapping[str, Row]]) -> tuple[Connection, ...]:
+    """The connections a master makes between the loaded FMUs (``rows``: role -> its
+    rows): every required one, and an optional one only where both its FMUs loaded and
+    have the rows. An FMU that failed to load has no rows to judge: an optional
+    connection to it is dropped, not reported against the FMU at its other end."""
+    return tuple(c for c in connections if not getattr(c, "optional", False)
+                 or (c.source in rows and c.target in rows
+                     and c.output in rows[c.source] and c.input in rows[c.target]))
 
 
 def interface_problems(role: str, path: str, rows: Mapping[str, Row],

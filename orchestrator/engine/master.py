@@ -38,7 +38,13 @@ from ..errors import InterfaceError
 from .algorithm import StepAlgorithm
 from .execution import Execution, StepSeconds, feedthrough, fmi_seconds, load_instances
 from .fmu_instance import FmuInstance
-from .interface_check import ROLE_EXTRAS, check_parameters, interface_problems, role_interface
+from .interface_check import (
+    ROLE_EXTRAS,
+    check_parameters,
+    connections_made,
+    interface_problems,
+    role_interface,
+)
 from .manipulators import ContactJacobian, JacobianParams, Manipulator
 from .statistics import ModeChange, Rejection, Statistics
 from .step_policies import PaperPolicy, StepPolicy, SwitchLocator, to_ns, to_s
@@ -151,12 +157,9 @@ class Master:
     def setup(self) -> None:
         """Load every FMU, check it against its role, set parameters, initialise, transfer."""
         self.instances, problems = load_instances(self.system.components)
-        if not problems:
-            # optional connections are made only where both FMUs have the rows
-            kept = tuple(c for c in self.system.connections if not c.optional
-                         or (c.output in self.instances[c.source].rows
-                             and c.input in self.instances[c.target].rows))
-            self.system = replace(self.system, connections=kept)
+        kept = connections_made(self.system.connections,
+                                {role: inst.rows for role, inst in self.instances.items()})
+        self.system = replace(self.system, connections=kept)
         problems.extend(self._interface_problems())
         if problems:
             self.close()

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Any
 
 from ..engine.connections import Connection
+from ..engine.interface_check import fmu_file_problems
 from ..engine.system import ROLES, SystemDescription
 from ..errors import ScenarioError
 from ..study.scenario import Scenario
@@ -94,10 +95,12 @@ def container_configuration(scenario: Scenario, system: SystemDescription,
     from fmpy.container_fmu.config import Component, Configuration
     from fmpy.container_fmu.config import Connection as ContainerConnection
     from fmpy.model_description import (
+        BaseUnit,
         CoSimulation,
         DefaultExperiment,
         ModelDescription,
         ModelVariable,
+        Unit,
         Unknown,
     )
 
@@ -113,9 +116,12 @@ def container_configuration(scenario: Scenario, system: SystemDescription,
         for u in md.unitDefinitions:
             units.setdefault(u.name, u)
 
-    model_vars = [ModelVariable(type="Real", variability="continuous",
-                                causality="independent", name="time",
-                                description="simulation time")]
+    time = ModelVariable(type="Real", variability="continuous", causality="independent",
+                         name="time", description="simulation time")
+    time.unit = "s"  # a unit on every Real variable, the container's own included
+    if "s" not in units:
+        units["s"] = Unit(name="s", baseUnit=BaseUnit(s=1))
+    model_vars = [time]
     mappings: dict[Any, list[tuple[Any, Any]]] = {}
     outputs = []
 
@@ -197,8 +203,7 @@ def export_container(scenario: Scenario, out: Path, *, fmu_dir: Path | None = No
     from ..study.runner import build_system
 
     system = build_system(scenario, fmu_dir)
-    missing = [f"{role}: FMU file {c.path} does not exist (run `railcosim build`)"
-               for role, c in system.components.items() if not Path(c.path).is_file()]
+    missing = fmu_file_problems({role: c.path for role, c in system.components.items()})
     if missing:
         raise ContainerExportError("export-fmu: " + "; ".join(missing))
     config = container_configuration(scenario, system, step_s)

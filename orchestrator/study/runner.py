@@ -17,11 +17,12 @@ from pathlib import Path
 from typing import Any
 
 from .. import interrupt
+from ..engine.interface_check import fmu_file_problems
 from ..engine.master import Master
 from ..engine.observers import Recorder
 from ..engine.step_policies import StepPolicy, SwitchLocator, SwitchLocatorParams, make_policy
 from ..engine.system import DEFAULT_FMU_FILES, SystemDescription, default_system
-from ..errors import CoSimulationError, RailcosimError
+from ..errors import CoSimulationError, InterfaceError, RailcosimError
 from ..report.results import Result, summarize
 from .parameter_binding import role_values
 from .scenario import Scenario
@@ -88,16 +89,19 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
             raise RailcosimError("engine 'reference' runs the built-in model; "
                                  "an SSP system runs with engine 'cosim' or 'libcosim'")
         return run_reference_scenario(scenario, fmu_dir=fmu_dir, observers=observers)
+    if scenario.engine not in ("cosim", "libcosim"):
+        raise RailcosimError(f"engine {scenario.engine!r}; allowed: 'cosim', 'reference', "
+                             "'libcosim'")
+    from_ssp = system is not None
+    system = system if from_ssp else build_system(scenario, fmu_dir)
+    problems = fmu_file_problems({role: c.path for role, c in system.components.items()})
+    if problems:  # before any other check, which would only blame the other FMUs
+        raise InterfaceError(f"{len(problems)} FMU file problem(s):\n  - "
+                             + "\n  - ".join(problems))
     if scenario.engine == "libcosim":
         from ..engines.libcosim_engine import run_libcosim_scenario
 
-        return run_libcosim_scenario(
-            scenario, system if system is not None else build_system(scenario, fmu_dir),
-            from_ssp=system is not None, peak_rows=PEAK_ROWS)
-    if scenario.engine != "cosim":
-        raise RailcosimError(f"engine {scenario.engine!r}; allowed: 'cosim', 'reference', "
-                             "'libcosim'")
-    system = system if system is not None else build_system(scenario, fmu_dir)
+        return run_libcosim_scenario(scenario, system, from_ssp=from_ssp, peak_rows=PEAK_ROWS)
     policy = policy or make_scenario_policy(scenario)
     locator = SwitchLocator(SwitchLocatorParams(scenario.switch_tolerance_s,
                                                 scenario.max_rejections))

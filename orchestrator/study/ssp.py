@@ -39,6 +39,7 @@ from typing import Any
 from xml.etree import ElementTree as ET
 
 from ..engine.connections import Connection
+from ..engine.interface_check import fmu_file_problems
 from ..engine.system import ROLES, Component, SystemDescription
 from ..errors import ScenarioError
 
@@ -155,8 +156,7 @@ def export_ssp(scenario: Any, system: SystemDescription, out: Path, *,
     """Write the SSP of ``scenario``'s ``system`` (:func:`~.runner.build_system`; see the
     module docstring) to ``out``; ``overrides``: the ``--set`` values ``scenario`` was
     loaded with (kept for the run)."""
-    problems = [f"{role}: FMU file {c.path} does not exist (run `railcosim build`)"
-                for role, c in system.components.items() if not Path(c.path).is_file()]
+    problems = fmu_file_problems({role: c.path for role, c in system.components.items()})
     if problems:
         raise SspError("export-ssp: " + "; ".join(problems))
     variables: dict[str, dict[str, _Var]] = {}

@@ -22,6 +22,7 @@ import numpy as np
 
 from railcosim.fmus.common.units import MPH
 
+from ..engine.interface_check import fmu_file_problems
 from ..engine.system import SystemDescription
 from .scenario import Scenario, ureg
 from .stability import (
@@ -75,11 +76,10 @@ def tangent_system(sc: Scenario, use_scenario_track: bool = False,
             "--on-scenario-track to analyse the vehicle on tangent track with the scenario's "
             "rails")
     system = build_system(sc, fmu_dir)
-    missing = [f"{c.role}: {c.path}" for c in system.components.values() if not c.path.is_file()]
+    missing = fmu_file_problems({c.role: c.path for c in system.components.values()})
     if missing:
-        raise StabilityError("the analysis reads the FMUs' parameter names; not found: "
-                             + ", ".join(missing) + " (build them with `railcosim build` "
-                             "or `make build`)")
+        raise StabilityError("the analysis reads the FMUs' parameter names: "
+                             + "; ".join(missing))
     return system
 
 

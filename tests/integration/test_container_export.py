@@ -48,8 +48,27 @@ def fake_container(fake_fmus, tmp_path_factory):
     res = CliRunner().invoke(app, ["export-fmu", str(toml), "-o", str(fmu)],
                              catch_exceptions=False)
     assert res.exit_code == 0, res.output
-    assert "valid (fmpy validate)" in res.output
+    assert f"{fmu.name}: compliant (" in res.output
     return fmu
+
+
+def test_validate_agrees_with_export_fmus_check(fake_container):
+    """The container passes every promise but the state ones (the role FMUs' promise;
+    fmpy's container implements no fmi2GetFMUstate), as export-fmu said, with a unit on
+    its own time variable too."""
+    from fmpy import read_model_description
+
+    from railcosim.fmus.buildtools.fmu_validate import validate
+
+    verdict = validate(fake_container)
+    assert verdict.compliant and verdict.container, verdict.problems
+    res = CliRunner().invoke(app, ["validate", str(fake_container)], catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    assert res.output.startswith(f"{fake_container.name}: compliant (")
+    md = read_model_description(str(fake_container))
+    assert not md.coSimulation.canGetAndSetFMUstate  # what it is, not what it is not
+    time = next(v for v in md.modelVariables if v.name == "time")
+    assert time.unit == "s" and "s" in {u.name for u in md.unitDefinitions}
 
 
 def test_container_reproduces_the_closed_form_switching(fake_container, tmp_path):
