@@ -30,12 +30,10 @@ def build(
     except (FmuBuildError, RailcosimError) as exc:
         typer.echo(f"railcosim build: {exc}", err=True)
         raise typer.Exit(2) from exc
-    from fmpy import read_model_description
-
     from ..engine.fmu_unpack import remove_stale_unpacked
 
     for p in paths:
-        remove_stale_unpacked(p, read_model_description(str(p)).guid)
+        remove_stale_unpacked(p)
         typer.echo(f"built {p} ({p.stat().st_size / 1024:.0f} KiB)")
 
 

@@ -114,7 +114,7 @@ class FmuInstance:
                                     f"archive: {exc}") from exc
         self.rows = rows_of(self.md)
         _check_archive(self.path, self.md.coSimulation.modelIdentifier, instance_name)
-        shared = shared_unpack(self.path, self.md.guid) if unzip_dir is None else None
+        shared = shared_unpack(self.path) if unzip_dir is None else None
         self._unzip = shared or Path(extract(str(self.path), unzipdir=unzip_dir))
         self._owns_unzip = unzip_dir is None and shared is None
         self.messages: list[str] = []

@@ -61,7 +61,7 @@ def preload_models(system: SystemDescription) -> None:
     about 35 s for the three FMUs). pythonfmu imports an FMU's model by its module
     name, unique per build, and reuses a module this process has imported already;
     one instance of each FMU created and freed here (``FmuInstance`` unpacks into
-    ``build/fmus/.<FMU>.<GUID>/``, where the cache is kept) makes libcosim's
+    ``build/fmus/.<FMU>.<content hash>/``, where the cache is kept) makes libcosim's
     instances run that module and its cached machine code.
     """
     from ..engine.fmu_instance import FmuInstance
