@@ -15,7 +15,8 @@ import time
 
 from railcosim.fmus.common.units import LBF
 from railcosim.orchestrator.cli.run import DEMO_SCENARIO
-from railcosim.orchestrator.study.runner import REPO_ROOT, run_scenario
+from railcosim.orchestrator.study.locations import paper_dir
+from railcosim.orchestrator.study.runner import run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 
 LB, FTLB_PER_FT = LBF, LBF  # N per lb; (J/m) per (ft*lb/ft)
@@ -23,7 +24,7 @@ REPEAT = 2  #: runs per law, alternating; the best wall time of each is compared
 
 
 def main() -> None:
-    path = DEMO_SCENARIO if DEMO_SCENARIO.is_file() else REPO_ROOT / DEMO_SCENARIO
+    path = paper_dir() / DEMO_SCENARIO
     walls: dict[str, float] = {}
     for law in ("kalker_cubic", "fastsim") * REPEAT:
         sc = load_scenario(path, {"contact.creep_law": law})

@@ -23,7 +23,8 @@ from railcosim.orchestrator.report.paper_targets import (
     paper_row,
     work_si_to_paper,
 )
-from railcosim.orchestrator.study.runner import REPO_ROOT, run_scenario
+from railcosim.orchestrator.study.locations import paper_dir
+from railcosim.orchestrator.study.runner import run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 
 LAWS = ("kalker_cubic", "fastsim")
@@ -31,7 +32,7 @@ LAWS = ("kalker_cubic", "fastsim")
 
 def one(job: tuple[str, str, str]) -> dict:
     truck, profile, law = job
-    sc = load_scenario(REPO_ROOT / "scenarios" / "paper" / f"{truck}_{profile}.toml",
+    sc = load_scenario(paper_dir() / f"{truck}_{profile}.toml",
                        {"contact.creep_law": law})
     t0 = time.perf_counter()
     res = run_scenario(sc)

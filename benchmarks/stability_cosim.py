@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from railcosim.orchestrator.study.runner import REPO_ROOT, run_scenario
+from railcosim.orchestrator.study.locations import default_fmu_dir, paper_dir
+from railcosim.orchestrator.study.runner import run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 
 TANGENT_M = 30.0  # the leading wheelset's start (the track's tangent length)
@@ -42,11 +43,11 @@ def write_bump(path: Path, amplitude_m: float, length_m: float, start_m: float,
 
 
 def run(vehicle: str, speed: float, t_end: float, csv: Path) -> dict:
-    sc = load_scenario(Path(REPO_ROOT) / "scenarios" / "paper" / f"{vehicle}.toml", {
+    sc = load_scenario(paper_dir() / f"{vehicle}.toml", {
         "track.layout": '"tangent"', "track.tangent": f'"{TANGENT_M} m"',
         "vehicle.speed": f'"{speed} m/s"', "run.t_end": f'"{t_end} s"',
         "output.decimation": "4",
-        "fmu.track.path": f'"{REPO_ROOT / "build" / "fmus" / "TrackIrregular.fmu"}"',
+        "fmu.track.path": f'"{default_fmu_dir() / "TrackIrregular.fmu"}"',
         "fmu.track.parameters.irregularity_source": '"csv"',
         "fmu.track.parameters.csv_file": f'"{csv}"',
         "fmu.track.parameters.run_in_origin": '"track"',

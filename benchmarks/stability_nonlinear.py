@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
-from railcosim.orchestrator.study.runner import REPO_ROOT, build_system
+from railcosim.orchestrator.study.locations import paper_dir
+from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
 from railcosim.orchestrator.study.stability_nonlinear import response
 
@@ -26,7 +26,7 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=3.0)
     ap.add_argument("--y0-mm", type=float, default=5.0)
     args = ap.parse_args()
-    system = build_system(load_scenario(Path(REPO_ROOT) / "scenarios" / "paper"
+    system = build_system(load_scenario(paper_dir()
                                         / f"{args.vehicle}.toml"))
     for V in args.speeds:
         t0 = time.perf_counter()

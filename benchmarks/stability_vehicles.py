@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
-from railcosim.orchestrator.study.runner import REPO_ROOT
+from railcosim.orchestrator.study.locations import paper_dir
 from railcosim.orchestrator.study.scenario import load_scenario
 from railcosim.orchestrator.study.stability import DAMPER_READINGS
 from railcosim.orchestrator.study.stability_run import MPH, run_stability, speed_grid
@@ -42,7 +41,7 @@ def table(title: str, overrides_of, grid) -> None:
         ov = overrides_of(name)
         if ov is None:
             continue
-        sc = load_scenario(Path(REPO_ROOT) / "scenarios" / "paper" / f"{name}.toml")
+        sc = load_scenario(paper_dir() / f"{name}.toml")
         run = run_stability(sc, grid, overrides=ov)
         print(f"| {name} | " + " | ".join(_cell(run.scans[r]) for r in DAMPER_READINGS)
               + " |", flush=True)

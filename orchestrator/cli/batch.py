@@ -31,10 +31,13 @@ def line(rec: dict, done: int, total: int) -> str:
 
 @contextmanager
 def progress_display(total: int, quiet: bool):
-    """``on_record`` callback: a rich bar on a TTY, else one plain line per finished run."""
+    """``on_record`` callback: a rich bar on a TTY, else one plain line per finished run;
+    either way a first line at once, before the cluster starts."""
     if quiet:
         yield None
         return
+    # at once: a run takes a minute or more, and a batch would say nothing until then
+    typer.echo(f"{total} run(s): starting the cluster; a line as each run finishes")
     if not sys.stderr.isatty():
         yield lambda rec, done, n: typer.echo(line(rec, done, n))
         return

@@ -39,7 +39,8 @@ def reproduce(
     from ..errors import RailcosimError
     from ..report.document import write_report
     from ..report.scoring import collect_runs, main_values, score, target_rows
-    from ..study.reproduce import paper_dir, read_meta, select
+    from ..study.locations import paper_dir
+    from ..study.reproduce import read_meta, select
     from ..study.reproduce import reproduce as run_all
     from ..study.sweep import BatchInterrupted
     from .output_check import output_dir

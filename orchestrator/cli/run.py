@@ -22,7 +22,7 @@ from railcosim.fmus.common.units import LBF
 from .app import app
 from .common import fail, parse_sets
 
-DEMO_SCENARIO = Path("scenarios/paper/conventional_new_aar.toml")
+DEMO_SCENARIO = "conventional_new_aar.toml"  #: in the paper's scenarios (study/locations.py)
 #: The paper's values for the demo case (targets_tables_3_4.csv): lb and ft*lb/ft.
 PAPER_DEMO = {"lateral_force_steady": 4520.0, "lateral_force_peak": 5270.0,
               "work_steady": 87.0, "work_peak": 93.0}
@@ -86,9 +86,8 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
         task = progress.add_task(sc.name, total=sc.t_end_s, rtf=0.0)
         observers.append(Progress(sc.t_end_s, lambda t, _e, rtf: progress.update(
             task, completed=t, rtf=rtf)))
-        if sc.engine == "reference":  # the reference engine reports through on_time
-            observers.append(SimpleNamespace(on_time=lambda t: progress.update(
-                task, completed=t)))
+        if sc.engine in ("reference", "libcosim"):  # these report their time via on_time
+            observers.append(SimpleNamespace(on_time=_bar_time(progress, task)))
     elif not quiet:
         observers.append(ProgressLines(sc.name, sc.t_end_s,
                                        lambda line: typer.echo(line, err=True)))
@@ -109,6 +108,22 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
         except OSError as exc:
             raise _fail(f"--out {out}: cannot write the results: {exc}", 1) from exc
     return result
+
+
+def _bar_time(progress, task):
+    """``on_time(t_s)`` for the bar: the engine's own time and the real-time factor
+    since the first report (the reference solver, libcosim)."""
+    import time
+
+    wall0: list[float] = []
+
+    def on_time(t: float) -> None:
+        now = time.perf_counter()
+        if not wall0:
+            wall0[:] = [now, t]
+        rtf = (t - wall0[1]) / (now - wall0[0]) if now > wall0[0] else 0.0
+        progress.update(task, completed=t, rtf=rtf)
+    return on_time
 
 
 def _report(result, out: Path) -> None:
@@ -240,9 +255,9 @@ def demo(
     """Run the paper's conventional / new AAR / 10 deg case and compare with the paper."""
     from rich.console import Console
 
-    from ..study.runner import REPO_ROOT
+    from ..study.locations import paper_dir
 
-    path = DEMO_SCENARIO if DEMO_SCENARIO.is_file() else REPO_ROOT / DEMO_SCENARIO
+    path = paper_dir() / DEMO_SCENARIO
     from ..interrupt import SigintGuard
 
     try:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -166,8 +166,10 @@ def run_jacobi(master: Master, t_end_s: float, columns: Sequence[tuple[str, str,
 
 
 def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
-                 workdir: Path | None = None, timeout: float = 600.0) -> dict[str, Any]:
-    """Run the driver in this process (``python=None``) or in another interpreter."""
+                 workdir: Path | None = None, timeout: float = 600.0,
+                 on_time: Callable[[float], None] | None = None) -> dict[str, Any]:
+    """Run the driver in this process (``python=None``; ``on_time(t_s)``: libcosim's own
+    time as it goes, see ``libcosim_driver.run``) or in another interpreter."""
     if python is None:
         from ..engine.fmu_instance import count_instances
 
@@ -179,7 +181,7 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
             sys.path.pop(0)
         from .. import interrupt
 
-        return libcosim_driver.run(spec, should_stop=interrupt.requested)
+        return libcosim_driver.run(spec, should_stop=interrupt.requested, on_time=on_time)
     import tempfile
 
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:

@@ -48,9 +48,11 @@ import time
 import numpy as np
 
 
-def run(spec: dict, should_stop=None) -> dict:
+def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dict:
     """Run the spec; ``should_stop()`` (optional, polled between steps) ends the run
-    early with ``error`` "interrupted at t = ... s" (railcosim's Ctrl-C)."""
+    early with ``error`` "interrupted at t = ... s" (railcosim's Ctrl-C);
+    ``on_time(t_s)`` (optional) gets libcosim's own simulation time (its execution
+    status) at most every ``every_s`` wall seconds and after the last step."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -109,7 +111,7 @@ def run(spec: dict, should_stop=None) -> dict:
     times, rows = [], []
     error = ""
     steps = 0
-    wall0 = time.perf_counter()
+    wall0 = last_report = time.perf_counter()
     try:
         for k in range(1, n_steps + 1):
             if should_stop is not None and should_stop():
@@ -118,6 +120,10 @@ def run(spec: dict, should_stop=None) -> dict:
             if not ex.step(step_count=1):
                 raise RuntimeError(f"libcosim: step {k} (t = {(k - 1) * h:.6f} s) failed")
             steps = k
+            if on_time is not None and (k == n_steps
+                                        or time.perf_counter() - last_report >= every_s):
+                last_report = time.perf_counter()
+                on_time(ex.status().current_time * 1e-9)
             if from_ssp:
                 pass  # libcosim's own connections from the start
             elif k == 1:

@@ -73,7 +73,8 @@ def preload_models(system: SystemDescription) -> None:
 
 def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
                           from_ssp: bool = False, peak_rows: Sequence[tuple[str, str]] = (),
-                          python: str | Path | None = None) -> Result:
+                          python: str | Path | None = None,
+                          observers: Sequence[Any] = ()) -> Result:
     """Run ``scenario``'s ``system`` under libcosim (module docstring); ``railcosim run
     --engine libcosim`` and :func:`~railcosim.orchestrator.study.runner.run_scenario`
     with ``engine = "libcosim"`` come here.
@@ -83,7 +84,8 @@ def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
     that package is run as it is; else ``system`` is exported to a temporary one.
     ``peak_rows``: the rows whose peaks the summary takes from every step.
     ``python``: run the driver in that interpreter (it needs only libcosimpy and
-    numpy) instead of in this process.
+    numpy) instead of in this process. ``observers``: those with ``on_time(t_s)``
+    (progress) get libcosim's own simulation time as the run goes (in this process).
     """
     from .. import interrupt
     from ..study.ssp import export_ssp
@@ -104,7 +106,9 @@ def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
         with interrupt.SigintGuard():  # Ctrl-C: stop between libcosim's steps
             if python is None:
                 preload_models(system)
-            out = run_libcosim(spec, python=python, workdir=tmp)
+            timed = [o.on_time for o in observers if hasattr(o, "on_time")]
+            out = run_libcosim(spec, python=python, workdir=tmp,
+                               on_time=(lambda t: [f(t) for f in timed]) if timed else None)
             stopped = interrupt.requested()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

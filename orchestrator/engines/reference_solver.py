@@ -81,7 +81,8 @@ def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
 
     The repository holds no generated tables (the FMU build makes them); the
     reference computes a built-in pair once per source version into
-    ``build/cache/<runtime package>/<pair>.csv`` (the same preprocessor and grid as
+    ``build/cache/<runtime package>/<pair>.csv`` of the checkout (installed: the per-user
+    cache's ``tables/``) (the same preprocessor and grid as
     the FMU's prebuild, so both use identical tables).
     """
     from railcosim.fmus.buildtools.fmu_build import runtime_package
@@ -91,8 +92,14 @@ def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
     params = dict(params)
     if params.get("table_file"):
         return params
+    from railcosim.fmus.runtime.kernel_cache import cache_root
+
     pair = str(params.get("profile_pair", "new_aar"))
-    cache = REPO_ROOT / "build" / "cache" / runtime_package(spec("WheelRail"))
+    # a checkout's build/cache; an installed railcosim's per-user cache (site-packages
+    # is no place for generated files)
+    base = (REPO_ROOT / "build" / "cache" if (REPO_ROOT / "pyproject.toml").is_file()
+            else cache_root() / "tables")
+    cache = base / runtime_package(spec("WheelRail"))
     path = cache / f"{pair}.csv"
     if not path.is_file():
         cache.mkdir(parents=True, exist_ok=True)

@@ -20,21 +20,14 @@ from typing import Any
 
 from ..errors import ScenarioError, SweepError
 from .cluster import default_workers
+from .locations import paper_dir
 from .sweep import RunFn, RunTask, execute, inputs_digest
 
-PAPER_DIR = Path("scenarios") / "paper"
 TABLE = "runs"
 #: the vehicles of the report's stability section (:func:`write_stability`)
 STABILITY_VEHICLES = ("conventional_new_aar", "self_steered_new_aar",
                       "forced_steered_new_aar", "conventional_heumann",
                       "self_steered_heumann", "forced_steered_heumann")
-
-
-def paper_dir() -> Path:
-    """``scenarios/paper`` of the working directory if it has one, else of the source tree."""
-    from .runner import REPO_ROOT
-
-    return PAPER_DIR if PAPER_DIR.is_dir() else REPO_ROOT / PAPER_DIR
 
 
 def select(scenario_dir: Path, only: Sequence[str] | None = None) -> list[Path]:

@@ -24,19 +24,12 @@ from ..engine.step_policies import StepPolicy, SwitchLocator, SwitchLocatorParam
 from ..engine.system import DEFAULT_FMU_FILES, SystemDescription, default_system
 from ..errors import CoSimulationError, InterfaceError, RailcosimError
 from ..report.results import Result, summarize
+from .locations import default_fmu_dir
 from .parameter_binding import role_values
 from .scenario import Scenario
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-
 #: Rows whose peaks are tracked at every accepted step whatever the decimation.
 PEAK_ROWS = tuple(("wheelrail", r) for r in ("Y_L", "Y_R", "F_rail_L", "F_rail_R", "W_L", "W_R"))
-
-
-def default_fmu_dir() -> Path:
-    """``build/fmus`` of the source tree (the working directory's if that has one)."""
-    cwd = Path("build/fmus")
-    return cwd if cwd.is_dir() else REPO_ROOT / "build" / "fmus"
 
 
 def _parameter_names(path: Path) -> set[str] | None:
@@ -101,7 +94,8 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
     if scenario.engine == "libcosim":
         from ..engines.libcosim_engine import run_libcosim_scenario
 
-        return run_libcosim_scenario(scenario, system, from_ssp=from_ssp, peak_rows=PEAK_ROWS)
+        return run_libcosim_scenario(scenario, system, from_ssp=from_ssp, peak_rows=PEAK_ROWS,
+                                     observers=tuple(observers))
     policy = policy or make_scenario_policy(scenario)
     locator = SwitchLocator(SwitchLocatorParams(scenario.switch_tolerance_s,
                                                 scenario.max_rejections))

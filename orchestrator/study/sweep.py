@@ -218,7 +218,7 @@ def inputs_digest(scenario_path: Path | str, overrides: Mapping[str, str]) -> st
     A kept result whose digest differs (scenario edited, FMUs rebuilt) is run again.
     """
     from ..engine.system import DEFAULT_FMU_FILES
-    from .runner import default_fmu_dir
+    from .locations import default_fmu_dir
     from .scenario import load_scenario
 
     h = hashlib.sha1()

@@ -137,3 +137,24 @@ def test_ctrl_c_stops_libcosim_between_steps_and_keeps_the_results(fake_scenario
     assert summary["complete"] is False and summary["error"].startswith("interrupted at t = ")
     assert 0.0 < summary["t_reached_s"] < 0.3
     assert validate_summary(summary) == []
+
+
+def test_libcosim_reports_its_own_time_to_progress_observers(fake_scenario_file, tmp_path):
+    """The progress of a libcosim run is libcosim's simulation time (its execution status),
+    so a bar or a log line moves with the run: the last report is the end time. Off a
+    terminal the command prints the plain progress lines."""
+    from types import SimpleNamespace
+
+    from railcosim.orchestrator.study.runner import run_scenario
+    from railcosim.orchestrator.study.scenario import load_scenario
+
+    times: list[float] = []
+    sc = load_scenario(fake_scenario_file(t_end=0.3)).with_updates(engine="libcosim")
+    result = run_scenario(sc, observers=[SimpleNamespace(on_time=times.append)])
+    assert result.complete and times, times
+    assert times == sorted(times) and times[-1] == pytest.approx(0.3, abs=1e-9)
+    res = CliRunner().invoke(app, ["run", str(fake_scenario_file(t_end=0.3)), "--engine",
+                                   "libcosim", "--out", str(tmp_path / "o")],
+                             catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    assert "fake: t = 0.300 of 0.300 s (100 %)" in res.output, res.output

@@ -14,7 +14,7 @@ import pytest
 
 from railcosim.orchestrator.report.document import write_report
 from railcosim.orchestrator.study import reproduce
-from railcosim.orchestrator.study.reproduce import paper_dir
+from railcosim.orchestrator.study.locations import paper_dir
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
 from railcosim.orchestrator.study.stability import StabilityModel
