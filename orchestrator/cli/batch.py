@@ -31,13 +31,10 @@ def line(rec: dict, done: int, total: int) -> str:
 
 @contextmanager
 def progress_display(total: int, quiet: bool):
-    """``on_record`` callback: a rich bar on a TTY, else one plain line per finished run;
-    either way a first line at once, before the cluster starts."""
+    """``on_record`` callback: a rich bar on a TTY, else one plain line per finished run."""
     if quiet:
         yield None
         return
-    # at once: a run takes a minute or more, and a batch would say nothing until then
-    typer.echo(f"{total} run(s): starting the cluster; a line as each run finishes")
     if not sys.stderr.isatty():
         yield lambda rec, done, n: typer.echo(line(rec, done, n))
         return
@@ -57,6 +54,14 @@ def progress_display(total: int, quiet: bool):
             progress.console.print(line(rec, done, n), markup=False, highlight=False)
             progress.update(task, completed=done)
         yield on_record
+
+
+def start_line(quiet: bool):
+    """``on_start(n)`` for ``sweep.execute``: one line as soon as the cluster is there
+    (a run takes a minute or more; a batch said nothing until the first one ended)."""
+    if quiet:
+        return None
+    return lambda n: typer.echo(f"{n} run(s) started; a line as each one finishes")
 
 
 def print_totals(records: list[dict], elapsed_s: float) -> None:
@@ -82,7 +87,7 @@ def execute_with_progress(tasks: list, out: Path, *, table: str, workers: int | 
     try:
         with SigintGuard(), progress_display(len(tasks), quiet) as on_record:
             return execute(tasks, out, table=table, workers=workers, scheduler=scheduler,
-                           run_fn=run_fn, on_record=on_record)
+                           run_fn=run_fn, on_record=on_record, on_start=start_line(quiet))
     except BatchInterrupted as exc:
         raise fail(str(exc), EXIT_INTERRUPTED) from None
     except ClusterError as exc:

@@ -16,7 +16,7 @@ import typer
 
 from ..interrupt import EXIT_INTERRUPTED, SigintGuard
 from .app import app
-from .batch import check_cluster_options, print_totals, progress_display
+from .batch import check_cluster_options, print_totals, progress_display, start_line
 from .common import fail as _fail
 
 
@@ -61,7 +61,7 @@ def reproduce(
     try:
         with SigintGuard(), progress_display(n, quiet) as on_record:
             rep = run_all(out, workers=workers, scheduler=scheduler, only=only,
-                          on_record=on_record)
+                          on_record=on_record, on_start=start_line(quiet))
     except BatchInterrupted as exc:
         raise _fail(str(exc), EXIT_INTERRUPTED) from None
     except RailcosimError as exc:

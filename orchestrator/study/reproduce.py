@@ -77,7 +77,8 @@ class Reproduction:
 def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | None = None,
               only: Sequence[str] | None = None, scenario_dir: Path | None = None,
               run_fn: RunFn | None = None,
-              on_record: Callable[[dict, int, int], None] | None = None) -> Reproduction:
+              on_record: Callable[[dict, int, int], None] | None = None,
+              on_start: Callable[[int], None] | None = None) -> Reproduction:
     """Run the paper's scenarios (those not already complete) and write the report."""
     from ..report.document import write_report
 
@@ -88,7 +89,7 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
                f"LocalCluster, {workers or default_workers()} worker process(es)")
     t0 = time.perf_counter()
     records = execute(tasks, out, table=TABLE, workers=workers, scheduler=scheduler,
-                      run_fn=run_fn, on_record=on_record)
+                      run_fn=run_fn, on_record=on_record, on_start=on_start)
     elapsed = time.perf_counter() - t0
     meta: dict[str, Any] = {"elapsed_s": elapsed, "cluster": cluster,
                             "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

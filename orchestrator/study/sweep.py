@@ -470,10 +470,12 @@ def _failure_record(task: RunTask, exc: BaseException, *, worker_died: bool) -> 
 def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "sweep",
             workers: int | None = None, scheduler: str | None = None,
             run_fn: RunFn | None = None,
-            on_record: Callable[[dict, int, int], None] | None = None) -> list[dict]:
+            on_record: Callable[[dict, int, int], None] | None = None,
+            on_start: Callable[[int], None] | None = None) -> list[dict]:
     """Run every task not already complete; returns the records in task order.
 
-    ``on_record(record, done, total)`` is called as each run finishes (or is
+    ``on_start(n)`` is called once the cluster is there, with the number of runs
+    submitted; ``on_record(record, done, total)`` is called as each run finishes (or is
     found complete). The table is rewritten after every finished run.
     """
     from distributed import as_completed
@@ -527,6 +529,8 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
     with interrupt.SigintGuard():  # Ctrl-C: stop waiting, keep what finished (below)
         if todo and not interrupt.requested():
             client, cluster = make_client(workers, scheduler)
+            if on_start:
+                on_start(len(todo))
             try:
                 by_key = {}
                 futures = []

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from railcosim.orchestrator.engine.observers import ProgressLines
 
 
@@ -22,15 +24,27 @@ def test_one_line_per_tenth_whatever_the_step():
     assert lines[-1].startswith("demo: t = 2.000 of 2.000 s (100 %), wall ")
 
 
-def test_a_batch_says_what_it_does_before_its_first_run_ends(capsys):
+def test_a_batch_says_what_it_does_before_its_first_run_ends(tmp_path, capsys, monkeypatch):
     """``sweep`` and ``reproduce`` printed nothing until the first run finished (about
-    two minutes for a paper run); the display now starts with a line."""
-    from railcosim.orchestrator.cli.batch import progress_display
+    two minutes for a paper run); ``execute`` now calls ``on_start`` once the cluster is
+    up, before any run ends, and the CLI prints a line then."""
+    from railcosim.orchestrator.cli.batch import start_line
+    from railcosim.orchestrator.study import sweep
 
-    with progress_display(3, quiet=False) as on_record:
-        first = capsys.readouterr().out
-        assert first == "3 run(s): starting the cluster; a line as each run finishes\n"
-        on_record({"run_id": "a", "status": "ok", "wall_time_s": 1.0}, 1, 3)
-    assert capsys.readouterr().out == "[1/3] a: ok, 1.0 s\n"
-    with progress_display(3, quiet=True) as on_record:
-        assert on_record is None and capsys.readouterr().out == ""
+    class FakeClient:  # no cluster: the order of the calls is what is checked
+        def submit(self, *args, **kwargs):
+            raise RuntimeError("stop here")
+
+        def close(self):
+            pass
+
+    calls = []
+    task = sweep.RunTask(run_id="a", scenario_path="x.toml", out_dir=str(tmp_path / "a"),
+                         inputs_digest="d")
+    monkeypatch.setattr(sweep, "make_client", lambda *a: (FakeClient(), None))
+    with pytest.raises(RuntimeError, match="stop here"):
+        sweep.execute([task], tmp_path, on_start=calls.append)
+    assert calls == [1]
+    start_line(False)(2)
+    assert capsys.readouterr().out == "2 run(s) started; a line as each one finishes\n"
+    assert start_line(True) is None
