@@ -56,6 +56,14 @@ def progress_display(total: int, quiet: bool):
         yield on_record
 
 
+def start_line(quiet: bool):
+    """``on_start(n)`` for ``sweep.execute``: one line as soon as the cluster is there
+    (a run takes a minute or more; a batch said nothing until the first one ended)."""
+    if quiet:
+        return None
+    return lambda n: typer.echo(f"{n} run(s) started; a line as each one finishes")
+
+
 def print_totals(records: list[dict], elapsed_s: float) -> None:
     from ..study.sweep import summarize_records
 
@@ -72,15 +80,18 @@ def execute_with_progress(tasks: list, out: Path, *, table: str, workers: int | 
                           scheduler: str | None, quiet: bool, run_fn=None,
                           folder: str = "runs") -> list[dict]:
     """``sweep.execute`` with the progress display; Ctrl-C exits 130 (the table holds
-    what finished; the same command resumes)."""
+    what finished; the same command resumes); a scheduler that does not answer exits 2."""
+    from ..errors import ClusterError
     from ..study.sweep import BatchInterrupted, execute
 
     try:
         with SigintGuard(), progress_display(len(tasks), quiet) as on_record:
             return execute(tasks, out, table=table, workers=workers, scheduler=scheduler,
-                           run_fn=run_fn, on_record=on_record)
+                           run_fn=run_fn, on_record=on_record, on_start=start_line(quiet))
     except BatchInterrupted as exc:
         raise fail(str(exc), EXIT_INTERRUPTED) from None
+    except ClusterError as exc:
+        raise fail(str(exc)) from None
     except KeyboardInterrupt:
         raise fail("interrupted twice: stopped at once; finished runs are in "
                     f"{out / folder}/; the same command resumes", EXIT_INTERRUPTED) from None

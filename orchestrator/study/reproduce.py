@@ -19,21 +19,15 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError, SweepError
-from .sweep import RunFn, RunTask, default_workers, execute, inputs_digest
+from .cluster import default_workers
+from .locations import paper_dir
+from .sweep import RunFn, RunTask, execute, inputs_digest
 
-PAPER_DIR = Path("scenarios") / "paper"
 TABLE = "runs"
 #: the vehicles of the report's stability section (:func:`write_stability`)
 STABILITY_VEHICLES = ("conventional_new_aar", "self_steered_new_aar",
                       "forced_steered_new_aar", "conventional_heumann",
                       "self_steered_heumann", "forced_steered_heumann")
-
-
-def paper_dir() -> Path:
-    """``scenarios/paper`` of the working directory if it has one, else of the source tree."""
-    from .runner import REPO_ROOT
-
-    return PAPER_DIR if PAPER_DIR.is_dir() else REPO_ROOT / PAPER_DIR
 
 
 def select(scenario_dir: Path, only: Sequence[str] | None = None) -> list[Path]:
@@ -83,7 +77,8 @@ class Reproduction:
 def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | None = None,
               only: Sequence[str] | None = None, scenario_dir: Path | None = None,
               run_fn: RunFn | None = None,
-              on_record: Callable[[dict, int, int], None] | None = None) -> Reproduction:
+              on_record: Callable[[dict, int, int], None] | None = None,
+              on_start: Callable[[int], None] | None = None) -> Reproduction:
     """Run the paper's scenarios (those not already complete) and write the report."""
     from ..report.document import write_report
 
@@ -94,7 +89,7 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
                f"LocalCluster, {workers or default_workers()} worker process(es)")
     t0 = time.perf_counter()
     records = execute(tasks, out, table=TABLE, workers=workers, scheduler=scheduler,
-                      run_fn=run_fn, on_record=on_record)
+                      run_fn=run_fn, on_record=on_record, on_start=on_start)
     elapsed = time.perf_counter() - t0
     meta: dict[str, Any] = {"elapsed_s": elapsed, "cluster": cluster,
                             "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

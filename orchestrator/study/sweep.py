@@ -35,7 +35,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
 import re
 import time
 import traceback
@@ -46,6 +45,7 @@ from typing import Any
 
 from .. import interrupt
 from ..errors import RailcosimError, ScenarioError, SweepError
+from .cluster import make_client
 
 #: Shorthands accepted by ``--vary`` besides ``section.key`` and unique bare keys.
 KEY_ALIASES = {
@@ -218,7 +218,7 @@ def inputs_digest(scenario_path: Path | str, overrides: Mapping[str, str]) -> st
     A kept result whose digest differs (scenario edited, FMUs rebuilt) is run again.
     """
     from ..engine.system import DEFAULT_FMU_FILES
-    from .runner import default_fmu_dir
+    from .locations import default_fmu_dir
     from .scenario import load_scenario
 
     h = hashlib.sha1()
@@ -467,33 +467,15 @@ def _failure_record(task: RunTask, exc: BaseException, *, worker_died: bool) -> 
                      out_dir=str(out), inputs_digest=task.inputs_digest).as_dict()
 
 
-def default_workers() -> int:
-    return max(1, os.cpu_count() or 1)
-
-
-def make_client(workers: int | None = None, scheduler: str | None = None):
-    """``(client, cluster)``: a Client on ``scheduler``, or on a new LocalCluster."""
-    import logging
-
-    import dask
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        return Client(scheduler), None
-    n = workers or default_workers()
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
-        cluster = LocalCluster(n_workers=n, processes=True, threads_per_worker=1,
-                               dashboard_address=":0", silence_logs=logging.ERROR)
-    return Client(cluster), cluster
-
-
 def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "sweep",
             workers: int | None = None, scheduler: str | None = None,
             run_fn: RunFn | None = None,
-            on_record: Callable[[dict, int, int], None] | None = None) -> list[dict]:
+            on_record: Callable[[dict, int, int], None] | None = None,
+            on_start: Callable[[int], None] | None = None) -> list[dict]:
     """Run every task not already complete; returns the records in task order.
 
-    ``on_record(record, done, total)`` is called as each run finishes (or is
+    ``on_start(n)`` is called once the cluster is there, with the number of runs
+    submitted; ``on_record(record, done, total)`` is called as each run finishes (or is
     found complete). The table is rewritten after every finished run.
     """
     from distributed import as_completed
@@ -547,6 +529,8 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
     with interrupt.SigintGuard():  # Ctrl-C: stop waiting, keep what finished (below)
         if todo and not interrupt.requested():
             client, cluster = make_client(workers, scheduler)
+            if on_start:
+                on_start(len(todo))
             try:
                 by_key = {}
                 futures = []

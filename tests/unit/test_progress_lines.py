@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from railcosim.orchestrator.engine.observers import ProgressLines
 
 
@@ -20,3 +22,29 @@ def test_one_line_per_tenth_whatever_the_step():
     assert all(b > a for a, b in zip(pct, pct[1:], strict=False))
     assert len(lines) <= 10
     assert lines[-1].startswith("demo: t = 2.000 of 2.000 s (100 %), wall ")
+
+
+def test_a_batch_says_what_it_does_before_its_first_run_ends(tmp_path, capsys, monkeypatch):
+    """``sweep`` and ``reproduce`` printed nothing until the first run finished (about
+    two minutes for a paper run); ``execute`` now calls ``on_start`` once the cluster is
+    up, before any run ends, and the CLI prints a line then."""
+    from railcosim.orchestrator.cli.batch import start_line
+    from railcosim.orchestrator.study import sweep
+
+    class FakeClient:  # no cluster: the order of the calls is what is checked
+        def submit(self, *args, **kwargs):
+            raise RuntimeError("stop here")
+
+        def close(self):
+            pass
+
+    calls = []
+    task = sweep.RunTask(run_id="a", scenario_path="x.toml", out_dir=str(tmp_path / "a"),
+                         inputs_digest="d")
+    monkeypatch.setattr(sweep, "make_client", lambda *a: (FakeClient(), None))
+    with pytest.raises(RuntimeError, match="stop here"):
+        sweep.execute([task], tmp_path, on_start=calls.append)
+    assert calls == [1]
+    start_line(False)(2)
+    assert capsys.readouterr().out == "2 run(s) started; a line as each one finishes\n"
+    assert start_line(True) is None
