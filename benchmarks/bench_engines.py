@@ -5,6 +5,9 @@ For the demo scenario (scenarios/paper/conventional_new_aar.toml, shortened to
 peak memory):
 
 a      co-simulation with rollback, paper policy (:func:`run_scenario`)
+m      the floor: the same FMUs' model code in one process, no FMI layer and no
+       slave bookkeeping, the same steps, policy, rejection and bisection
+       (:mod:`railcosim.orchestrator.engines.monolithic`); its figures must equal (a)'s
 a0     as a with the FMUs on their numpy paths (``RAILCOSIM_JIT=0``: no compiled
        kernels, what a host without numba runs)
 b      co-simulation at a fixed 0.5 ms, no rollback (switch locator ``locate=False``),
@@ -44,11 +47,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_split import COUNTING_CHILD, print_calls, print_split, profile_groups
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios/paper/conventional_new_aar.toml"
-ENGINES = ("a", "a0", "b", "bj", "c", "d")
-LABEL = {"a": "cosim, rollback, paper policy", "a0": "  same, numpy paths (RAILCOSIM_JIT=0)",
+ENGINES = ("a", "m", "a0", "b", "bj", "c", "d")
+LABEL = {"a": "cosim, rollback, paper policy", "m": "monolithic, no FMI (the floor)",
+         "a0": "  same, numpy paths (RAILCOSIM_JIT=0)",
          "b": "cosim, fixed 0.5 ms, no rollback",
          "bj": "  same, Jacobi (libcosim's algorithm)",
          "c": "reference solver (RK4 0.25 ms)", "d": "libcosim, fixed 0.5 ms (Jacobi)"}
@@ -111,8 +116,30 @@ def _fixed_master(t_end: float, transfer: str = "ordered"):
             **_quality(np.array(track.y), np.array(track.v), np.array(track.f))}
 
 
-def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
-    """One engine, in this process; returns its figures."""
+#: the demo's figures of the leading outer wheel (summary.json ``leading_outer_wheel``)
+FIGURES = ("lateral_force_steady_N", "lateral_force_peak_N", "lateral_force_peak_time_s",
+           "work_steady_J_per_m", "work_peak_J_per_m")
+
+
+def _scenario_result(res) -> dict:
+    """The figures of a run_scenario-like Result (engines a, a0, m)."""
+    st = res.stats
+    cols = res.columns
+    y = np.column_stack([cols[f"vehicle.y_ws[{i}]"] for i in range(1, 5)])
+    v = np.column_stack([cols[f"wheelrail.v_rail_R[{i}]"] for i in range(1, 5)])
+    f = np.column_stack([cols[f"wheelrail.F_rail_R[{i}]"] for i in range(1, 5)])
+    out = {"wall_s": st.wall_time_s, "t_reached_s": st.t_reached_s, "steps": st.accepted,
+           "rejected": st.rejected, "error": res.error or "", **_quality(y, v, f)}
+    out["v_rail_jitter_m_s"] = None  # decimated record: not comparable
+    lead = res.summary["leading_outer_wheel"]
+    out["figures"] = {k: lead[k] for k in FIGURES}
+    return out
+
+
+def run_engine(engine: str, t_end: float, profile: bool = False,
+               fmu_dir: Path | None = None) -> dict:
+    """One engine, in this process; returns its figures (``fmu_dir``: engine m only,
+    the FMUs whose model code it runs; default this tree's)."""
     if engine in ("a", "a0"):
         from railcosim.orchestrator.study.runner import run_scenario
 
@@ -126,17 +153,16 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
         res = run_scenario(sc)
         if prof is not None:
             prof.disable()
-        st = res.stats
-        cols = res.columns
-        y = np.column_stack([cols[f"vehicle.y_ws[{i}]"] for i in range(1, 5)])
-        v = np.column_stack([cols[f"wheelrail.v_rail_R[{i}]"] for i in range(1, 5)])
-        f = np.column_stack([cols[f"wheelrail.F_rail_R[{i}]"] for i in range(1, 5)])
-        out = {"wall_s": st.wall_time_s, "t_reached_s": st.t_reached_s, "steps": st.accepted,
-               "rejected": st.rejected, "error": res.error or "", **_quality(y, v, f)}
-        out["v_rail_jitter_m_s"] = None  # decimated record: not comparable
+        out = _scenario_result(res)
         if prof is not None:
-            out["profile"] = _profile_groups(prof)
+            out["profile"] = profile_groups(prof)
         return out
+    if engine == "m":
+        from railcosim.orchestrator.engines.monolithic import run_monolithic_scenario
+        from railcosim.orchestrator.study.runner import build_system
+
+        sc = _scenario(t_end)
+        return _scenario_result(run_monolithic_scenario(sc, build_system(sc, fmu_dir)))
     if engine in ("b", "bj"):
         return _fixed_master(t_end, transfer="jacobi" if engine == "bj" else "ordered")
     if engine == "c":
@@ -176,74 +202,6 @@ def run_engine(engine: str, t_end: float, profile: bool = False) -> dict:
     raise SystemExit(f"unknown engine {engine!r}; allowed: {', '.join(ENGINES)}")
 
 
-def _group(file: str) -> str | None:
-    """Where code in ``file`` lives (None: numpy, builtins: charged to the caller)."""
-    f = file.replace("\\", "/")
-    if "/common/slave_base" in f or "/common/variables" in f or "pythonfmu" in f:
-        return "FMU slave base / pythonfmu"
-    if "/fmus/vehicle/" in f or "railcosim_vehicle" in f:
-        return "Vehicle FMU (Python model)"
-    if "/fmus/wheelrail/" in f or "railcosim_wheelrail" in f:
-        return "WheelRail FMU (Python model)"
-    if "/fmus/track/" in f or "railcosim_track" in f:
-        return "Track FMU (Python model)"
-    if "/orchestrator/" in f:
-        return "railcosim master + recorder"
-    if "/fmpy/" in f or "ctypes" in f:
-        return "fmpy / ctypes FMI calls"
-    if "numpy" in f or f == "~":
-        return None
-    return "other"
-
-
-def _profile_groups(prof) -> dict:
-    """Own time [s] grouped by FMU / layer; numpy and builtins are charged to their
-    direct callers (their own time per caller, from the profile's caller table)."""
-    import pstats
-
-    groups: dict[str, float] = {}
-    top: list[tuple[float, str]] = []
-    st = pstats.Stats(prof)
-    for (file, line, fn), (_cc, _nc, tt, _ct, callers) in st.stats.items():
-        top.append((tt, f"{Path(file).name}:{line} {fn}"))
-        g = _group(file)
-        if g is not None:
-            groups[g] = groups.get(g, 0.0) + tt
-            continue
-        charged = 0.0
-        for (cfile, _cl, _cfn), stats in callers.items():
-            cg = _group(cfile) or "numpy / builtins (called from numpy)"
-            groups[cg] = groups.get(cg, 0.0) + stats[2]
-            charged += stats[2]
-        if tt > charged:
-            groups["numpy / builtins (called from numpy)"] = groups.get(
-                "numpy / builtins (called from numpy)", 0.0) + tt - charged
-    top.sort(reverse=True)
-    return {"groups": dict(sorted(groups.items(), key=lambda kv: -kv[1])),
-            "top": [[round(t, 3), name] for t, name in top[:8]]}
-
-
-#: run in a child: counts every FMI function fmpy calls (its ``_call``), runs
-#: ``SCRIPT --child a --t-end T`` of any checkout, prints the counts
-_COUNTING_CHILD = """
-import collections, json, runpy, sys
-import fmpy.fmi1 as f1
-counts = collections.Counter()
-call = f1._FMU._call
-def counting_call(self, fname, *args):
-    counts[fname] += 1
-    return call(self, fname, *args)
-f1._FMU._call = counting_call
-script, t_end = sys.argv[1], sys.argv[2]
-sys.argv = [script, "--child", "a", "--t-end", t_end]
-try:
-    runpy.run_path(script, run_name="__main__")
-except SystemExit:
-    pass
-print("CALLS " + json.dumps(dict(counts)))
-"""
-
-
 def _run_child(python: str, root: Path, args: list[str], env: dict | None = None,
                code: str | None = None) -> tuple[dict | None, str]:
     """One child run in ``root`` with ``python``: (its RESULT, stdout+stderr tail)."""
@@ -260,76 +218,77 @@ def _run_child(python: str, root: Path, args: list[str], env: dict | None = None
     return out, (proc.stdout + proc.stderr)[-800:]
 
 
+def _figures_match(fa: dict | None, fm: dict | None) -> str:
+    """How (m)'s figures compare with (a)'s: identical, or the largest relative difference."""
+    if not fa or not fm:
+        return "figures not available"
+    rel = max((abs(fa[k] - fm[k]) / max(abs(fa[k]), abs(fm[k]), 1e-300)
+               for k in fa if fa[k] is not None and fm.get(k) is not None), default=0.0)
+    return "bit-identical" if fa == fm else f"largest relative difference {rel:.3g}"
+
+
+def _count_calls(python: str, root: Path, t_end: float) -> tuple[dict, int]:
+    r, tail = _run_child(python, root, [str(t_end)], code=COUNTING_CHILD)
+    if r is None or "calls" not in r:
+        raise SystemExit(f"{root}: counting run failed: {tail}")
+    return r["calls"], r["steps"]
+
+
+def _profile(python: str, root: Path, t_end: float) -> dict | None:
+    r, _tail = _run_child(python, root, ["--child", "a", "--t-end", str(t_end), "--profile"])
+    return None if r is None else r.get("profile")
+
+
 def compare_with_baseline(baseline: Path, t_end: float, repeat: int) -> None:
-    """Engine (a) of this tree and of ``baseline``, alternately; medians and FMI calls."""
+    """Engine (a) of this tree and of ``baseline`` and the floor (m) on each tree's
+    FMUs, alternately; medians, (a)/(m), FMI calls and the per-step split of both."""
     trees = {"this tree": (sys.executable, ROOT),
              f"baseline {baseline}": (str(baseline / ".venv" / "bin" / "python"), baseline)}
-    walls: dict[str, list[float]] = {name: [] for name in trees}
+    walls: dict[tuple[str, str], list[float]] = {(n, e): [] for n in trees for e in "am"}
+    last: dict[tuple[str, str], dict] = {}
     for _ in range(repeat):
         for name, (python, root) in trees.items():
-            r, tail = _run_child(python, root, ["--child", "a", "--t-end", str(t_end)])
-            if r is None:
-                raise SystemExit(f"{name}: engine a failed: {tail}")
-            walls[name].append(r["wall_s"] / r["t_reached_s"])
-    calls = {}
-    for name, (python, root) in trees.items():
-        r, tail = _run_child(python, root, [str(t_end)], code=_COUNTING_CHILD)
-        if r is None or "calls" not in r:
-            raise SystemExit(f"{name}: counting run failed: {tail}")
-        calls[name] = (r["calls"], r["steps"])
-    print(f"\nengine (a), t_end = {t_end:g} s, {repeat} alternating runs of each tree "
-          "(wall time of the stepping per simulated second):")
-    med = {name: float(np.median(w)) for name, w in walls.items()}
-    for name, w in walls.items():
-        print(f"  {name:40s} median {med[name]:.3f} s  (runs: "
+            runs = {"a": (python, root, ["--child", "a", "--t-end", str(t_end)]),
+                    "m": (sys.executable, ROOT, ["--child", "m", "--t-end", str(t_end),
+                                                 "--fmu-dir", str(root / "build" / "fmus")])}
+            for eng, (py, rt, args) in runs.items():
+                r, tail = _run_child(py, rt, args)
+                if r is None:
+                    raise SystemExit(f"{name}: engine {eng} failed: {tail}")
+                walls[(name, eng)].append(r["wall_s"] / r["t_reached_s"])
+                last[(name, eng)] = r
+    print(f"\nengine (a) and the floor (m) on each tree's FMUs, t_end = {t_end:g} s, {repeat} "
+          "alternating runs of each (wall time of the stepping per simulated second):")
+    med = {k: float(np.median(w)) for k, w in walls.items()}
+    for (name, eng), w in walls.items():
+        print(f"  ({eng}) {name:40s} median {med[(name, eng)]:.3f} s  (runs: "
               + ", ".join(f"{x:.3f}" for x in w) + ")")
-    a, b = med.values()
-    print(f"  ratio this tree / baseline: {a / b:.3f}")
-    print("FMI calls per accepted step (whole run incl. setup / steps):")
-    names = sorted({n for c, _ in calls.values() for n in c})
-    print("  " + f"{'function':28s}" + "".join(f"{name[:24]:>26s}" for name in calls))
-    for fn in names:
-        print("  " + f"{fn:28s}" + "".join(f"{c.get(fn, 0) / st:26.2f}"
-                                            for c, st in calls.values()))
-    print("  " + f"{'all':28s}" + "".join(f"{sum(c.values()) / st:26.2f}"
-                                          for c, st in calls.values()))
+    (this, base) = trees
+    print(f"  (a) this tree / baseline: {med[(this, 'a')] / med[(base, 'a')]:.3f}")
+    for name in trees:
+        ra, rm = last[(name, "a")], last[(name, "m")]
+        print(f"  {name}: (a)/(m) {med[(name, 'a')] / med[(name, 'm')]:.2f}; (m)'s figures "
+              f"against (a)'s: {_figures_match(ra.get('figures'), rm.get('figures'))}; "
+              f"steps (a) {ra['steps']} (m) {rm['steps']}")
+    print_calls({name: _count_calls(py, rt, t_end) for name, (py, rt) in trees.items()})
+    for name, (python, root) in trees.items():
+        prof = _profile(python, root, t_end)
+        if prof is not None:
+            r = last[(name, "a")]
+            print_split(name, prof, r["steps"], med[(name, "a")] * r["t_reached_s"],
+                        med[(name, "m")] * last[(name, "m")]["t_reached_s"]
+                        / last[(name, "m")]["steps"])
 
 
-def _child(engine: str, t_end: float, profile: bool) -> None:
+def _child(engine: str, t_end: float, profile: bool, fmu_dir: Path | None) -> None:
     t0 = time.perf_counter()
-    out = run_engine(engine, t_end, profile)
+    out = run_engine(engine, t_end, profile, fmu_dir)
     out["total_s"] = time.perf_counter() - t0
     out["maxrss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print("RESULT " + json.dumps(out))
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--t-end", type=float, default=2.0, help="simulated time [s] (default 2)")
-    ap.add_argument("--engines", default=",".join(ENGINES))
-    ap.add_argument("--child", help=argparse.SUPPRESS)
-    ap.add_argument("--profile", action="store_true", help=argparse.SUPPRESS)
-    ap.add_argument("--no-profile", action="store_true", help="skip the profile of (a)")
-    ap.add_argument("--baseline", type=Path, help="another checkout: engine (a) side by side")
-    ap.add_argument("--repeat", type=int, default=3, help="runs of each tree (--baseline)")
-    args = ap.parse_args(argv)
-    if args.child:
-        _child(args.child, args.t_end, args.profile)
-        return 0
-    if args.baseline:
-        compare_with_baseline(args.baseline.resolve(), args.t_end, args.repeat)
-        return 0
-    results = {}
-    for eng in args.engines.split(","):
-        cmd = [sys.executable, __file__, "--child", eng, "--t-end", str(args.t_end)]
-        env = {**os.environ, "RAILCOSIM_JIT": "0" if eng == "a0" else "1"}
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
-        line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")), None)
-        if line is None:
-            print(f"{eng}: failed (exit {proc.returncode}): {proc.stderr[-500:]}")
-            continue
-        results[eng] = json.loads(line[7:])
-    T = args.t_end
+def _table(results: dict, T: float) -> None:
     print(f"\ndemo scenario {SCENARIO.name}, t_end = {T:g} s (entry spiral from t = 0), "
           "wall time of the stepping only; y1, F1: leading wheelset lateral and its outer "
           "wheel's rail force at t_end\n")
@@ -344,30 +303,76 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['steps']:6d} {r['rejected']:4d} {r['maxrss_MB']:7.0f}MB {y:>8s} {f:>8s} "
               f"{jit:>13s}" + (f"  ERROR: {r['error']}" if r["error"] else ""))
 
+
+def _ratios(results: dict) -> None:
     def per(e):
         return results[e]["wall_s"] / results[e]["t_reached_s"]
 
-    if "a" in results and "c" in results:
-        print(f"\n(a)/(c) wall per simulated second: {per('a') / per('c'):.2f}")
-    if "a" in results and "a0" in results:
-        print(f"(a)/(a0) compiled kernels over numpy paths: {per('a') / per('a0'):.2f}")
-    if "b" in results and "d" in results:
-        print(f"(b)/(d) wall per simulated second: {per('b') / per('d'):.2f}")
-    if "bj" in results and "d" in results:
-        print(f"(bj)/(d) same algorithm, railcosim's master over libcosim: "
-              f"{per('bj') / per('d'):.2f}")
-    if "a" in results and not args.no_profile:
-        cmd = [sys.executable, __file__, "--child", "a", "--t-end", str(T), "--profile"]
-        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    print()
+    for num, den, what in (("a", "m", "co-simulation over the floor (target <= 2.0)"),
+                           ("b", "m", "fixed step, no rollback, over the floor"),
+                           ("d", "m", "libcosim over the floor (target <= 3.0)"),
+                           ("a", "c", ""), ("a", "a0", "compiled kernels over numpy paths"),
+                           ("b", "d", ""), ("bj", "d", "same algorithm, railcosim's master "
+                                                       "over libcosim")):
+        if num in results and den in results:
+            print(f"({num})/({den}) wall per simulated second: {per(num) / per(den):.2f}"
+                  + (f"  ({what})" if what else ""))
+    if "a" in results and "m" in results:
+        fa, fm = results["a"].get("figures"), results["m"].get("figures")
+        print(f"(m)'s leading-outer-wheel figures against (a)'s: {_figures_match(fa, fm)}")
+        for k in FIGURES:
+            print(f"  {k:28s} (a) {fa[k]!r:>24s}  (m) {fm[k]!r:>24s}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--t-end", type=float, default=2.0, help="simulated time [s] (default 2)")
+    ap.add_argument("--engines", default=",".join(ENGINES))
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--profile", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--fmu-dir", type=Path, help=argparse.SUPPRESS)
+    ap.add_argument("--no-profile", action="store_true", help="skip the profile of (a)")
+    ap.add_argument("--baseline", type=Path, help="another checkout: (a) and (m) side by side")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each tree (--baseline)")
+    args = ap.parse_args(argv)
+    if args.child:
+        _child(args.child, args.t_end, args.profile, args.fmu_dir)
+        return 0
+    engines = [e for e in args.engines.split(",") if e]
+    if args.baseline and set(engines) <= {"a", "m"}:
+        compare_with_baseline(args.baseline.resolve(), args.t_end, args.repeat)
+        return 0
+    results = {}
+    for eng in engines:
+        cmd = [sys.executable, __file__, "--child", eng, "--t-end", str(args.t_end)]
+        env = {**os.environ, "RAILCOSIM_JIT": "0" if eng == "a0" else "1"}
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
         line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")), None)
-        if line:
-            prof = json.loads(line[7:])["profile"]
-            total = sum(prof["groups"].values())
-            print(f"\nwhere the time of (a) goes (cProfile own time, {total:.1f} s profiled; "
-                  "numpy and builtins charged to their callers):")
-            for g, t in prof["groups"].items():
-                print(f"  {g:38s} {t:6.2f} s  {100 * t / total:5.1f} %")
-            print("  top functions: " + "; ".join(f"{n} {t:.2f} s" for t, n in prof["top"][:5]))
+        if line is None:
+            print(f"{eng}: failed (exit {proc.returncode}): {proc.stderr[-500:]}")
+            continue
+        results[eng] = json.loads(line[7:])
+    _table(results, args.t_end)
+    _ratios(results)
+    if "a" in results:
+        print()
+        print_calls({"this tree": _count_calls(sys.executable, ROOT, args.t_end)})
+    if "a" in results and not args.no_profile:
+        prof = _profile(sys.executable, ROOT, args.t_end)
+        if prof is not None:
+            floor = (results["m"]["wall_s"] / results["m"]["steps"]) if "m" in results else None
+            print_split("this tree", prof, results["a"]["steps"], results["a"]["wall_s"], floor)
+    if args.baseline:
+        base = args.baseline.resolve()
+        old = [e for e in engines if e != "m"]
+        print(f"\n--- the baseline's own bench_engines.py ({base}), engines {','.join(old)}:")
+        proc = subprocess.run([str(base / ".venv" / "bin" / "python"),
+                               str(base / "benchmarks" / "bench_engines.py"), "--engines",
+                               ",".join(old), "--t-end", str(args.t_end), "--no-profile"],
+                              capture_output=True, text=True, cwd=base)
+        print(proc.stdout[-6000:] + proc.stderr[-500:])
+        compare_with_baseline(base, args.t_end, args.repeat)
     return 0
 
 
