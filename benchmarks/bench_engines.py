@@ -47,7 +47,14 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_split import COUNTING_CHILD, print_calls, print_split, profile_groups
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # run by path or through runpy
+from bench_split import (  # noqa: E402
+    COUNTING_CHILD,
+    print_calls,
+    print_split,
+    profile_groups,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios/paper/conventional_new_aar.toml"

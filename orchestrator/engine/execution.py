@@ -24,7 +24,15 @@ import numpy as np
 from .fmu_instance import FmuInstance, ValueBlock
 from .step_policies import NS, to_s
 from .system import Component
-from .transfer_plan import Copy, Operation, Read, TransferPlan, Write, feedthrough_of
+from .transfer_plan import (
+    Copy,
+    Operation,
+    Read,
+    TransferPlan,
+    Write,
+    feedthrough_of,
+    final_rows,
+)
 
 #: ``(t_ns, h_ns) -> (t, h)`` in seconds, as passed to ``fmi2DoStep``
 StepSeconds = Callable[[int, int], tuple[float, float]]
@@ -111,11 +119,13 @@ class Execution:
         for role, params in parameters.items():
             self.instances[role].setup(params, start_time=to_s(start_ns))
 
-    def compile(self, plan: Sequence[Operation], *, modes_in_plan: bool = False) -> None:
+    def compile(self, plan: Sequence[Operation], *, modes_in_plan: bool = False,
+                mode_extra: Sequence[str] = ()) -> None:
         """Resolve ``plan`` into FMI calls and buffers (frees any snapshot).
 
         ``modes_in_plan``: the plan's first operation reads the mode row alone and
-        :meth:`transfer` returns what it read; otherwise the modes are read after it.
+        :meth:`transfer` returns what it read; otherwise the modes are read after it,
+        together with the rows ``mode_extra`` of the mode's FMU (of the mode's type).
         """
         self.free_all()
         self.plan: TransferPlan = tuple(plan)
@@ -147,15 +157,23 @@ class Execution:
         self._ops = ops
         self._views = latest
         role, row = self.mode
+        deps = {r: feedthrough(inst) for r, inst in self.instances.items()}
+        #: the rows whose buffers hold after the transfer what a get would read then
+        self._final = final_rows(self.plan, deps)
         if modes_in_plan:
             self._mode_block = get_blocks[0]
             self._mode_fresh = True  # transfer() returns the modes read by the plan
         else:
-            self._mode_block = self.instances[role].block([row], "get")
+            rows = [row, *(r for r in dict.fromkeys(mode_extra) if r != row)]
+            self._mode_block = self.instances[role].block(rows, "get")
             self._mode_fresh = False
-        self.modes = self._mode_block.values  # a view, refreshed by every transfer
+            for r in rows:
+                latest[(role, r)] = self._mode_block.view(r)
+                self._final.add((role, r))
+        self.modes = self._mode_block.view(row)  # a view, refreshed by every transfer
         #: what a snapshot copies: every read buffer and the modes
-        self.buffers = [b.values for b in get_blocks] + ([] if modes_in_plan else [self.modes])
+        self.buffers = [b.values for b in get_blocks] + (
+            [] if modes_in_plan else [self._mode_block.values])
         self._snaps = [Snapshot(slot, self.buffers) for slot in range(self.slots)]
         self._err_views = [latest[r] for r in self.error_rows if r in latest]
 
@@ -170,6 +188,13 @@ class Execution:
 
     def value(self, role: str, row: str) -> np.ndarray:
         """The buffer holding ``role.row`` as last transferred (a view)."""
+        return self._views[(role, row)]
+
+    def final_value(self, role: str, row: str) -> np.ndarray:
+        """The buffer of ``role.row`` if it holds after the transfer what a get would
+        read then (:func:`~.transfer_plan.final_rows`; a view), else KeyError."""
+        if (role, row) not in self._final:
+            raise KeyError((role, row))
         return self._views[(role, row)]
 
     def error_values(self) -> np.ndarray:
@@ -189,9 +214,12 @@ class Execution:
         """Snapshot every FMU and the buffers at ``t_ns`` into ``slot`` (freeing what
         the slot held)."""
         snap = self._snaps[slot]
-        self.free(snap)
-        for inst in self._order:
-            snap.states[inst.name] = inst.get_state()
+        if snap.valid:  # overwrite the slot's states in place where the FMU can
+            for inst in self._order:
+                snap.states[inst.name] = inst.get_state(into=snap.states[inst.name])
+        else:
+            for inst in self._order:
+                snap.states[inst.name] = inst.get_state()
         for dst, src in zip(snap.buffers, self.buffers, strict=True):
             dst[...] = src
         snap.t_ns = t_ns

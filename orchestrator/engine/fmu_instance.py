@@ -8,6 +8,7 @@ the FMI function, the time and the step, with the FMU's own log messages.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
 import shutil
@@ -139,6 +140,9 @@ class FmuInstance:
             raise CoSimulationError(f"{instance_name}: fmi2Instantiate of {self.path} failed"
                                     + (f": {detail}" if detail else f" ({exc})")) from exc
         self.time = 0.0
+        #: fmi2GetFMUstate overwrites a given state in place (the railcosim runtime
+        #: does; pythonfmu's stock binary would leak it)
+        self._overwrites_states = hasattr(self._fmu.dll, "railcosimRuntimeInfo")
 
     # ------------------------------------------------------------------ logging
     def _make_callbacks(self) -> Any:
@@ -260,8 +264,18 @@ class FmuInstance:
         self._call("fmi2DoStep", self._fmu.doStep, t, h, False, t=t, h=h)
         self.time = t + h
 
-    def get_state(self) -> Any:
-        return self._call("fmi2GetFMUstate", self._fmu.getFMUState, t=self.time)
+    def get_state(self, into: Any = None) -> Any:
+        """``fmi2GetFMUstate``; ``into``: a state of this instance to overwrite (FMI 2.0
+        allows it; done only by the railcosim runtime, else ``into`` is freed and a new
+        state taken)."""
+        if into is None:
+            return self._call("fmi2GetFMUstate", self._fmu.getFMUState, t=self.time)
+        if not self._overwrites_states:
+            self.free_state(into)
+            return self.get_state()
+        self._call("fmi2GetFMUstate", self._fmu.fmi2GetFMUstate, self._fmu.component,
+                   ctypes.byref(into), t=self.time)
+        return into
 
     def set_state(self, state: Any, time: float) -> None:
         self._call("fmi2SetFMUstate", self._fmu.setFMUState, state, t=time)

@@ -51,6 +51,7 @@ from .transfer_plan import (
     jacobi_plan,
     loop_error,
     transfer_plan,
+    widen_reads,
 )
 
 #: the contact derivatives estimated by default (those the contact FMU does not give)
@@ -140,6 +141,7 @@ class Master:
         self._extras = ROLE_EXTRAS if extras is None else extras
         self._error_rows = tuple(error_rows)
         self._jac_params = jacobian
+        self._mode_extra: list[str] = []  # rows read with the modes (observers')
         self._set_up = False
 
     def add_observer(self, observer: Any) -> None:
@@ -173,7 +175,15 @@ class Master:
         try:
             self.execution.initialise({r: c.parameters for r, c in sys_.components.items()},
                                       self.t_ns)
-            self._compile(transfer_plan(sys_.connections, deps, sys_.roles))
+            plan = transfer_plan(sys_.connections, deps, sys_.roles)
+            wanted = self._rows_wanted()
+            if self.transfer_mode == "ordered":  # observers read the transfer's buffers
+                plan = widen_reads(plan, wanted, self._same_call)
+            mode_role = self.instances[sys_.mode_role]
+            self._mode_extra = [r for r in wanted.get(sys_.mode_role, ()) if r in
+                                mode_role.rows and mode_role.rows[r].type
+                                == mode_role.rows[sys_.mode_row].type]
+            self._compile(plan)
             self._set_up = True
             self.transfer()
             if self.transfer_mode == "jacobi":  # the modes as the contact FMU left them
@@ -200,10 +210,25 @@ class Master:
             problems.extend(check_parameters(role, str(comp.path), inst.rows, comp.parameters))
         return problems
 
+    def _rows_wanted(self) -> dict[str, list[str]]:
+        """The rows the observers read at every step (their ``rows_wanted(instances)``)."""
+        wanted: dict[str, list[str]] = {}
+        for obs in self.observers:
+            if hasattr(obs, "rows_wanted"):
+                for role, rows in obs.rows_wanted(self.instances).items():
+                    wanted.setdefault(role, []).extend(rows)
+        return wanted
+
+    def _same_call(self, role: str, row: str, read_rows: Sequence[str]) -> bool:
+        """``role.row`` can be read in one FMI call with ``read_rows`` (same type)."""
+        rows = self.instances[role].rows
+        return row in rows and all(rows[r].type == rows[row].type for r in read_rows)
+
     def _compile(self, plan: Sequence[Operation], modes_in_plan: bool = False) -> None:
         """Use ``plan`` for every transfer; the manipulators on its buffers."""
         assert self.execution is not None
-        self.execution.compile(plan, modes_in_plan=modes_in_plan)
+        self.execution.compile(plan, modes_in_plan=modes_in_plan,
+                               mode_extra=self._mode_extra)
         p = self._jac_params
         if p is not None and {p.contact_role, p.vehicle_role} <= set(self.instances):
             self.jacobian = ContactJacobian(p, self.instances, self.system.connections,
@@ -232,6 +257,12 @@ class Master:
         """The master's buffer holding ``role.row`` as last transferred (a view)."""
         assert self.execution is not None, "master: not set up"
         return self.execution.value(role, row)
+
+    def final_value(self, role: str, row: str) -> np.ndarray:
+        """The buffer of ``role.row`` if it holds after each transfer what a get would
+        read then (a view; KeyError otherwise): what an observer may record."""
+        assert self.execution is not None, "master: not set up"
+        return self.execution.final_value(role, row)
 
     # ------------------------------------------------------------------ stepping
     def step(self, h_ns: int) -> int:

@@ -10,7 +10,7 @@ Every observer may implement ``on_start(master)``, ``on_step(master, t_ns, h_ns)
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -57,6 +57,39 @@ class _Chunks:
         return np.concatenate(self.chunks)[: self.n]
 
 
+#: the output types the Recorder keeps (Integer and Boolean in the int table)
+_RECORDED = ("Real", "Integer", "Boolean")
+
+
+def _views(final: Any, role: str, rows: list[str]) -> list[np.ndarray] | None:
+    """The master's buffers of ``rows`` if every one holds after the transfer, else None."""
+    if final is None:
+        return None
+    try:
+        return [final(role, r) for r in rows]
+    except KeyError:
+        return None
+
+
+def _merged(pairs: list[tuple[slice, np.ndarray]]) -> list[tuple[slice, np.ndarray]]:
+    """Copy pairs ``(destination slice, source view)`` with neighbours joined where
+    both the destinations and the sources are adjacent (one copy instead of several)."""
+    out: list[tuple[slice, np.ndarray]] = []
+    for dst, src in pairs:
+        if out:
+            d0, s0 = out[-1]
+            base = s0.base if s0.base is not None else s0
+            if (d0.stop == dst.start and s0.ndim == src.ndim == 1 and s0.dtype == src.dtype
+                    and src.base is base and s0.strides == src.strides == (s0.itemsize,)
+                    and s0.ctypes.data + s0.nbytes == src.ctypes.data):
+                start = (s0.ctypes.data - base.ctypes.data) // s0.itemsize
+                joined = base.reshape(-1)[start:start + s0.size + src.size]
+                out[-1] = (slice(d0.start, dst.stop), joined)
+                continue
+        out.append((dst, src))
+    return out
+
+
 class Recorder(Observer):
     """Records every FMU output at every ``decimation``-th accepted step.
 
@@ -83,21 +116,41 @@ class Recorder(Observer):
         #: column -> (unit, description), from the FMUs' modelDescriptions (on_start)
         self.column_info: dict[str, tuple[str, str]] = {}
 
+    def rows_wanted(self, instances: Mapping[str, Any]) -> dict[str, list[str]]:
+        """Every output row and the peak rows: the master reads them in its transfer
+        where it can (``Master(observers=...)``), so recording costs no FMI call."""
+        wanted = {role: [r.name for r in inst.output_rows() if r.type in _RECORDED]
+                  for role, inst in instances.items()}
+        for role, row in self.peak_rows:
+            wanted.setdefault(role, []).append(row)
+        return wanted
+
     def on_start(self, master: Any) -> None:
-        self._blocks: list[tuple[Any, bool]] = []
+        #: per FMU and type: a block read at each record, or None (the master's buffers)
+        self._blocks: list[Any] = []
+        real_pairs: list[tuple[slice, np.ndarray]] = []
+        int_pairs: list[tuple[slice, np.ndarray]] = []
         real_cols, int_cols = [], []
+        final = getattr(master, "final_value", None)
         for role, inst in master.instances.items():
-            for typ, cols in (("Real", real_cols), ("Integer", int_cols),
-                              ("Boolean", int_cols)):
+            for typ in _RECORDED:
                 rows = [r for r in inst.output_rows() if r.type == typ]
                 if not rows:
                     continue
-                self._blocks.append((inst.block([r.name for r in rows], "get"), typ == "Real"))
-                for r in rows:
+                cols, pairs = (real_cols, real_pairs) if typ == "Real" else (int_cols, int_pairs)
+                views = _views(final, role, [r.name for r in rows])
+                if views is None:
+                    blk = inst.block([r.name for r in rows], "get")
+                    self._blocks.append(blk)
+                    views = [blk.view(r.name) for r in rows]
+                for r, view in zip(rows, views, strict=True):
+                    start = len(cols) + (2 if typ == "Real" else 0)
+                    pairs.append((slice(start, start + view.size), view))
                     if r.vector:
                         cols.extend(f"{role}.{r.name}[{i}]" for i in range(1, len(r.vrs) + 1))
                     else:
                         cols.append(f"{role}.{r.name}")
+        self._real_pairs, self._int_pairs = _merged(real_pairs), _merged(int_pairs)
         self.real_columns = ["t_s", "h_s", *real_cols]
         self.int_columns = int_cols
         self.column_info = dict(TIME_COLUMNS)
@@ -108,60 +161,69 @@ class Recorder(Observer):
         self._count = 0
         self._last_t = None
         self._last_h = 0
-        self._peak_views = []
+        self._start_peaks(master)
+        self._record(master, master.t_ns, 0)
+        self._peak(master.t_ns)
+
+    def _start_peaks(self, master: Any) -> None:
+        """The peak rows' sources (the master's buffers, else one get per role and step)
+        gathered into one array, so a step's peak update is a few numpy calls."""
+        final = getattr(master, "final_value", master.value)
+        views: list[np.ndarray] = []
+        self._peak_names: list[str] = []
         self._peak_blocks = []
         extra: dict[str, list[str]] = {}
+        found: list[tuple[str, str, np.ndarray]] = []
         for role, row in self.peak_rows:
             try:
-                view = master.value(role, row)
+                found.append((role, row, final(role, row)))
             except KeyError:
                 inst = master.instances.get(role)
                 if inst is not None and row in inst.rows and inst.rows[row].type == "Real":
                     extra.setdefault(role, []).append(row)
-                continue
-            self._add_peak(role, row, view)
         for role, rows in extra.items():  # rows the transfer does not read: one call per role
             blk = master.instances[role].block(rows, "get")
             self._peak_blocks.append(blk)
-            for row in rows:
-                self._add_peak(role, row, blk.view(row))
-        self._record(master, master.t_ns, 0)
-        self._peak(master.t_ns)
-
-    def _add_peak(self, role: str, row: str, view: np.ndarray) -> None:
-        names = [f"{role}.{row}[{i}]" for i in range(1, len(view) + 1)]
-        self._peak_views.append((view, names, np.zeros(len(view)), np.zeros(len(view))))
+            found.extend((role, row, blk.view(row)) for row in rows)
+        for role, row, view in found:
+            views.append(view)
+            self._peak_names.extend(f"{role}.{row}[{i}]" for i in range(1, len(view) + 1))
+        self._peak_views = views
+        n = len(self._peak_names)
+        self._peak_now = np.zeros(n)
+        self._peak_best = np.zeros(n)
+        self._peak_when = np.zeros(n)
 
     def _record(self, master: Any, t_ns: int, h_ns: int) -> None:
+        for blk in self._blocks:
+            blk.get()
         rr = self._reals.row()
         rr[0], rr[1] = to_s(t_ns), to_s(h_ns)
-        ir = self._ints.row() if self.int_columns else None
-        pr, pi = 2, 0
-        for blk, is_real in self._blocks:
-            vals = blk.get()
-            if is_real:
-                rr[pr:pr + blk.n] = vals
-                pr += blk.n
-            else:
-                ir[pi:pi + blk.n] = vals  # type: ignore[index]
-                pi += blk.n
+        for dst, src in self._real_pairs:
+            rr[dst] = src
+        if self.int_columns:
+            ir = self._ints.row()
+            for dst, src in self._int_pairs:
+                ir[dst] = src
         self._last_t = t_ns
 
     def _peak(self, t_ns: int) -> None:
+        if not self._peak_views:
+            return
         for blk in self._peak_blocks:
             blk.get()
-        for view, _names, best, when in self._peak_views:
-            a = np.abs(view)
-            better = a > best
-            if better.any():
-                best[better] = a[better]
-                when[better] = to_s(t_ns)
+        now = self._peak_now
+        np.concatenate(self._peak_views, out=now)
+        np.abs(now, out=now)
+        better = now > self._peak_best
+        if better.any():
+            self._peak_best[better] = now[better]
+            self._peak_when[better] = to_s(t_ns)
 
     def on_step(self, master: Any, t_ns: int, h_ns: int) -> None:
         self._count += 1
         self._last_h = h_ns
-        if self._peak_views:
-            self._peak(t_ns)
+        self._peak(t_ns)
         if self._count % self.decimation == 0:
             self._record(master, t_ns, h_ns)
 
@@ -195,11 +257,9 @@ class Recorder(Observer):
 
     def peak_table(self) -> dict[str, tuple[float, float]]:
         """Column -> (peak |value|, time [s]) over every accepted step."""
-        out = {}
-        for _view, names, best, when in getattr(self, "_peak_views", []):
-            for n, b, w in zip(names, best, when, strict=True):
-                out[n] = (float(b), float(w))
-        return out
+        names = getattr(self, "_peak_names", [])
+        return {n: (float(b), float(w)) for n, b, w in
+                zip(names, self._peak_best, self._peak_when, strict=True)} if names else {}
 
 
 class Progress(Observer):

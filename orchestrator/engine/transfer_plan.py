@@ -259,3 +259,47 @@ def transfer_plan(connections: Sequence[Connection], deps: Feedthrough,
         if pending[role]:
             plan.append(Write(role, tuple(pending[role])))
     return tuple(plan)
+
+
+def widen_reads(plan: Sequence[Operation], wanted: Mapping[str, Sequence[str]],
+                same_call: Any) -> TransferPlan:
+    """``plan`` with rows others want (an observer's) added to the last read of their role.
+
+    ``wanted[role]``: rows to read at every transfer; a row the plan reads already, a
+    role the plan never reads, or a row ``same_call(role, row, read_rows)`` says cannot
+    share the last read's FMI call (another value type) is left out. Reading more
+    rows in a call changes no value the FMU computes (it evaluates its outputs
+    once per change of its inputs); whether a row read there still holds after
+    the transfer's later writes is :func:`final_rows`' question.
+    """
+    plan = list(plan)
+    last: dict[str, int] = {}
+    read: dict[str, set[str]] = {}
+    for k, op in enumerate(plan):
+        if isinstance(op, Read):
+            last[op.role] = k
+            read.setdefault(op.role, set()).update(op.rows)
+    for role, rows in wanted.items():
+        if role not in last:
+            continue
+        op = plan[last[role]]
+        assert isinstance(op, Read)
+        extra = tuple(r for r in dict.fromkeys(rows)
+                      if r not in read[role] and same_call(role, r, op.rows))
+        plan[last[role]] = Read(role, op.rows + extra)
+    return tuple(plan)
+
+
+def final_rows(plan: Sequence[Operation], deps: Feedthrough) -> set[tuple[str, str]]:
+    """The ``(role, row)`` whose value as read by ``plan`` still holds after it: no
+    later write of the plan sets an input the row depends on at the same instant
+    (``deps``, :func:`feedthrough_of`). A get after the transfer would read the same."""
+    final: set[tuple[str, str]] = set()
+    for k, op in enumerate(plan):
+        if not isinstance(op, Read):
+            continue
+        later = {r for w in plan[k + 1:] if isinstance(w, Write) and w.role == op.role
+                 for r in w.rows}
+        role_deps = deps.get(op.role, {})
+        final.update((op.role, r) for r in op.rows if not later & role_deps.get(r, set()))
+    return final
