@@ -17,22 +17,29 @@ c      reference solver (:func:`run_reference`, default step 0.25 ms)
 d      libcosim (libcosimpy, its own C++ master), the same three FMUs, fixed 0.5 ms
 
 Wall time counts the stepping only (not loading the FMUs). Prints the ratios
-(a)/(c), (b)/(d) and (a)/(a0), and for (a) where the time goes (cProfile, own time grouped
-by FMU / master / FMI layer). The quality columns compare the fixed-step and
+(a)/(m), (b)/(m), (d)/(m) (over the floor), (a)/(c), (b)/(d) and (a)/(a0); whether
+(m)'s leading-outer-wheel figures equal (a)'s; the FMI calls per accepted step
+(counted in a separate run at fmpy's ``_call``, through which it makes every FMI
+call); and for (a) where the time goes (cProfile own time grouped by layer, then
+per accepted step as physics, FMU layer, FMI calls and master, bench_split.py,
+beside the floor (m) per step). The quality columns compare the fixed-step and
 Jacobi runs (b, bj, d) with the rollback run: the leading wheelset's position and
 outer-wheel rail force at ``t_end``, and the rms step-to-step change of the rail
 velocity (jitter; a rail-velocity loop across an FMU boundary, as in the first
 cut, made it alternate from step to step).
 
-``--baseline DIR`` runs engine (a) of another checkout (its own ``.venv`` and
-built FMUs, e.g. ``git worktree add DIR <commit>`` and ``make build`` there)
-side by side with this tree's, alternately, ``--repeat`` times each, and prints
-the median wall time per simulated second of both and their ratio, and the FMI
-calls per communication step of both (counted in a separate run of each, at
-fmpy's ``_call``, through which it makes every FMI call).
+``--baseline DIR`` (another checkout with its own ``.venv`` and built FMUs, e.g.
+``git worktree add DIR <commit>`` and ``make build`` there): with ``--engines a``
+(or ``a,m``) runs engine (a) of both trees and the floor (m) on each tree's FMUs
+(this tree's engine, the other tree's model code) alternately, ``--repeat``
+times each, and prints the medians, (a) this / baseline, (a)/(m) of each tree,
+the FMI calls per accepted step of both and the per-step split of both; with
+more engines, first this tree's table, then the baseline's own script's table
+for the same engines, then the same comparison.
 
     .venv/bin/python benchmarks/bench_engines.py [--t-end 2] [--engines a,b,bj,c,d]
     .venv/bin/python benchmarks/bench_engines.py --engines a --baseline ../base --repeat 3
+    .venv/bin/python benchmarks/bench_engines.py --t-end 2 --baseline ../base  # everything
 """
 
 from __future__ import annotations

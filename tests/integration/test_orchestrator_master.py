@@ -300,3 +300,38 @@ def test_contact_derivatives_from_the_contact_fmu_are_not_estimated(fake_fmus):
         np.testing.assert_array_equal(ve.get("dFy_dvy_ws"), -3.0e5)
         np.testing.assert_array_equal(ve.get("dFy_dy_ws"), -1.0e6)
         assert m.stats.jacobian_updates == 0
+
+
+def _fmi_calls(monkeypatch, fake_fmus, observers, t_end):
+    """FMI calls (fmpy's ``_call``) of a run of the fake system, by function."""
+    import collections
+
+    import fmpy.fmi1 as f1
+
+    counts: collections.Counter = collections.Counter()
+    call = f1._FMU._call
+
+    def counting(self, fname, *args):
+        counts[fname] += 1
+        return call(self, fname, *args)
+
+    monkeypatch.setattr(f1._FMU, "_call", counting)
+    with make_master(fake_fmus, observers=observers) as m:
+        m.setup()
+        st = m.run(t_end)
+    monkeypatch.setattr(f1._FMU, "_call", call)
+    return counts, st
+
+
+def test_recording_every_output_and_peak_costs_no_fmi_call(monkeypatch, fake_fmus):
+    t_end = SWITCH_TIMES[1] + 0.01
+    bare, st0 = _fmi_calls(monkeypatch, fake_fmus, [], t_end)
+    rec = Recorder(decimation=1, peak_rows=(("wheelrail", "Fy_ws"),))
+    recorded, st1 = _fmi_calls(monkeypatch, fake_fmus, [rec], t_end)
+    assert (st1.accepted, st1.rejected) == (st0.accepted, st0.rejected)
+    get = ("fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean")
+    assert {f: recorded[f] for f in get} == {f: bare[f] for f in get}
+    assert rec.n_samples >= st1.accepted  # every step recorded, from the master's buffers
+    # the snapshot of every step overwrites the last one: states are freed only at the end
+    # and when the algorithm drops a bracket's snapshot
+    assert recorded["fmi2FreeFMUstate"] < st1.accepted / 10

@@ -11,7 +11,10 @@ from railcosim.orchestrator.engine.transfer_plan import (
     Read,
     Write,
     algebraic_loops,
+    final_rows,
+    jacobi_plan,
     transfer_plan,
+    widen_reads,
 )
 from railcosim.orchestrator.errors import InterfaceError
 
@@ -117,3 +120,32 @@ def test_non_loop_dependency_is_respected():
     deps = {"track": {"y": {"u"}}}
     plan = transfer_plan(conns, deps, ROLES)
     assert [type(op) for op in plan] == [Read, Copy, Write, Read, Copy, Write]
+
+
+def _any_type(role, row, read_rows):
+    return True
+
+
+def test_widened_rows_join_the_last_read_of_their_role_only():
+    plan = transfer_plan(DEFAULT_CONNECTIONS, DEPS, ROLES)
+    wide = widen_reads(plan, {"wheelrail": ["Y_R", "Fy_ws", "Y_R"], "nobody": ["x"],
+                              "track": ["kappa"]}, _any_type)
+    assert len(wide) == len(plan)  # no FMI call added
+    reads = [op for op in wide if isinstance(op, Read) and op.role == "wheelrail"]
+    assert reads[-1].rows.count("Y_R") == 1 and reads[-1].rows.count("Fy_ws") == 1
+    assert [op for op in wide if isinstance(op, Read) and op.role == "track"] == [
+        op for op in plan if isinstance(op, Read) and op.role == "track"]
+    # a row another type would need another call: left out
+    assert widen_reads(plan, {"wheelrail": ["mode"]}, lambda *a: False) == plan
+
+
+def test_final_rows_are_those_no_later_write_can_change():
+    deps = {**DEPS, "vehicle": {"Q_L": {"kappa"}}}  # wheel loads on the geometry
+    plan = (Read("vehicle", ("Q_L", "y_ws")), Write("vehicle", ("kappa",)),
+            Read("track", ("kappa",)))
+    assert final_rows(plan, deps) == {("vehicle", "y_ws"), ("track", "kappa")}
+    # Jacobi: every read comes before the writes; outputs with feedthrough go stale
+    jac = jacobi_plan(DEFAULT_CONNECTIONS, ROLES)
+    fin = final_rows(jac, DEPS)
+    assert ("wheelrail", "Fy_ws") not in fin and ("vehicle", "y_ws") in fin
+    assert ("track", "kappa") not in fin
