@@ -58,6 +58,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # run by path or through runpy
 from bench_split import (  # noqa: E402
     COUNTING_CHILD,
+    SteppingProfile,
     print_calls,
     print_split,
     profile_groups,
@@ -158,18 +159,11 @@ def run_engine(engine: str, t_end: float, profile: bool = False,
         from railcosim.orchestrator.study.runner import run_scenario
 
         sc = _scenario(t_end)
-        prof = None
-        if profile:
-            import cProfile
-
-            prof = cProfile.Profile()
-            prof.enable()
-        res = run_scenario(sc)
-        if prof is not None:
-            prof.disable()
+        window = SteppingProfile() if profile else None
+        res = run_scenario(sc, observers=[window] if window else [])
         out = _scenario_result(res)
-        if prof is not None:
-            out["profile"] = profile_groups(prof)
+        if window is not None:
+            out["profile"] = profile_groups(window.prof)
         return out
     if engine == "m":
         from railcosim.orchestrator.engines.monolithic import run_monolithic_scenario
@@ -218,8 +212,10 @@ def run_engine(engine: str, t_end: float, profile: bool = False,
 
 def _run_child(python: str, root: Path, args: list[str], env: dict | None = None,
                code: str | None = None) -> tuple[dict | None, str]:
-    """One child run in ``root`` with ``python``: (its RESULT, stdout+stderr tail)."""
-    script = str(root / "benchmarks" / "bench_engines.py")
+    """One child run of this script with ``python`` (a tree's environment, so the
+    tree's own railcosim) in ``root`` (so its ``build/fmus``): (its RESULT,
+    stdout+stderr tail)."""
+    script = str(Path(__file__).resolve())
     cmd = [python, "-c", code, script, *args] if code else [python, script, *args]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=root,
                           env={**os.environ, **(env or {})})

@@ -29,6 +29,22 @@ PARTS = ("physics", "FMU layer (slave base)", "FMI calls (fmpy, ctypes, C runtim
 NUMPY = "numpy / builtins (called from numpy)"
 
 
+class SteppingProfile:
+    """An observer that profiles the stepping only (``on_start`` to ``on_end``), not the
+    loading of the FMUs, the kernels or the scenario."""
+
+    def __init__(self) -> None:
+        import cProfile
+
+        self.prof = cProfile.Profile()
+
+    def on_start(self, master) -> None:
+        self.prof.enable()
+
+    def on_end(self, master, error) -> None:
+        self.prof.disable()
+
+
 def group(file: str) -> str | None:
     """Where code in ``file`` lives (None: numpy, builtins: charged to the caller)."""
     f = file.replace("\\", "/")
@@ -90,8 +106,8 @@ def print_split(name: str, prof: dict, steps: int, wall_s: float,
     (cProfile inflates Python-heavy parts, so the shares are indicative);
     ``floor_s``: the monolithic engine's wall time per step, measured."""
     total = sum(prof["groups"].values())
-    print(f"\nwhere the time of (a) goes, {name} (cProfile own time, {total:.1f} s profiled; "
-          "numpy and builtins charged to their callers):")
+    print(f"\nwhere the time of (a) goes, {name} (cProfile own time of the stepping, "
+          f"{total:.1f} s profiled; numpy and builtins charged to their callers):")
     for g, t in prof["groups"].items():
         print(f"  {g:38s} {t:6.2f} s  {100 * t / total:5.1f} %")
     print("  top functions: " + "; ".join(f"{n} {t:.2f} s" for t, n in prof["top"][:5]))

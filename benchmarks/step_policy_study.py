@@ -33,13 +33,14 @@ FIGURES = ("lateral_force_steady_N", "lateral_force_peak_N", "work_steady_J_per_
 LIMIT = 0.005  #: the issue's criterion: 0.5 % of the reference on each figure
 
 
-def run(tread_ms: float, engine: str, t_end: float | None) -> tuple[dict, dict, float]:
+def run(tread_ms: float, engine: str, t_end: float | None,
+        flange_ms: float = 0.5) -> tuple[dict, dict, float]:
     """(leading-outer-wheel figures, steps block, wall time of the stepping [s])."""
     from railcosim.orchestrator.study.scenario import load_scenario
 
     sc = load_scenario(SCENARIO)
     sc = sc.with_updates(policy="paper", policy_params={"tread_step": tread_ms * 1e-3,
-                                                        "flange_step": 0.5e-3},
+                                                        "flange_step": flange_ms * 1e-3},
                          **({"t_end_s": t_end} if t_end else {}))
     if engine == "cosim":
         from railcosim.orchestrator.study.runner import run_scenario
@@ -59,22 +60,33 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--reference", type=Path, required=True,
                     help="summary.json of `railcosim run <demo> --engine reference`")
+    ap.add_argument("--runs", type=Path, help="a JSON file: runs found there are not run "
+                    "again, new runs are added (figures, steps, wall time per tread step)")
     ap.add_argument("--tread-steps", default="0.75,1,1.5,2,3", help="[ms], comma-separated")
     ap.add_argument("--engine", choices=("monolithic", "cosim"), default="monolithic")
+    ap.add_argument("--flange-step", type=float, default=0.5, help="[ms] (default 0.5)")
     ap.add_argument("--t-end", type=float, help="shorten the run [s] (default: the demo's)")
     args = ap.parse_args(argv)
     ref = json.loads(args.reference.read_text())
     rlead = ref["leading_outer_wheel"]
     if args.t_end and abs(ref["t_end_s"] - args.t_end) > 1e-9:
         raise SystemExit(f"{args.reference}: t_end {ref['t_end_s']} s, not --t-end {args.t_end}")
-    print(f"demo {SCENARIO.name}, engine {args.engine}, flange step 0.5 ms; load average "
+    print(f"demo {SCENARIO.name}, engine {args.engine}, flange step {args.flange_step:g} ms; "
+          "load average "
           + " ".join(f"{x:.2f}" for x in os.getloadavg()))
     print("reference: " + ", ".join(f"{k} {rlead[k]:.6g}" for k in FIGURES))
     print(f"{'tread [ms]':>10s} {'steps':>6s} {'rej':>4s} {'wall [s]':>8s} "
           + " ".join(f"{k[:22]:>24s}" for k in FIGURES) + "  within 0.5 %")
+    saved = json.loads(args.runs.read_text()) if args.runs and args.runs.is_file() else {}
     for tread in (float(x) for x in args.tread_steps.split(",")):
         t0 = time.perf_counter()
-        figs, steps, wall = run(tread, args.engine, args.t_end)
+        key = f"{args.engine} {tread:g} {args.t_end or ''}" + (
+            f" flange {args.flange_step:g}" if args.flange_step != 0.5 else "")
+        if key not in saved:
+            saved[key] = run(tread, args.engine, args.t_end, args.flange_step)
+            if args.runs:
+                args.runs.write_text(json.dumps(saved, indent=1))
+        figs, steps, wall = saved[key]
         rel = {k: (figs[k] - rlead[k]) / abs(rlead[k]) for k in FIGURES}
         ok = all(abs(r) <= LIMIT for r in rel.values())
         print(f"{tread:10.3g} {steps['accepted']:6d} {steps['rejected']:4d} {wall:8.1f} "

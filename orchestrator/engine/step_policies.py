@@ -77,6 +77,11 @@ def _check_step(policy: str, key: str, value: float) -> None:
         raise ValueError(f"{policy} policy: {key} = {value!r} s; allowed: 0 < h <= 1 s")
 
 
+#: the coarse_tread policy's tread step [s]: the demo within 0.5 % of the reference
+#: solver on the leading outer wheel's figures (benchmarks/step_policy_study.py)
+COARSE_TREAD_STEP_S = 3.0e-3
+
+
 @dataclass(frozen=True)
 class PaperPolicyParams:
     """The source study's steps (docs/orchestrator.md, step policies).
@@ -105,6 +110,29 @@ class PaperPolicy(_Stateless):
 
     def propose(self, t_ns: int, modes: np.ndarray) -> int:
         return self._flange if modes.any() else self._tread
+
+
+@dataclass(frozen=True)
+class CoarseTreadParams(PaperPolicyParams):
+    """The paper policy with a longer tread-contact step, measured on the demo
+    (docs/orchestrator.md, "A longer step in tread contact").
+
+    tread_step_s : step while every wheelset is in single-point (tread) contact [s]
+    flange_step_s : step while any wheelset is in two-point contact [s]
+    """
+
+    tread_step_s: float = COARSE_TREAD_STEP_S
+    flange_step_s: float = 0.5e-3
+
+
+class CoarseTreadPolicy(PaperPolicy):
+    """``COARSE_TREAD_STEP_S`` with all wheelsets in tread contact (the FMUs sub-step
+    inside), 0.5 ms with any in two-point contact."""
+
+    name = "coarse_tread"
+
+    def __init__(self, params: CoarseTreadParams | None = None) -> None:
+        super().__init__(params or CoarseTreadParams())
 
 
 @dataclass(frozen=True)
@@ -247,6 +275,7 @@ class SwitchLocator:
 
 
 POLICIES = {"paper": (PaperPolicy, PaperPolicyParams),
+            "coarse_tread": (CoarseTreadPolicy, CoarseTreadParams),
             "fixed": (FixedPolicy, FixedPolicyParams),
             "step_doubling": (StepDoublingPolicy, StepDoublingParams)}
 

@@ -58,7 +58,7 @@ def ureg():
 
 
 ENGINES = ("cosim", "reference", "libcosim")
-POLICIES = ("paper", "fixed", "step_doubling")
+POLICIES = ("paper", "coarse_tread", "fixed", "step_doubling")
 ROLES = ("track", "wheelrail", "vehicle")
 
 
@@ -168,6 +168,7 @@ FMU_KEYS = ("path", "parameters")
 #: Which step keys each policy reads (others are reported as not used).
 POLICY_KEYS = {
     "paper": ("tread_step", "flange_step"),
+    "coarse_tread": ("flange_step",),  # its tread step is the measured one (step_policies)
     "fixed": ("step",),
     "step_doubling": ("initial_step", "min_step", "max_step", "rtol", "atol"),
 }

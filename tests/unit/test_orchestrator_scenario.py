@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from railcosim.orchestrator.errors import ScenarioError
@@ -102,6 +103,20 @@ def test_every_problem_in_one_error():
 def test_step_keys_of_another_policy_are_reported():
     msg = problems(with_(step={"policy": "fixed", "tread_step": "1 ms"}))
     assert "step.tread_step is not used by policy 'fixed'" in msg
+
+
+def test_coarse_tread_policy_takes_the_flange_step_only():
+    from railcosim.orchestrator.engine.step_policies import COARSE_TREAD_STEP_S, to_ns
+    from railcosim.orchestrator.study.runner import make_scenario_policy
+
+    sc = scenario_from_dict(with_(step={"policy": "coarse_tread", "flange_step": "0.4 ms"}),
+                            Path("curve.toml"))
+    policy = make_scenario_policy(sc)
+    assert policy.name == "coarse_tread" and policy.params.flange_step_s == pytest.approx(4e-4)
+    assert policy.params.tread_step_s == COARSE_TREAD_STEP_S > 0.75e-3
+    assert to_ns(policy.params.tread_step_s) == policy.propose(0, np.zeros(4))
+    msg = problems(with_(step={"policy": "coarse_tread", "tread_step": "1 ms"}))
+    assert "step.tread_step is not used by policy 'coarse_tread'" in msg
 
 
 def test_fmu_overrides(tmp_path):

@@ -70,8 +70,19 @@ def test_step_doubling_params_collect_problems():
 def test_make_policy_names_the_allowed_ones():
     assert isinstance(make_policy("paper"), PaperPolicy)
     assert make_policy("fixed", {"step_s": 1e-3}).propose(0, np.zeros(4)) == 1_000_000
-    with pytest.raises(ValueError, match="allowed: paper, fixed, step_doubling"):
+    with pytest.raises(ValueError, match="allowed: paper, coarse_tread, fixed, step_doubling"):
         make_policy("rk45")
+
+
+def test_coarse_tread_policy_is_the_paper_policy_with_the_measured_tread_step():
+    from railcosim.orchestrator.engine.step_policies import COARSE_TREAD_STEP_S
+
+    p = make_policy("coarse_tread", {"flange_step_s": 0.4e-3})
+    assert p.name == "coarse_tread"
+    assert p.propose(0, np.zeros(4, dtype=np.int32)) == to_ns(COARSE_TREAD_STEP_S)
+    assert p.propose(0, np.array([0, 2, 0, 0])) == 400_000
+    with pytest.raises(ValueError, match="tread_step_s"):
+        make_policy("coarse_tread", {"tread_step_s": 2.0})
 
 
 def test_nanosecond_time():
