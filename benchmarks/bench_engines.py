@@ -279,7 +279,7 @@ def compare_with_baseline(baseline: Path, t_end: float, repeat: int) -> None:
         ra, rm = last[(name, "a")], last[(name, "m")]
         print(f"  {name}: (a)/(m) {med[(name, 'a')] / med[(name, 'm')]:.2f}; (m)'s figures "
               f"against (a)'s: {_figures_match(ra.get('figures'), rm.get('figures'))}; "
-              f"steps (a) {ra['steps']} (m) {rm['steps']}")
+              f"steps (a) {ra['steps']} (m) {rm['steps']}; peak RSS (a) {ra['maxrss_MB']:.0f} MB")
     print_calls({name: _count_calls(py, rt, t_end) for name, (py, rt) in trees.items()})
     for name, (python, root) in trees.items():
         prof = _profile(python, root, t_end)
