@@ -76,7 +76,7 @@ class DirectModel:
         self.name = role
         self.md = read_model_description(str(path))
         self.rows: dict[str, Row] = rows_of(self.md)
-        folder = shared_unpack(Path(path), self.md.guid)
+        folder = shared_unpack(Path(path))
         if folder is None:
             raise CoSimulationError(f"{role}: cannot unpack {path} beside it")
         resources = folder / "resources"
@@ -93,6 +93,12 @@ class DirectModel:
             r = _root(arr)
             roots[id(r)] = r
         self._roots = list(roots.values())  # every value the slave holds, once
+        # the model state a slave declares in its state block (StateArray fields,
+        # fmus/common/slave_memory.py) beside what model_state() returns; a restore
+        # bumps the block's restore counter, which drops the slave's Volatile caches,
+        # as the runtime's memory snapshot does
+        self._block = getattr(self.slave, "_state_block", None)
+        self._restores = _restores_slot(self.slave) if self._block is not None else None
         self._state_hook = getattr(self.slave, "update_state_outputs", None)
         self.dirty = self.state_stale = True
 
@@ -138,16 +144,33 @@ class DirectModel:
                                     f"failed: {type(exc).__name__}: {exc}") from exc
         self.dirty = self.state_stale = True
 
-    def get_state(self) -> tuple[list[np.ndarray], dict[str, Any], bool, bool]:
-        return ([r.copy() for r in self._roots], self.slave.model_state(), self.dirty,
+    def get_state(self) -> tuple[list[np.ndarray], dict[str, Any], np.ndarray | None, bool,
+                                 bool]:
+        block = None if self._block is None else self._block.copy()
+        return ([r.copy() for r in self._roots], self.slave.model_state(), block, self.dirty,
                 self.state_stale)
 
-    def set_state(self, state: tuple[list[np.ndarray], dict[str, Any], bool, bool]) -> None:
-        values, model, self.dirty, self.state_stale = state
+    def set_state(self, state: tuple[list[np.ndarray], dict[str, Any], np.ndarray | None, bool,
+                                     bool]) -> None:
+        values, model, block, self.dirty, self.state_stale = state
         for dst, src in zip(self._roots, values, strict=True):
             dst[...] = src
+        if block is not None and self._block is not None:
+            self._block[...] = block
+            if self._restores is not None:
+                self.slave._flags[self._restores] += 1
         self.slave.restore_model_state({k: v.copy() if isinstance(v, np.ndarray) else v
                                         for k, v in model.items()})
+
+
+def _restores_slot(slave: Any) -> int | None:
+    """The slot of the slave's restore counter in its flags (``RESTORES`` of the
+    FMU's own packed slave_memory module), or None for a slave without one."""
+    for cls in type(slave).__mro__:
+        slot = getattr(sys.modules.get(cls.__module__), "RESTORES", None)
+        if isinstance(slot, int):
+            return slot
+    return None
 
 
 class _Gather:
