@@ -1,7 +1,7 @@
 """Count aborts of cold-cache runs of the FMUs in three hosts (takes minutes).
 
     python benchmarks/crash_counter.py [--fmus build/fmus] [--python PY] [--runs 30]
-                                       [--hosts cli,script,c] [--t-end 0.2]
+                                       [--hosts cli,script,c] [--t-end 0.2] [--preload]
 
 Each run gets a new folder holding copies of the FMUs (so every unpack folder is
 new, and numba's cache beside it cold) and a new, empty per-user kernel cache
@@ -12,7 +12,12 @@ new, and numba's cache beside it cold) and a new, empty per-user kernel cache
             CLI that ends with ``os._exit`` is measured without it);
 ``script``  a plain Python script: ``run_scenario`` of the same scenario (fmpy);
 ``c``       the C host of tests/host/fmu_host.c (no Python of its own) on
-            Track, WheelRail and Vehicle, 100 steps each.
+            Track, WheelRail and Vehicle, 100 steps each, every Real output read
+            after the last step (a non-finite one is exit 5), in the empty
+            environment of ``env -i PATH=/usr/bin:/bin`` and nothing else (its
+            kernel cache the per-user default): no preload, no ``PYTHONPATH``;
+            ``--preload`` takes the older route (libpython loaded with
+            ``RTLD_GLOBAL`` first, the environment's site-packages on ``PYTHONPATH``).
 
 A run *aborts* when the host dies by a signal (SIGABRT from glibc's heap checks,
 SIGSEGV) or its output shows a heap-corruption message; any other non-zero exit
@@ -82,8 +87,35 @@ def _classify(proc: subprocess.CompletedProcess) -> str:
     return "ok" if proc.returncode == 0 else "fail"
 
 
+def _c_host_runs(exe: Path, work: Path, paths: dict[str, str],
+                 preload: bool) -> list[subprocess.CompletedProcess]:
+    """The C host on each of :data:`C_HOST_FMUS` (copies in ``work``), 100 steps, its
+    Real outputs read after the last step (exit 5 if one is not finite). By default in
+    the empty environment of ``env -i PATH=/usr/bin:/bin`` and nothing else (so the
+    kernel cache is the per-user default, not the run's), no libpython preloaded and
+    no ``PYTHONPATH`` (the FMUs load libpython themselves); ``preload``: the older
+    route, libpython loaded with ``RTLD_GLOBAL`` first, the environment's
+    site-packages on ``PYTHONPATH`` and the run's cold kernel cache."""
+    env = c_host.empty_env()
+    lib = []
+    if preload:
+        env["RAILCOSIM_CACHE_DIR"] = str(work / "cache")
+        env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys([paths["purelib"],
+                                                           paths["platlib"]]))
+        lib = [str(Path(paths["libdir"]) / paths["soname"])]
+    procs = []
+    for ident in C_HOST_FMUS:
+        folder, mid, guid = c_host.unpack(work / "build" / "fmus" / f"{ident}.fmu",
+                                          work / f"unpacked_{ident}")
+        outputs = ",".join(map(str, c_host.real_outputs(folder)))
+        procs.append(subprocess.run([str(exe), str(folder), mid, guid, "100", "-o", outputs,
+                                     *lib], capture_output=True, text=True, env=env,
+                                    timeout=1800))
+    return procs
+
+
 def one_run(host: str, python: str, fmus: Path, t_end: float, exe: Path | None,
-            paths: dict[str, str]) -> tuple[str, float, str]:
+            paths: dict[str, str], preload: bool = False) -> tuple[str, float, str]:
     """One cold-cache run; returns (outcome, seconds, last output)."""
     with tempfile.TemporaryDirectory(prefix="railcosim_crash_", ignore_cleanup_errors=True) as tmp:
         work = Path(tmp)
@@ -106,15 +138,7 @@ def one_run(host: str, python: str, fmus: Path, t_end: float, exe: Path | None,
                                         timeout=1800))
         else:
             assert exe is not None
-            env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys([paths["purelib"],
-                                                               paths["platlib"]]))
-            for ident in C_HOST_FMUS:
-                folder, mid, guid = c_host.unpack(work / "build" / "fmus" / f"{ident}.fmu",
-                                                  work / f"unpacked_{ident}")
-                procs.append(subprocess.run(
-                    [str(exe), str(folder), mid, guid, "100",
-                     str(Path(paths["libdir"]) / paths["soname"])],
-                    capture_output=True, text=True, env=env, timeout=1800))
+            procs += _c_host_runs(exe, work, paths, preload)
         seconds = time.perf_counter() - t0
         _stop_warm_ups(work)
     outcomes = [_classify(p) for p in procs]
@@ -131,6 +155,8 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=30)
     ap.add_argument("--hosts", default="cli,script,c")
     ap.add_argument("--t-end", type=float, default=0.2)
+    ap.add_argument("--preload", action="store_true",
+                    help="c host: preload libpython and set PYTHONPATH (the older route)")
     args = ap.parse_args()
     hosts = [h.strip() for h in args.hosts.split(",") if h.strip()]
     unknown = set(hosts) - {"cli", "script", "c"}
@@ -153,7 +179,7 @@ def main() -> int:
             times = []
             for i in range(args.runs):
                 outcome, seconds, tail = one_run(host, args.python, args.fmus.resolve(),
-                                                 args.t_end, exe, paths)
+                                                 args.t_end, exe, paths, args.preload)
                 counts[outcome] += 1
                 times.append(seconds)
                 if outcome != "ok":
