@@ -17,8 +17,13 @@ Hosts (docs/interfaces.md, "Host matrix"):
 Each record (every step) is summarised by the same code as a railcosim run
 (``libcosim_cosim.as_result``). With ``--runs N`` each host runs N times in a new
 process (``t_end`` as given) and only the exit codes are printed, also for
-``ecos-cli`` (the ``ecos`` program, C++, on the SSP) and ``fmpy-single``
-(tests/host/fmpy_host.py: each FMU alone in fmpy, per run one exit code per FMU).
+``ecos-cli`` (the ``ecos`` program, C++, on the SSP; its CSV record must be finite,
+else exit 5 is counted), ``ecos-proxy`` (the same with every FMU in its own
+``proxyfmu`` process, without the CSV record: ecos 0.7.2's parent crashes decoding a
+proxied step's reply while it writes one, docs/interfaces.md, "Host matrix") and
+``fmpy-single`` (tests/host/fmpy_host.py: each FMU alone in fmpy, per run one exit code
+per FMU). The ``ecos`` program gets no ``LD_PRELOAD`` and no ``PYTHONPATH`` when the
+FMUs load libpython themselves (tests/host/host_setup.py, ``preload_env``).
 The C host is counted by benchmarks/crash_counter.py.
 """
 
@@ -26,10 +31,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import re
 import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 from collections import Counter
 from pathlib import Path
 
@@ -43,7 +50,7 @@ SUMMARY_ROWS = (("wheelrail", "Y_L"), ("wheelrail", "Y_R"), ("wheelrail", "W_L")
                 ("vehicle", "psi_ws"))
 HOSTS = ("master", "libcosim", "fmpy-container", "ecos", "ecos-named", "fmucontainer")
 #: hosts counted by ``--runs`` only (no record read back)
-EXIT_ONLY = ("ecos-cli", "fmpy-single")
+EXIT_ONLY = ("ecos-cli", "ecos-proxy", "fmpy-single")
 STEP_S = 0.5e-3
 
 
@@ -131,7 +138,8 @@ def run_host(host: str, sc, work: Path, step_s: float = STEP_S):
 
 def _exit_only(host: str, t_end: float) -> list[subprocess.CompletedProcess]:
     """One run of an :data:`EXIT_ONLY` host: ``ecos-cli``, the ``ecos`` program on the
-    exported SSP (libpython preloaded while the FMUs cannot load it themselves);
+    exported SSP (libpython preloaded only while the FMUs cannot load it themselves),
+    ``ecos-proxy`` the same through ``proxyfmu`` (:func:`_proxied`);
     ``fmpy-single``, tests/host/fmpy_host.py on each FMU alone (its defaults, 100 steps)."""
     sys.path.insert(0, str(HOST_DIR))
     import host_setup
@@ -149,12 +157,42 @@ def _exit_only(host: str, t_end: float) -> list[subprocess.CompletedProcess]:
                                     str(Path(tmp) / f.stem), "100"], capture_output=True,
                                    text=True) for f in fmus]
         ssp = export_ssp(sc, system, Path(tmp) / "demo.ssp")
+        if host == "ecos-proxy":
+            ssp = _proxied(ssp)
         host_setup.ecos_ready()
         exe = host_setup.ecos_binaries()["ecos"]
-        return [subprocess.run([str(exe), "simulate", "--path", str(ssp), "--stepSize",
-                                repr(STEP_S), "--stopTime", repr(t_end), "--parameterSet",
-                                parameter_set_name(sc), "--noCsv"], capture_output=True,
-                               text=True, cwd=tmp, env=host_setup.preload_env(fmus))]
+        csv_out = ["--noCsv"] if host == "ecos-proxy" else []
+        proc = subprocess.run([str(exe), "simulate", "--path", str(ssp), "--stepSize",
+                               repr(STEP_S), "--stopTime", repr(t_end), "--parameterSet",
+                               parameter_set_name(sc), *csv_out], capture_output=True,
+                              text=True, cwd=tmp, env=host_setup.preload_env(fmus))
+        if proc.returncode == 0 and not csv_out and not _csv_finite(Path(tmp) / "demo.csv"):
+            proc.returncode = 5  # as the C host: exit 0 with a non-finite output
+            proc.stderr += "\na recorded output is not finite (ecos's demo.csv)"
+        return [proc]
+
+
+def _proxied(ssp: Path) -> Path:
+    """A copy of ``ssp`` whose components run out of process in ecos's ``proxyfmu``
+    (each component's ``source`` prefixed with ``proxyfmu://localhost?file=``)."""
+    out = ssp.with_name(ssp.stem + "_proxy.ssp")
+    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "SystemStructure.ssd":
+                data = re.sub(rb'(<ssd:Component [^>]*source=")([^"]+\.fmu")',
+                              rb"\1proxyfmu://localhost?file=\2", data)
+            dst.writestr(name, data)
+    return out
+
+
+def _csv_finite(path: Path) -> bool:
+    """Every Real and Integer column of ecos's CSV record is finite (and there is a
+    row); String and Boolean columns are not numbers."""
+    with path.open() as fh:
+        head, *rows = list(csv.reader(fh))
+    cols = [i for i, h in enumerate(head) if h.strip().endswith(("[REAL]", "[INT]"))]
+    return bool(rows and cols) and all(np.isfinite(float(r[i])) for r in rows for i in cols)
 
 
 def _exit_codes(hosts: list[str], runs: int, t_end: float) -> None:

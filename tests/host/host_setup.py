@@ -2,7 +2,8 @@
 environment a non-Python host needs to load the FMUs.
 
 ``preload_env(fmus)``: an FMU whose library loads libpython itself (the railcosim
-loader: ``self_loading``) needs nothing; one that
+loader: ``self_loading``) needs nothing (the environment without ``LD_PRELOAD`` and
+``PYTHONPATH``, so that nothing of the older route helps it); one that
 does not needs libpython preloaded and the environment's site-packages on
 ``PYTHONPATH`` (docs/interfaces.md, "What a host needs"). ``RAILCOSIM_HOST_PRELOAD=1``
 forces the preload, ``=0`` forbids it (to test the self-loading runtime alone).
@@ -101,7 +102,7 @@ def self_loading(fmu: Path) -> bool:
 
 def preload_env(fmus: list[Path]) -> dict[str, str]:
     """The environment for a non-Python host running ``fmus`` (module docstring)."""
-    env = dict(os.environ)
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
     force = env.get("RAILCOSIM_HOST_PRELOAD", "")
     if force == "0" or (force != "1" and all(self_loading(f) for f in fmus)):
         return env

@@ -91,6 +91,29 @@ def test_ecos_command_line_runs_the_ssp(tmp_path):
 
 
 @pytest.mark.usefixtures("ecos")
+def test_ecos_proxyfmu_runs_each_fmu_in_its_own_process(tmp_path):
+    """Every FMU in ecos's out-of-process ``proxyfmu`` (a process without Python,
+    given no preload when the FMUs load libpython themselves): the run and every
+    proxy exit 0. Without the CSV record: with it ecos 0.7.2's parent dies decoding
+    a proxied step's reply (docs/interfaces.md, "ecos")."""
+    import host_matrix
+
+    sc = load_scenario(DEMO)
+    system = build_system(sc)
+    ssp = host_matrix._proxied(export_ssp(sc, system, tmp_path / "demo.ssp"))
+    env = host_setup.preload_env([Path(c.path) for c in system.components.values()])
+    exe = host_setup.ecos_binaries()["ecos"]
+    proc = subprocess.run([str(exe), "simulate", "--path", str(ssp), "--stepSize", "0.0005",
+                           "--stopTime", "0.05", "--noCsv"],
+                          capture_output=True, text=True, cwd=tmp_path, env=env, timeout=1200)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 0, text[-3000:]
+    for name in system.components:
+        assert f"External process for instance '{name}' returned with status 0" in text, \
+            text[-3000:]
+
+
+@pytest.mark.usefixtures("ecos")
 def test_ecos_plain_init_matches_the_master_on_the_demo(tmp_path):
     """Issue 22's targets for ecos's plain ``init()`` on the exported demo: first
     two-point contacts within 2 ms of railcosim's master's located instants, steady
