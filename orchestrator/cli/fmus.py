@@ -121,3 +121,24 @@ def docs_interfaces(
         raise fail(str(exc)) from exc
     changed = update(path)
     typer.echo(f"{path}: {'updated' if changed else 'already up to date'}")
+
+
+def build_if_missing() -> None:
+    """Build the FMUs into the default folder when it holds none yet (``demo`` and
+    ``reproduce`` on first use of an installed railcosim: one line, then the build);
+    a build failure exits 2 naming it, as ``railcosim build`` does."""
+    from railcosim.fmus.buildtools.fmu_build import FmuBuildError, build_all
+
+    from ..errors import RailcosimError
+    from ..study.locations import default_fmu_dir
+
+    where = default_fmu_dir()
+    if any(where.glob("*.fmu")):
+        return
+    typer.echo(f"no FMUs in {where}/ yet: building them first (`railcosim build`; "
+               "a few minutes the first time, the compiled kernels are cached)", err=True)
+    try:
+        for p in build_all(where, None):
+            typer.echo(f"built {p} ({p.stat().st_size / 1024:.0f} KiB)", err=True)
+    except (FmuBuildError, RailcosimError) as exc:
+        raise fail(str(exc)) from exc

@@ -52,6 +52,7 @@ def reproduce(
     from ..study.reproduce import read_meta, select
     from ..study.reproduce import reproduce as run_all
     from ..study.sweep import BatchInterrupted
+    from .fmus import build_if_missing
     from .output_check import output_dir
 
     check_cluster_options(workers, scheduler)
@@ -77,6 +78,7 @@ def reproduce(
         n = len(select(paper_dir(), only))
     except RailcosimError as exc:
         raise _fail(str(exc)) from exc
+    build_if_missing()
     try:
         with SigintGuard(), progress_display(n, quiet) as on_record:
             rep = run_all(out, workers=workers, scheduler=scheduler, only=only,

@@ -261,10 +261,12 @@ def demo(
     """Run the paper's conventional / new AAR / 10 deg case and compare with the paper."""
     from rich.console import Console
 
+    from ..interrupt import SigintGuard
     from ..study.locations import paper_dir
+    from .fmus import build_if_missing
 
     path = paper_dir() / DEMO_SCENARIO
-    from ..interrupt import SigintGuard
+    build_if_missing()
 
     try:
         with SigintGuard():

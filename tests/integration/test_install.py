@@ -74,8 +74,9 @@ def test_the_wheel_holds_every_scenario_and_what_building_the_fmus_reads(tmp_pat
 
 @pytest.mark.slow
 def test_installed_in_a_fresh_venv_demo_and_reproduce_run_from_an_empty_folder(tmp_path):
-    """``pip install .`` (not editable), then in an empty folder: build, demo, and
-    reproduce one paper run; none prints a traceback."""
+    """``pip install .`` (not editable), then in an empty folder: demo (which builds
+    the FMUs first, there being none) and reproduce one paper run; none prints a
+    traceback."""
     venv.create(tmp_path / "venv", with_pip=True)
     bin_dir = tmp_path / "venv" / "bin"
     proc = subprocess.run([str(bin_dir / "python"), "-m", "pip", "install", "--quiet",
@@ -85,10 +86,14 @@ def test_installed_in_a_fresh_venv_demo_and_reproduce_run_from_an_empty_folder(t
     empty = tmp_path / "empty"
     empty.mkdir()
     env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}"}
-    for args in (["build"], ["demo", "-q"], ["reproduce", "--only", "spiral_25ft", "-q"]):
+    for args in (["demo", "-q"], ["reproduce", "--only", "spiral_25ft", "-q"]):
         run = subprocess.run([str(bin_dir / "railcosim"), *args], cwd=empty, env=env,
                              capture_output=True, text=True, timeout=1800)
         assert run.returncode == 0, (args, run.stdout[-2000:], run.stderr[-2000:])
         assert "Traceback" not in run.stdout + run.stderr, args
+        built_now = "building them first" in run.stderr
+        assert built_now == (args[0] == "demo"), (args, run.stderr[-2000:])
+    assert sorted(p.name for p in (empty / "build" / "fmus").glob("*.fmu")) == [
+        "Track.fmu", "TrackIrregular.fmu", "Vehicle.fmu", "WheelRail.fmu"]
     assert (empty / "results" / "demo" / "summary.json").is_file()
     assert (empty / "results" / "reproduce" / "runs" / "spiral_25ft" / "summary.json").is_file()

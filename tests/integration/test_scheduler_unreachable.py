@@ -55,6 +55,6 @@ def test_cli_prints_one_line_and_exits_2(args, tmp_path):
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert "Traceback" not in proc.stderr + proc.stdout
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
-    assert lines == [f"railcosim {args[0]}: --scheduler {address}: no Dask scheduler answered within "
-                     f"{CONNECT_TIMEOUT_S:g} s; start one there (`dask scheduler`) or leave "
-                     "out --scheduler to run on a local cluster"], proc.stderr[-2000:]
+    assert lines == [f"railcosim {args[0]}: --scheduler {address}: no Dask scheduler answered "
+                     f"within {CONNECT_TIMEOUT_S:g} s; start one there (`dask scheduler`) or "
+                     "leave out --scheduler to run on a local cluster"], proc.stderr[-2000:]
