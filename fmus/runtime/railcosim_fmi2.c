@@ -49,7 +49,8 @@
  *   RAILCOSIM_FMU_DATA_PATH=python use the Python path for everything, as
  *   pythonfmu's binary does. Calls on one instance are serialised by the host
  *   (FMI 2.0), so the memory needs no lock; Python is entered with
- *   PyGILState_Ensure in a Python host and in one without.
+ *   PyGILState_Ensure in a Python host and in one without, and a host thread
+ *   keeps the Python thread state of its first call (gil_enter).
  */
 #define PY_SSIZE_T_CLEAN
 #define _GNU_SOURCE
@@ -686,7 +687,23 @@ static fmi2Status call(Instance *in, const char *fmi_name, const char *method, P
     return status;
 }
 
-#define GIL_ENTER PyGILState_STATE gil__ = PyGILState_Ensure()
+/* Take the GIL on whatever thread the host calls from. On a thread the host made
+ * itself (libcosim steps its slaves on a worker pool) there is no Python thread
+ * state: PyGILState_Ensure creates one and the matching Release deletes it again,
+ * at every call (measured: every Python entry under libcosim). The first entry on
+ * a thread therefore takes one more reference, never released, so the thread keeps
+ * its state; the interpreter frees it with the others. */
+static PyGILState_STATE gil_enter(void) {
+    static _Thread_local int thread_state_kept;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    if (!thread_state_kept) {
+        (void)PyGILState_Ensure();
+        thread_state_kept = 1;
+    }
+    return gil;
+}
+
+#define GIL_ENTER PyGILState_STATE gil__ = gil_enter()
 #define GIL_LEAVE PyGILState_Release(gil__)
 
 FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
