@@ -31,7 +31,7 @@ are made after the first step instead, so that the first transfer is the one
 railcosim's master computed (the consistent point at ``t = 0``): step
 1 runs on the ``initial`` input values (the consistent point transferred by
 railcosim's master), the transfer at the end of step 1 is done here with the
-override manipulator (values read from the last-value observer), and from step 2
+override manipulator (values from the observer's samples of step 1), and from step 2
 on libcosim's own connections carry every value. Every step is then the Jacobi
 scheme: all FMUs stepped with the inputs transferred after the previous step.
 
@@ -46,6 +46,9 @@ import sys
 import time
 
 import numpy as np
+
+#: steps between two drains of the time-series observer's buffer (its size)
+CHUNK = 256
 
 
 def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dict:
@@ -87,28 +90,48 @@ def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dic
                                    f"of vr {vr} refused")
     manip = CosimManipulator.create_override()
     ex.add_manipulator(manipulator=manip)
-    obs = CosimObserver.create_last_value()
+    # libcosim's last-value observer reads every variable of every FMU at every step
+    # (String and Boolean ones too, each a Python entry in a railcosim FMU); a
+    # time-series observer reads only the variables it is told to, and its buffer
+    # is drained every CHUNK steps, a few calls per column instead of per step.
+    obs = CosimObserver.create_time_series(buffer_size=CHUNK)
     ex.add_observer(observer=obs)
-
     rec = spec["record"]
-    by_slave: dict[tuple[int, str], list[tuple[int, int]]] = {}
-    for col, (role, typ, vr) in enumerate(rec):
-        by_slave.setdefault((index[role], typ), []).append((col, int(vr)))
-
-    def sample() -> np.ndarray:
-        row = np.empty(len(rec))
-        for (idx, typ), cols in by_slave.items():
-            vrs = [vr for _c, vr in cols]
-            vals = (obs.last_integer_values(idx, vrs) if typ == "Integer"
-                    else obs.last_real_values(idx, vrs))
-            row[[c for c, _vr in cols]] = vals
-        return row
-
     conns = [(index[s], int(svr), index[t], int(tvr), typ)
              for s, svr, t, tvr, typ in spec.get("connections", [])]
+    types = {"Real": CosimVariableType.REAL, "Integer": CosimVariableType.INTEGER}
+    watched = {(index[role], typ, int(vr)) for role, typ, vr in rec}
+    watched |= {(s, "Real", svr) for s, svr, _t, _tvr, typ in conns if typ == "Real"}
+    for idx, typ, vr in sorted(watched):
+        if not obs.start_time_series(idx, vr, types[typ]):
+            raise RuntimeError(f"libcosim: cannot observe {typ} vr {vr} of slave {idx}")
+
+    def samples(idx: int, typ: str, vr: int, first: int, count: int) -> list:
+        read = obs.time_series_integer_samples if typ == "Integer" \
+            else obs.time_series_real_samples
+        _t, steps, values = read(idx, vr, from_step=first, sample_count=count)
+        if list(steps) != list(range(first, first + count)):
+            raise RuntimeError(f"libcosim: the record of vr {vr} of slave {idx} misses "
+                               f"steps {first}..{first + count - 1}")
+        return values
+
     n_steps, every = int(spec["n_steps"]), int(spec.get("record_every", 1))
     h = int(spec["step_ns"]) * 1e-9
-    times, rows = [], []
+    blocks: list[np.ndarray] = []
+    drained = 0
+
+    def drain(k: int) -> None:
+        """Move the samples of steps drained+1 .. k to ``blocks`` (every-th steps)."""
+        nonlocal drained
+        if k <= drained:
+            return
+        block = np.empty((k - drained, len(rec)))
+        for col, (role, typ, vr) in enumerate(rec):
+            block[:, col] = samples(index[role], typ, int(vr), drained + 1, k - drained)
+        steps = np.arange(drained + 1, k + 1)
+        blocks.append(block[steps % every == 0])
+        drained = k
+
     error = ""
     steps = 0
     wall0 = last_report = time.perf_counter()
@@ -132,7 +155,7 @@ def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dic
                 for s, svr, t, tvr, typ in conns:
                     if typ != "Real":
                         raise RuntimeError("libcosim driver: only Real connections")
-                    v = obs.last_real_values(s, [svr])[0]
+                    v = samples(s, "Real", svr, 1, 1)[0]
                     targets.setdefault(t, ([], []))[0].append(tvr)
                     targets[t][1].append(v)
                 for t, (vrs, vals) in targets.items():
@@ -142,13 +165,18 @@ def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dic
             elif k == 2:
                 for t, (vrs, _vals) in targets.items():
                     manip.reset_variables(t, CosimVariableType.REAL, vrs)
-            if k % every == 0:
-                times.append(k * h)
-                rows.append(sample())
+            if k % CHUNK == 0:
+                drain(k)
     except RuntimeError as exc:
         error = str(exc)
+    try:
+        drain(steps)
+    except RuntimeError as exc:
+        error = error or str(exc)
+    rows = np.concatenate(blocks) if blocks else np.empty((0, len(rec)))
+    times = [k * h for k in range(every, drained + 1, every)]
     wall = time.perf_counter() - wall0
-    return {"t": np.asarray(times), "values": np.asarray(rows).reshape(len(rows), len(rec)),
+    return {"t": np.asarray(times), "values": rows.reshape(len(rows), len(rec)),
             "steps": steps, "error": error, "wall_time_s": wall}
 
 
