@@ -692,7 +692,9 @@ static fmi2Status call(Instance *in, const char *fmi_name, const char *method, P
  * state: PyGILState_Ensure creates one and the matching Release deletes it again,
  * at every call (measured: every Python entry under libcosim). The first entry on
  * a thread therefore takes one more reference, never released, so the thread keeps
- * its state; the interpreter frees it with the others. */
+ * its state; the interpreter frees it with the others. A host thread that ends
+ * leaves its state behind (a few KiB): no thread-exit destructor deletes it,
+ * since this library may be unloaded before the host's threads end. */
 static PyGILState_STATE gil_enter(void) {
     static _Thread_local int thread_state_kept;
     PyGILState_STATE gil = PyGILState_Ensure();
