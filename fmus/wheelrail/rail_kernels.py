@@ -11,7 +11,7 @@ solve's first guess. Here they are two kernels on the slave's flat value arrays:
   the ``*_eval`` echo, rail velocities, ``mode`` and ``derail``);
 * :func:`advance_rails`: the committed modes, the rail step (T-8) and the warm start.
 
-The formulas are the ``jitable`` ones of ``wheelrail_rails`` (:func:`rail_step`,
+The formulas are the ``jitable`` ones of ``wheelrail_rails`` (:func:`rail_relax`,
 :func:`rail_velocity`, :func:`rail_residual`, :func:`newton_correction`,
 :func:`secant_slope`); the iteration of :func:`~.wheelrail_rails.solve_rail_velocity`
 is written twice (masks there, loops here), as the contact procedure is, and
@@ -31,8 +31,8 @@ from ..common.jit import njit
 from .wheelrail_kernels import PATCH_QUANTITIES, WHEELSET_ROWS, contact_kernel
 from .wheelrail_rails import (
     newton_correction,
+    rail_relax,
     rail_residual,
-    rail_step,
     rail_velocity,
     secant_slope,
 )
@@ -155,19 +155,31 @@ def evaluate_outputs(flat, flat_int, kin_idx, pos, out_rows, echo_src, y_el, v0,
 
 
 @njit
-def advance_rails(flat, p_kc, modes_eval, oor_eval, work, t, h, modes, oor, y_el, v_hist,
-                  t_hist, v_guess, slope_guess):
+def advance_rails(flat, p_kc, modes_eval, oor_eval, work, t, h, decay, decay_key, check,
+                  modes, oor, y_el, v_hist, t_hist, v_guess, slope_guess):
     """After an evaluation at ``t`` (``work``, ``modes_eval``, ``oor_eval``): commit the
     modes and out-of-range flags, step the rails over ``h`` with the force held (T-8),
     and set the next solve's first guess: the last two solutions extrapolated in time,
-    or, before there are two, the held force's rail velocity at ``t + h`` (T-7)."""
+    or, before there are two, the held force's rail velocity at ``t + h`` (T-7).
+
+    ``decay``: each rail's ``exp(-k h / c)``, formed by numpy
+    (``wheelrail_rails.rail_decay``) at ``decay_key`` = ``[h, k..., c...]``. With
+    ``check``, returns False and changes nothing unless that key is this step's (the
+    caller then forms ``decay`` and calls again without ``check``); else True.
+    """
     m = y_el.shape[0]
+    if check:
+        if decay_key[0] != h:
+            return False
+        for j in range(2 * m):
+            if decay_key[1 + j] != flat[p_kc + j]:
+                return False
     for k in range(modes.shape[0]):
         modes[k] = modes_eval[k]
         oor[k] = oor_eval[k]
     v, F = work[W_V], work[W_F]
     for j in range(m):
-        y_el[j] = rail_step(y_el[j], F[j], flat[p_kc + j], flat[p_kc + m + j], h)
+        y_el[j] = rail_relax(y_el[j], F[j], flat[p_kc + j], decay[j])
         v_hist[0, j] = v_hist[1, j]
         v_hist[1, j] = v[j]
         slope_guess[j] = work[W_SLOPE, j]
@@ -181,4 +193,5 @@ def advance_rails(flat, p_kc, modes_eval, oor_eval, work, t, h, modes, oor, y_el
     else:
         for j in range(m):
             v_guess[j] = rail_velocity(y_el[j], F[j], flat[p_kc + j], flat[p_kc + m + j])
+    return True
 

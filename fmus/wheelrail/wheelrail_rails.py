@@ -22,16 +22,37 @@ import numpy as np
 from ..common.jit import jitable
 
 
+def rail_decay(k: np.ndarray, c: np.ndarray, h: float,
+               out: np.ndarray | None = None) -> np.ndarray:
+    """The rail's decay factor over ``h`` [s], ``exp(-k h / c)`` (T-8), into ``out``.
+
+    numpy in both paths, never compiled: numpy's vectorised ``exp`` (its AVX-512
+    loop) and libm's, which compiled code calls, differ by 1 ulp at some arguments
+    (about 5 % of them on this machine's CPUs), so a compiled ``exp`` here would
+    not reproduce the numpy path bit for bit. ``-k h`` is formed as ``k (-h)``
+    (the same value: a sign change is exact), so ``out`` needs no temporary.
+    """
+    arg = np.multiply(k, -h, out=out)
+    arg = np.divide(arg, c, out=out)
+    return np.exp(arg, out=out)
+
+
 @jitable
+def rail_relax(y, force, k, decay):
+    """Elastic rail displacement ``F/k + (y - F/k) decay`` after a step whose decay
+    factor is ``decay`` (:func:`rail_decay`) with the force held (T-8); arrays or
+    scalars (``jitable``: the compiled glue, ``rail_kernels.py``, calls it per rail)."""
+    y_static = force / k
+    return y_static + (y - y_static) * decay
+
+
 def rail_step(y: np.ndarray, force: np.ndarray, k: np.ndarray, c: np.ndarray,
               h: float) -> np.ndarray:
     """Elastic rail displacement after ``h`` [s] with the force held (T-8).
 
-    ``y(t+h) = F/k + (y(t) - F/k) exp(-k h / c)``; arrays broadcast per wheel, or
-    scalars (``jitable``: the compiled glue, ``rail_kernels.py``, calls it per rail).
+    ``y(t+h) = F/k + (y(t) - F/k) exp(-k h / c)``; arrays broadcast per wheel.
     """
-    y_static = force / k
-    return y_static + (y - y_static) * np.exp(-k * h / c)
+    return rail_relax(y, force, k, rail_decay(k, c, h))
 
 
 @jitable

@@ -27,7 +27,13 @@ from .wheelrail_interface import N_WHEELSETS, VARIABLES
 from .wheelrail_kernels import KIN_FIELDS, CompiledContact, output_source
 from .wheelrail_normal import ContactInputError, Kinematics, evaluate_contact
 from .wheelrail_parameters import contact_from_values
-from .wheelrail_rails import RailSolution, rail_step, rail_velocity, solve_rail_velocity
+from .wheelrail_rails import (
+    RailSolution,
+    rail_decay,
+    rail_step,
+    rail_velocity,
+    solve_rail_velocity,
+)
 from .wheelrail_table import DATA_DIR
 
 #: the outputs that are the rails' state and velocity, not a contact result
@@ -92,6 +98,12 @@ class WheelRailSlave(ModelSlave):
         self.slope_guess = np.zeros(n)  # its Newton slopes dF/dv
         self.v_hist = np.zeros((2, n))  # the last two solutions at the start of a step ...
         self.t_hist = np.full(2, np.nan)  # ... and their times (nan: none yet)
+        # the compiled glue's rail decay factors, formed by numpy (wheelrail_rails.rail_decay)
+        # and kept while the step size and the rails' k and c are those of decay_key
+        p_kc = int(self._glue_pos[rail_kernels.P_KC])
+        self._rail_kc = self._flat["Real"][p_kc:p_kc + 2 * n]  # a view: [k..., c...]
+        self._rail_decay = np.empty(n)
+        self._decay_key = np.full(1 + 2 * n, np.nan)  # [h, k..., c...]; nan: none yet
         self.rail_iterations = 0  # Newton-secant corrections made (statistics only)
         self._rail_warned = False
 
@@ -247,10 +259,17 @@ class WheelRailSlave(ModelSlave):
         fresh = self._last is _COMPILED and not self._outputs_dirty  # evaluated at these inputs
         if cc is not None and self.compiled_glue and (
                 fresh or self._evaluate_compiled(log_excursion=False)):
-            rail_kernels.advance_rails(self._flat["Real"], self._glue_pos[rail_kernels.P_KC],
-                                       cc.modes, cc.oor, self._rail_work, t, h, self.modes,
-                                       self.oor, self.y_el, self.v_hist, self.t_hist,
-                                       self.v_guess, self.slope_guess)
+            args = (self._flat["Real"], self._glue_pos[rail_kernels.P_KC], cc.modes, cc.oor,
+                    self._rail_work, t, h, self._rail_decay, self._decay_key)
+            rest = (self.modes, self.oor, self.y_el, self.v_hist, self.t_hist,
+                    self.v_guess, self.slope_guess)
+            # a new h (seen here: no kernel call wasted on it), k or c: decay formed anew
+            if h != self._decay_key[0] or not rail_kernels.advance_rails(*args, True, *rest):
+                n = self._rail_decay.shape[0]
+                rail_decay(self._rail_kc[:n], self._rail_kc[n:], h, out=self._rail_decay)
+                self._decay_key[0] = h
+                self._decay_key[1:] = self._rail_kc
+                rail_kernels.advance_rails(*args, False, *rest)
             self._last = None
             return
         if self._last is not None and not self._outputs_dirty:

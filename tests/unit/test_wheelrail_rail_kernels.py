@@ -41,8 +41,12 @@ def _vrs(s: WheelRailSlave, name: str) -> list[int]:
 
 
 def _drive(s: WheelRailSlave, n: int = 300, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Wheelsets swept across both flange onsets, with noise; steps of 0.5 and 0.75 ms.
-    Returns every Real and Integer output per step, and the rail state per step."""
+    """Wheelsets swept across both flange onsets, with noise; steps of 0.5 and 0.75 ms
+    and, every third step, of a random size in [10 us, 1 ms] (an adaptive master's: the
+    rail step's ``exp(-k h / c)`` then takes many arguments, and numpy's vectorised
+    ``exp`` differs from libm's, which compiled code calls, by 1 ulp at some); the right
+    rails' stiffness lowered halfway. Returns every Real and Integer output per step,
+    and the rail state per step."""
     rng = np.random.default_rng(seed)
     reals = [vr for vr, var in s.vars.items()
              if var.causality.name == "output" and type(var).__name__ == "Real"]
@@ -54,7 +58,10 @@ def _drive(s: WheelRailSlave, n: int = 300, seed: int = 0) -> tuple[np.ndarray, 
         for name, sd in (("vy_ws", 0.02), ("dpsi_ws", 0.02), ("psi_ws", 0.003)):
             s.set_real(_vrs(s, name), list(rng.normal(0.0, sd, 4)))
         rows.append(np.array(s.get_real(reals) + s.get_integer(ints), dtype=float))
-        h = 7.5e-4 if k % 3 else 5e-4
+        if k == n // 2:  # the rails' stiffness changed (the decay factors formed anew)
+            k_rail = _vrs(s, "k_rail_R")
+            s.set_real(k_rail, [0.8 * x for x in s.get_real(k_rail)])
+        h = (5e-4, 7.5e-4, float(rng.uniform(1e-5, 1e-3)))[k % 3]
         assert s.do_step(t, h)
         t += h
         states.append(np.concatenate((s.y_el, s.v_guess, s.slope_guess, s.v_hist.ravel(),
