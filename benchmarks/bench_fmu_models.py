@@ -95,9 +95,9 @@ def measure(fmu: str, steps: int, root: Path) -> tuple[float, float]:
     """The two timings of one FMU (after as many warm-up steps)."""
     if fmu in ("track", "track_irregular"):
         if fmu == "track":
-            from railcosim.fmus.track.track_slave import TrackSlave as cls
+            from railcosim.fmus.track.slave import TrackSlave as cls
         else:
-            from railcosim.fmus.track.track_irregular_slave import TrackIrregularSlave as cls
+            from railcosim.fmus.track.irregular_slave import TrackIrregularSlave as cls
         s = cls(instance_name=fmu)
         _start(s)
         s_in = _vrs(s, "s_station")

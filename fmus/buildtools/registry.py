@@ -41,7 +41,7 @@ FMUS: tuple[FmuSpec, ...] = (
     FmuSpec(
         identifier="Track",
         package="track",
-        slave_module="track_slave",
+        slave_module="slave",
         slave_class="TrackSlave",
         description="Smooth curved track (tangent, faired spirals, curve) with laterally "
         "flexible rails: one massless spring-damper per wheel",
@@ -49,7 +49,7 @@ FMUS: tuple[FmuSpec, ...] = (
     FmuSpec(
         identifier="TrackIrregular",
         package="track",
-        slave_module="track_irregular_slave",
+        slave_module="irregular_slave",
         slave_class="TrackIrregularSlave",
         description="Track.fmu with lateral alignment and gauge irregularities, generated "
         "from the FRA track-class PSDs (seeded) or read from a measured-geometry CSV",

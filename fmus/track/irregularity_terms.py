@@ -1,7 +1,7 @@
 """The per-station formulas of the irregular rails, the one form both paths run (model.md §1.3).
 
 Plain Python and numpy that numba compiles (``common/jit.py`` ``jitable``): the
-classes of :mod:`track_irregularity` call them with arrays (all wheelsets at once),
+classes of :mod:`irregularity` call them with arrays (all wheelsets at once),
 the kernels of :mod:`kernels` with the scalars of one station: the run-in window
 (T-13), the cosine sums from their table (T-12), the measured geometry's cubic
 spline, alignment and gauge to rails (T-11) and the window and scale (T-14).
@@ -16,7 +16,7 @@ import numpy as np
 
 from ..common import jit
 from ..common.jit import jitable
-from .track_geometry import faired_ramp
+from .geometry import faired_ramp
 
 
 @jitable

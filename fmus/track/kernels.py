@@ -2,7 +2,7 @@
 
 The formulas are not restated here: the kernels loop over the stations calling the
 ``jitable`` functions the numpy path calls with arrays (``common/jit.py``):
-:func:`~.track_geometry.station_geometry` (T-4 ... T-6) and the irregular rails'
+:func:`~.geometry.station_geometry` (T-4 ... T-6) and the irregular rails'
 formulas of :mod:`irregularity_terms` (T-11 ... T-15). One call writes every output
 of a step straight into the slave's output block.
 
@@ -15,6 +15,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..common.jit import njit
+from .geometry import station_geometry
+from .irregularity import AlignmentGauge, Irregularity, TwoRails
 from .irregularity_terms import (
     alignment_gauge_rails,
     cosine_table,
@@ -22,8 +24,6 @@ from .irregularity_terms import (
     spline_value,
     windowed_rails,
 )
-from .track_geometry import station_geometry
-from .track_irregularity import AlignmentGauge, Irregularity, TwoRails
 
 
 @njit
@@ -32,7 +32,7 @@ def track_outputs(s, shape, rails, out):
     ``dkappa_ds``, ``phi_se``, ``dphi_se_ds`` (``len(s)`` each, T-6), then ``rails``
     (the rails' stiffness and damping, constant).
 
-    ``shape``: :attr:`~.track_geometry.TrackLayout.shape_parameters`.
+    ``shape``: :attr:`~.geometry.TrackLayout.shape_parameters`.
     """
     n = s.shape[0]
     for i in range(n):

@@ -41,8 +41,8 @@ from typing import Any
 import numpy as np
 
 from railcosim.fmus.common.parameters import Param, check, defaults
-from railcosim.fmus.track.track_geometry import layout_from_values
-from railcosim.fmus.track.track_parameters import PARAMETERS as TRACK_PARAMETERS
+from railcosim.fmus.track.geometry import layout_from_values
+from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.vehicle_eom import (
     N_STATES,
     SL_OMEGA,

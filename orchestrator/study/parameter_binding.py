@@ -1,6 +1,6 @@
 """Where each scenario value goes: the FMU parameter it sets, by role.
 
-The three FMUs' parameter tables (``fmus/track/track_parameters.py``,
+The three FMUs' parameter tables (``fmus/track/parameters.py``,
 ``fmus/wheelrail/wheelrail_parameters.py``, ``fmus/vehicle/vehicle_parameters.py``)
 are the contract: a scenario key bound here takes its unit, default and allowed
 values from the row of its first target (``scenario.SCHEMA``), and
@@ -19,7 +19,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from railcosim.fmus.common.parameters import Param, defaults, rows
-from railcosim.fmus.track.track_parameters import PARAMETERS as TRACK_PARAMETERS
+from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS as VEHICLE_PARAMETERS
 from railcosim.fmus.wheelrail.wheelrail_parameters import PARAMETERS as WHEELRAIL_PARAMETERS
 
@@ -105,7 +105,7 @@ def track_values(track: TrackSpec) -> dict[str, Any]:
     return out
 
 
-def track_parameters(track: TrackSpec) -> dict[str, Any]:
+def parameters(track: TrackSpec) -> dict[str, Any]:
     """Every Track.fmu parameter for ``track``: the scenario's values, else the defaults."""
     out = defaults(TRACK_PARAMETERS)
     for key, value in track_values(track).items():

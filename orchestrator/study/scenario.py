@@ -11,7 +11,7 @@ parameters (:mod:`.parameter_binding`) and take their unit, default and allowed
 values from those parameters' table rows, so a scenario refuses exactly what the
 FMU refuses, in the same words; the track layout's rules between values (a
 spiral at most a quarter circle, the cant angle) are the layout's own
-(``track_geometry.TrackLayout``), checked on loading.
+(``geometry.TrackLayout``), checked on loading.
 
 .. code-block:: toml
 
@@ -424,7 +424,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
                             f"(e.g. \"10 deg\") and track.radius (e.g. \"575 ft\"); "
                             f"got {'both' if has_deg else 'neither'}")
         elif has_deg and "degrees" in tr:
-            from railcosim.fmus.track.track_geometry import radius_from_degrees
+            from railcosim.fmus.track.geometry import radius_from_degrees
 
             radius = radius_from_degrees(tr["degrees"])
         elif has_rad and "radius" in tr:
@@ -493,10 +493,10 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
         contact_spacing_m=sp["contact_spacing"], rail_stiffness_N_per_m=sp["rail_stiffness"],
         rail_damping_Ns_per_m=sp["rail_damping"],
     )
-    from railcosim.fmus.track.track_geometry import TrackParameterError, layout_from_values
+    from railcosim.fmus.track.geometry import TrackParameterError, layout_from_values
 
     try:  # the layout's rules between values, as Track.fmu checks them
-        layout_from_values(binding.track_parameters(track))
+        layout_from_values(binding.parameters(track))
     except TrackParameterError as exc:
         key = binding.scenario_key("track", exc.name or "") or "track"
         if key == "track.radius" and "degrees" in raw_track:
@@ -504,7 +504,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
         raise ScenarioError(f"{label}: {key}: {exc}") from exc
     is_balance = speed == "balance"
     if is_balance:
-        from railcosim.fmus.track.track_geometry import balance_speed
+        from railcosim.fmus.track.geometry import balance_speed
 
         try:
             speed = balance_speed(track.radius_m, track.superelevation_m,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.buildtools.fmu_validate import validate
-from railcosim.fmus.track.track_irregularity import RunIn, csv_irregularity, psd_irregularity
+from railcosim.fmus.track.irregularity import RunIn, csv_irregularity, psd_irregularity
 from railcosim.orchestrator.engine.fmu_instance import FmuInstance, rows_of
 from railcosim.orchestrator.engine.interface_check import check_interface, role_interface
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.common.parameters import defaults
-from railcosim.fmus.track.track_geometry import layout_from_values
-from railcosim.fmus.track.track_parameters import PARAMETERS as TRACK
+from railcosim.fmus.track.geometry import layout_from_values
+from railcosim.fmus.track.parameters import PARAMETERS as TRACK
 from railcosim.fmus.vehicle.vehicle_eom import VehicleInputs, initial_state, wheel_loads
 from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS as VEHICLE
 from railcosim.fmus.vehicle.vehicle_parameters import vehicle_from_values

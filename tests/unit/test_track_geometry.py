@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.track.track_geometry import (
+from railcosim.fmus.track.geometry import (
     TrackLayout,
     TrackParameterError,
     balance_speed,

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.track.track_irregularity import (
+from railcosim.fmus.track.irregularity import (
     FRA_CLASSES,
     CubicSpline,
     IrregularityError,

@@ -1,6 +1,6 @@
 """The compiled Track kernel (fmus/track/kernels.py) against the numpy path (model.md §1.1).
 
-Both run the one set of formulas (``track_geometry.faired_ramp``, ``layout_shape``,
+Both run the one set of formulas (``geometry.faired_ramp``, ``layout_shape``,
 ``station_geometry``: arrays on the numpy path, scalars in the kernel); the kernel
 must give the numpy path's values bit for bit, and the ramp its closed form (T-4)
 with the branches of its definition. numba is a dependency: these tests do not skip.
@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.common import jit
-from railcosim.fmus.track.kernels import track_outputs
-from railcosim.fmus.track.track_geometry import (
+from railcosim.fmus.track.geometry import (
     GEOMETRY_OUTPUTS,
     TrackLayout,
     faired_ramp,
     station_geometry,
 )
-from railcosim.fmus.track.track_slave import TrackSlave
+from railcosim.fmus.track.kernels import track_outputs
+from railcosim.fmus.track.slave import TrackSlave
 
 FT = 0.3048
 
@@ -95,7 +95,7 @@ def test_the_slave_gives_the_same_outputs_both_ways(monkeypatch):
 
 
 def _irregularities(tmp_path) -> dict:
-    from railcosim.fmus.track.track_irregularity import (
+    from railcosim.fmus.track.irregularity import (
         RunIn,
         csv_irregularity,
         psd_irregularity,
@@ -138,7 +138,7 @@ def test_irregularity_kernels_equal_the_numpy_path(tmp_path):
 def test_the_irregular_slave_gives_the_same_outputs_both_ways(monkeypatch):
     """TrackIrregular.fmu's slave (FRA class 4 PSD, its defaults) with the kernels and on
     the numpy path over 200 steps of a run: every output equal to rounding."""
-    from railcosim.fmus.track.track_irregular_slave import TrackIrregularSlave
+    from railcosim.fmus.track.irregular_slave import TrackIrregularSlave
 
     slaves = []
     for env in "10":

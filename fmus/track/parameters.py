@@ -6,10 +6,10 @@ rails; where the study is silent (the tangent before the spiral, the length of
 the curve), the lengths the scenarios in ``scenarios/paper`` give, 100 ft and
 1500 ft. The layout's rules between parameters (a spiral no longer than
 ``pi R``, the cant angle, the layout fitting in ``track_length``) are
-``track_geometry.TrackLayout``'s.
+``geometry.TrackLayout``'s.
 
-Read by the variable table (``track_interface.py``), the slave's ``configure``,
-``track_geometry`` (its defaults and checks) and the scenario loader.
+Read by the variable table (``interface.py``), the slave's ``configure``,
+``geometry`` (its defaults and checks) and the scenario loader.
 """
 
 from __future__ import annotations

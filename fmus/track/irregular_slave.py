@@ -21,9 +21,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.slave_base import FmuInputError, StateArray
+from .interface import N_WHEELSETS
+from .irregular_interface import VARIABLES
 from .kernels import irregularity_call
-from .track_interface import N_WHEELSETS
-from .track_irregular_interface import VARIABLES
 from .track_irregularity import (
     Irregularity,
     IrregularityError,

@@ -15,15 +15,15 @@ import numpy as np
 from ..common import jit
 from ..common.parameters import ParameterError, check
 from ..common.slave_base import FmuInputError, ModelSlave, Volatile
-from .kernels import track_outputs
-from .track_geometry import (
+from .geometry import (
     GEOMETRY_OUTPUTS,
     TrackParameterError,
     layout_from_values,
     station_geometry,
 )
-from .track_interface import N_WHEELSETS, VARIABLES
-from .track_parameters import PARAMETERS
+from .interface import N_WHEELSETS, VARIABLES
+from .kernels import track_outputs
+from .parameters import PARAMETERS
 
 #: the outputs of a step, one contiguous block of the flat array in this order
 OUTPUT_BLOCK = (*GEOMETRY_OUTPUTS, "k_rail_L", "k_rail_R", "c_rail_L", "c_rail_R")

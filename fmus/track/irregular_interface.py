@@ -10,8 +10,8 @@ the contact FMU adds to its elastic rail displacements.
 from __future__ import annotations
 
 from ..common.variables import Var
-from .track_interface import N_WHEELSETS
-from .track_interface import VARIABLES as TRACK_VARIABLES
+from .interface import N_WHEELSETS
+from .interface import VARIABLES as TRACK_VARIABLES
 
 _W = N_WHEELSETS
 
