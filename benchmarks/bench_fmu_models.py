@@ -118,8 +118,8 @@ def measure(fmu: str, steps: int, root: Path) -> tuple[float, float]:
                 s.set_real(vrs[name], list(rng.normal(0.0, sd, 4)))
     else:
         from railcosim.fmus.vehicle import vehicle_analysis as analysis
-        from railcosim.fmus.vehicle.vehicle_eom import station_positions
-        from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
+        from railcosim.fmus.vehicle.eom import station_positions
+        from railcosim.fmus.vehicle.slave import VehicleSlave
 
         s = VehicleSlave(instance_name=fmu)
         _start(s, speed=V)

@@ -9,7 +9,7 @@ derivative evaluations per step):
    ``vehicle_analysis.run`` (numpy functions; inputs exchanged every step as a
    master does; the stand-in's own cost is included and is small),
 3. the Vehicle slave in this process, numpy path (``RAILCOSIM_JIT=0``) and compiled
-   kernels (``vehicle_kernels.py``) side by side: the vehicle's own cost per step
+   kernels (``kernels.py``) side by side: the vehicle's own cost per step
    (``step`` + outputs) and the wall time per simulated second with the stand-in,
 4. Vehicle.fmu through fmpy with the same linear-creep stand-in evaluated by the
    driving loop (get the connected outputs, set all inputs, doStep each step), both
@@ -34,16 +34,16 @@ from pathlib import Path
 import numpy as np
 
 from railcosim.fmus.vehicle import vehicle_analysis as A
-from railcosim.fmus.vehicle.vehicle_affine import affine_step
-from railcosim.fmus.vehicle.vehicle_eom import (
+from railcosim.fmus.vehicle.affine import affine_step
+from railcosim.fmus.vehicle.eom import (
     VehicleInputs,
     derivatives_prepared,
     frame_terms,
     station_positions,
 )
-from railcosim.fmus.vehicle.vehicle_eom import initial_state as x0_of
-from railcosim.fmus.vehicle.vehicle_params import load_design
-from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
+from railcosim.fmus.vehicle.eom import initial_state as x0_of
+from railcosim.fmus.vehicle.parameter_set import load_design
+from railcosim.fmus.vehicle.slave import VehicleSlave
 
 #: the two paths of the Vehicle slave, by the value of RAILCOSIM_JIT (common/jit.py)
 PATHS = (("numpy", "0"), ("kernels", "1"))

@@ -9,7 +9,7 @@ the paper leaves open. Nothing in the source tree is modified: variant profiles 
 built here and passed as a ``table_file`` (written under ``--work``), vehicle
 parameters as the Vehicle's ``overrides`` string, and the two model readings that are
 not parameters (interaxle bending reference; the printed steering law's lateral term)
-are monkeypatches of ``vehicle_eom`` and ``vehicle_terms`` (the steering law the track
+are monkeypatches of ``eom`` and ``terms`` (the steering law the track
 terms and the outputs call) inside this process.
 
 Start points: the end state of a co-simulation run of each main case (the timeseries
@@ -84,8 +84,8 @@ def _import_path(name: str, path: Path) -> ModuleType:
 TSC = _import_path("test_steady_curving", REPO / "tests" / "integration"
                    / "test_steady_curving.py")
 
-from railcosim.fmus.vehicle import vehicle_eom, vehicle_terms  # noqa: E402
-from railcosim.fmus.vehicle.vehicle_eom import N_STATES, SL_OMEGA  # noqa: E402
+from railcosim.fmus.vehicle import eom, terms  # noqa: E402
+from railcosim.fmus.vehicle.eom import N_STATES, SL_OMEGA  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.prebuild import STEP, Y_MAX  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
@@ -225,16 +225,16 @@ def onset_geometry(table: RuntimeTable) -> dict[str, float]:
 
 
 # ------------------------------------------------------------------------- model patches
-_ORIG_FRAME_TERMS = vehicle_eom.frame_terms
-_ORIG_OFFSET = vehicle_terms.steering_offset
-_ORIG_GRAD = vehicle_eom.steering_offset_gradient
+_ORIG_FRAME_TERMS = eom.frame_terms
+_ORIG_OFFSET = terms.steering_offset
+_ORIG_GRAD = eom.steering_offset_gradient
 
 
 @contextlib.contextmanager
 def patched(v: Variant) -> Iterator[None]:
-    """The variant's readings that are not parameters, as monkeypatches of vehicle_eom
-    and vehicle_terms."""
-    lead, trail, truck_of = vehicle_eom._LEAD, vehicle_eom._TRAIL, vehicle_eom._TRUCK_OF
+    """The variant's readings that are not parameters, as monkeypatches of eom
+    and terms."""
+    lead, trail, truck_of = eom._LEAD, eom._TRAIL, eom._TRUCK_OF
 
     def frame_terms_radial(u: Any, p: Any) -> Any:
         fr = _ORIG_FRAME_TERMS(u, p)
@@ -244,7 +244,7 @@ def patched(v: Variant) -> Iterator[None]:
         k = np.asarray(u.kappa)
         dth_w = xw * (k[0:4] + k[4:6][truck_of]) / 2.0
         d0 = fr.d0.copy()
-        d0[vehicle_eom.ROW_B2] -= dth_w[lead] - dth_w[trail]  # bending from radial
+        d0[eom.ROW_B2] -= dth_w[lead] - dth_w[trail]  # bending from radial
         return dataclasses.replace(fr, d0=d0)
 
     lt = v.lateral_term
@@ -259,19 +259,19 @@ def patched(v: Variant) -> Iterator[None]:
         d = (lt - 1.0) * (G + 1.0) / b
         return g_l + d, g_t + d, g_T - 2.0 * d, g_c
 
-    vehicle_eom._STRUCTURES.clear()
+    eom._STRUCTURES.clear()
     try:
         if v.radial_bending:
-            vehicle_eom.frame_terms = frame_terms_radial
+            eom.frame_terms = frame_terms_radial
         if lt != 1.0:
-            vehicle_terms.steering_offset = offset
-            vehicle_eom.steering_offset_gradient = grad
+            terms.steering_offset = offset
+            eom.steering_offset_gradient = grad
         yield
     finally:
-        vehicle_eom.frame_terms = _ORIG_FRAME_TERMS
-        vehicle_terms.steering_offset = _ORIG_OFFSET
-        vehicle_eom.steering_offset_gradient = _ORIG_GRAD
-        vehicle_eom._STRUCTURES.clear()
+        eom.frame_terms = _ORIG_FRAME_TERMS
+        terms.steering_offset = _ORIG_OFFSET
+        eom.steering_offset_gradient = _ORIG_GRAD
+        eom._STRUCTURES.clear()
 
 
 # ------------------------------------------------------------------------- solving
@@ -373,7 +373,7 @@ def describe(m: ReferenceModel, t: float, X: np.ndarray, modes: np.ndarray, res:
     """The leading outer wheel's numbers and the wheelset's lateral balance."""
     u = m._inputs(t)
     u.Fy, u.Mz, u.Tspin = res.Fy_ws, res.Mz_ws, res.Tspin_ws
-    ef = vehicle_eom.element_forces(X[:N_STATES], u, m.p)
+    ef = eom.element_forces(X[:N_STATES], u, m.p)
     j = 0  # leading wheelset; the outer wheel is the right one (left-hand curve)
     d_t, d_f = res.delta_R[j], None
     row: dict[str, float] = {}
@@ -408,13 +408,13 @@ def describe(m: ReferenceModel, t: float, X: np.ndarray, modes: np.ndarray, res:
     row["inner_sat"] = math.hypot(res.Fx["L1"][j], res.Ft["L1"][j]) / (0.3 * NL)
     row["F_py"] = ef["F_py"][j] / LBF  # primary lateral spring force on the wheelset (+y)
     # generalized lateral force of every suspension row on the wheelset (V-14)
-    st = vehicle_eom.structure(m.p)
-    fr = vehicle_eom.frame_terms(u, m.p)
-    _, _, f = vehicle_eom._rates(X[:N_STATES], fr, m.p, st)
+    st = eom.structure(m.p)
+    fr = eom.frame_terms(u, m.p)
+    _, _, f = eom._rates(X[:N_STATES], fr, m.p, st)
     q = st.DT_neg[j] * f
     row["susp"] = float(q.sum()) / LBF
-    row["F_s2"] = float(q[vehicle_eom.ROW_S2].sum()) / LBF
-    row["F_link"] = float(q[vehicle_eom.ROW_B2].sum()) / LBF
+    row["F_s2"] = float(q[eom.ROW_S2].sum()) / LBF
+    row["F_link"] = float(q[eom.ROW_B2].sum()) / LBF
     row["inertia"] = -(row["Y"] + row["Y_inner"] + row["susp"])
     row["Q_R"], row["Q_L"] = ef["Q_R"][j] / LBF, ef["Q_L"][j] / LBF
     row["aoa1"] = -X[4] * 1e3  # mrad, positive = nose toward the outer rail
@@ -654,7 +654,7 @@ class Study:
         law's lateral term without the primary mid-ordinate b^2 kappa/2
         (model.md §3.5). Each is reached by continuation in a factor alpha on the
         offsets, 1 (as built) -> 0 (left out)."""
-        rows = vehicle_eom
+        rows = eom
         hypotheses: list[tuple[str, tuple[slice, ...] | None]] = [
             ("every curving offset (PY, PZ, SY, FZ, B2, S2)",
              (rows.ROW_PY, rows.ROW_PZ, rows.ROW_SY, rows.ROW_FZ, rows.ROW_B2, rows.ROW_S2)),
@@ -722,18 +722,18 @@ class Study:
 
 @contextlib.contextmanager
 def _replaced(frame_terms: Callable[..., Any], offset: Callable[..., Any]) -> Iterator[None]:
-    """vehicle_eom.frame_terms and vehicle_terms.steering_offset replaced while the block
+    """eom.frame_terms and terms.steering_offset replaced while the block
     runs (the variants' own patching restores the module's originals after each solve,
     so the originals kept in this module are swapped too)."""
     global _ORIG_FRAME_TERMS, _ORIG_OFFSET
     keep = (_ORIG_FRAME_TERMS, _ORIG_OFFSET)
     _ORIG_FRAME_TERMS, _ORIG_OFFSET = frame_terms, offset
-    vehicle_eom.frame_terms, vehicle_terms.steering_offset = frame_terms, offset
+    eom.frame_terms, terms.steering_offset = frame_terms, offset
     try:
         yield
     finally:
         _ORIG_FRAME_TERMS, _ORIG_OFFSET = keep
-        vehicle_eom.frame_terms, vehicle_terms.steering_offset = keep
+        eom.frame_terms, terms.steering_offset = keep
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -59,7 +59,7 @@ def main() -> None:
     print(f"\nwall {time.perf_counter() - wall:.1f} s (six vehicles, two damper readings, "
           f"{args.n_speeds} speeds)")
     if args.readings:
-        from railcosim.fmus.vehicle.vehicle_params import load_design
+        from railcosim.fmus.vehicle.parameter_set import load_design
 
         def kpx_half(name: str) -> dict:
             design, profile = name.split("_", 1)[0], name.split("_", 1)[1]

@@ -1,6 +1,6 @@
 """Linear mode frequencies of the vehicle model for each truck design (model.md §3.10).
 
-Linearises ``vehicle_eom.derivatives`` about the centred vehicle on tangent track
+Linearises ``eom.derivatives`` about the centred vehicle on tangent track
 (central differences; the model is linear there) with the wheelsets held (no
 contact) and all dampers off, and prints the undamped natural frequencies with the
 dominant degrees of freedom of each mode (kinetic-energy shares).
@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import linalg
 
-from railcosim.fmus.vehicle.vehicle_eom import STATE_NAMES, VehicleInputs, derivatives
-from railcosim.fmus.vehicle.vehicle_eom import initial_state as _x0
-from railcosim.fmus.vehicle.vehicle_params import PROFILES, TRUCK_DESIGNS, load_design
+from railcosim.fmus.vehicle.eom import STATE_NAMES, VehicleInputs, derivatives
+from railcosim.fmus.vehicle.eom import initial_state as _x0
+from railcosim.fmus.vehicle.parameter_set import PROFILES, TRUCK_DESIGNS, load_design
 
 FREE = list(range(8, 15))  # y_T1, y_T2, psi_T1, psi_T2, y_c, psi_c, phi_c
 V = 13.716

@@ -66,7 +66,7 @@ FMUS: tuple[FmuSpec, ...] = (
     FmuSpec(
         identifier="Vehicle",
         package="vehicle",
-        slave_module="vehicle_slave",
+        slave_module="slave",
         slave_class="VehicleSlave",
         description="Four-axle transit car: carbody, two trucks, four wheelsets with spin; "
         "conventional, self-steered and forced-steered trucks",

@@ -2,7 +2,7 @@
 
 Each FMU folder declares one table, a tuple of :class:`Param` rows
 (``track/parameters.py``, ``wheelrail/wheelrail_parameters.py``,
-``vehicle/vehicle_parameters.py``). The same rows are read by
+``vehicle/parameters.py``). The same rows are read by
 
 * the FMU's variable table (:meth:`Param.var`: the parameter's row, its start
   value the default, its description ending in what is allowed);

@@ -3,7 +3,7 @@
 Pure functions of the arc length ``s`` [m] along the centreline; vectorised over
 ``s``. Sign conventions: docs/model.md §0 (``κ > 0`` turns left, ``φ_se > 0``
 banks toward ``+y``). Defaults and the allowed value of each parameter are the
-rows of ``track_parameters.py``; the rules between parameters are here.
+rows of ``parameters.py``; the rules between parameters are here.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from ..common.jit import jitable
 from ..common.parameters import Bounds, plain
 from ..common.units import FT, G0
-from .track_parameters import ROWS
+from .parameters import ROWS
 
 _DEGREES, _RADIUS = ROWS["curve_degrees"], ROWS["curve_radius"]
 
@@ -154,7 +154,7 @@ class TrackLayout:
     direction the curve turns. ``kind="tangent"`` is straight track throughout.
     ``track_length`` [m] is the total length (0: the layout's end plus 50 m of
     tangent); positions before 0 or beyond the layout are tangent. Defaults and
-    each value's allowed range: ``track_parameters.py``; the rules between them
+    each value's allowed range: ``parameters.py``; the rules between them
     (each spiral at most a quarter circle, the cant angle, the layout within
     ``track_length``) are checked here.
     """
@@ -265,7 +265,7 @@ class TrackLayout:
 
 
 def layout_from_values(v: Mapping[str, Any]) -> TrackLayout:
-    """The layout from Track.fmu's parameter values (``track_parameters.py`` names).
+    """The layout from Track.fmu's parameter values (``parameters.py`` names).
 
     Exactly one of ``curve_radius`` and ``curve_degrees`` is > 0 on a curve; on
     tangent track the curve's radius and superelevation are not used. Values may

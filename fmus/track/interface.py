@@ -1,12 +1,12 @@
 """Variable table of Track.fmu (docs/interfaces.md is generated from it; model.md §1).
 
-The parameters are the rows of ``track_parameters.py``.
+The parameters are the rows of ``parameters.py``.
 """
 
 from __future__ import annotations
 
 from ..common.variables import Var
-from .track_parameters import N_STATIONS, N_WHEELSETS, PARAMETERS
+from .parameters import N_STATIONS, N_WHEELSETS, PARAMETERS
 
 _W = N_WHEELSETS
 _S = N_STATIONS

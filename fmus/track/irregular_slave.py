@@ -1,7 +1,7 @@
 """TrackIrregular.fmu slave: Track.fmu plus lateral alignment and gauge irregularities.
 
 Everything of the smooth track (layout geometry, rail properties, parameters,
-errors) is inherited from :class:`~.track_slave.TrackSlave`; this class adds the
+errors) is inherited from :class:`~.slave.TrackSlave`; this class adds the
 unstrained rail positions of model.md §1.3 under each wheelset, which the
 contact FMU adds to its elastic rail displacements:
 
@@ -23,8 +23,7 @@ import numpy as np
 from ..common.slave_base import FmuInputError, StateArray
 from .interface import N_WHEELSETS
 from .irregular_interface import VARIABLES
-from .kernels import irregularity_call
-from .track_irregularity import (
+from .irregularity import (
     Irregularity,
     IrregularityError,
     RunIn,
@@ -32,7 +31,8 @@ from .track_irregularity import (
     psd_irregularity,
     resolve_csv_path,
 )
-from .track_slave import TrackSlave
+from .kernels import irregularity_call
+from .slave import TrackSlave
 
 
 def irregularity_from_values(v: dict[str, np.ndarray], resources: str | None) -> Irregularity:

@@ -44,7 +44,7 @@ class TrackSlave(ModelSlave):
         rows = [self._flat_slice[name] for name in OUTPUT_BLOCK]
         if any(a.stop != b.start for a, b in zip(rows[:-1], rows[1:], strict=True)):
             raise RuntimeError("Track: the outputs are not contiguous in the table in the "
-                               "order of track_slave.OUTPUT_BLOCK")
+                               "order of slave.OUTPUT_BLOCK")
         flat = self._flat["Real"]
         self._out = flat[rows[0].start:rows[-1].stop]  # views: written in place
         self._s = self.v["s_station"]

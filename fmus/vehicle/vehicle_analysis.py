@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle_eom import VehicleInputs, initial_state, station_positions
-from .vehicle_integrator import rk4_advance
-from .vehicle_layout import N_WS, ST_WS, STATE
-from .vehicle_params import G0, VehicleParams
+from .eom import VehicleInputs, initial_state, station_positions
+from .integrator import rk4_advance
+from .layout import N_WS, ST_WS, STATE
+from .parameter_set import G0, VehicleParams
 
 _Y, _PSI, _VY, _DPSI, _OMEGA = (STATE[n] for n in ("y_ws", "psi_ws", "vy_ws", "dpsi_ws",
                                                    "omega_ws"))

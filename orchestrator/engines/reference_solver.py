@@ -5,7 +5,7 @@ The parameters are read by the functions the FMUs' ``configure`` calls (the
 parameter tables and ``layout_from_values``, ``vehicle_from_values``,
 ``contact_from_values``), so the reference reads a scenario exactly as the FMUs do.
 
-State ``X`` (42): the Vehicle's 34 body states (``vehicle_eom.STATE_NAMES``)
+State ``X`` (42): the Vehicle's 34 body states (``eom.STATE_NAMES``)
 followed by the 8 rail displacements (left rails of wheelsets 1..4, then right).
 At every evaluation of ``dX/dt``:
 
@@ -43,7 +43,7 @@ import numpy as np
 from railcosim.fmus.common.parameters import Param, check, defaults
 from railcosim.fmus.track.geometry import layout_from_values
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
-from railcosim.fmus.vehicle.vehicle_eom import (
+from railcosim.fmus.vehicle.eom import (
     N_STATES,
     SL_OMEGA,
     SL_PT,
@@ -57,8 +57,8 @@ from railcosim.fmus.vehicle.vehicle_eom import (
     station_positions,
     wheel_loads,
 )
-from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS as VEHICLE_PARAMETERS
-from railcosim.fmus.vehicle.vehicle_parameters import vehicle_from_values
+from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
+from railcosim.fmus.vehicle.parameters import vehicle_from_values
 from railcosim.fmus.wheelrail.wheelrail_normal import Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.wheelrail_parameters import PARAMETERS as WHEELRAIL_PARAMETERS
 from railcosim.fmus.wheelrail.wheelrail_parameters import contact_from_values

@@ -35,7 +35,7 @@ from pathlib import Path
 
 from railcosim.fmus.common import units
 from railcosim.fmus.common.profiles import PROFILES as PROFILES
-from railcosim.fmus.vehicle.vehicle_params import TRUCK_DESIGNS
+from railcosim.fmus.vehicle.parameter_set import TRUCK_DESIGNS
 
 LBF_N = units.LBF  #: N per lb (pound force)
 FT_M = units.FT  #: m per ft

@@ -34,14 +34,14 @@ import numpy as np
 from scipy import linalg, optimize
 
 from railcosim.fmus.common.units import MPH
-from railcosim.fmus.vehicle.vehicle_eom import (
+from railcosim.fmus.vehicle.eom import (
     N_STATES,
     N_STATIONS,
     STATE_NAMES,
     VehicleInputs,
     initial_state,
 )
-from railcosim.fmus.vehicle.vehicle_params import VehicleParams
+from railcosim.fmus.vehicle.parameter_set import VehicleParams
 
 from ..engine.system import SystemDescription
 from ..engines.reference_solver import N_RAIL, N_WS, N_X, ReferenceModel

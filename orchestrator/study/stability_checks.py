@@ -21,9 +21,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import linalg
 
+from railcosim.fmus.vehicle.eom import N_STATES, VehicleInputs, derivatives, initial_state
+from railcosim.fmus.vehicle.parameter_set import VehicleParams
 from railcosim.fmus.vehicle.vehicle_analysis import LinearContact
-from railcosim.fmus.vehicle.vehicle_eom import N_STATES, VehicleInputs, derivatives, initial_state
-from railcosim.fmus.vehicle.vehicle_params import VehicleParams
 
 from ..engines.reference_solver import N_WS
 from .stability import (
@@ -97,7 +97,7 @@ class RestrainedWheelset:
 
     The trucks and car body are held centred (not perturbed), so the primary lateral
     and yaw springs restrain the wheelset with ``k_y = 2 k_py``, ``k_ψ = 2 k_px d_p²``
-    (V-5, V-6). The Jacobian is that of ``vehicle_eom.derivatives`` over wheelset 1's
+    (V-5, V-6). The Jacobian is that of ``eom.derivatives`` over wheelset 1's
     states.
     """
 

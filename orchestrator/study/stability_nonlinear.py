@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railcosim.fmus.vehicle.vehicle_eom import (
+from railcosim.fmus.vehicle.eom import (
     N_STATES,
     SL_YW,
     VehicleDivergenceError,

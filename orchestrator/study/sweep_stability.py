@@ -91,7 +91,7 @@ def make_study(speeds: str = DEFAULT_SPEEDS, n_speeds: int = DEFAULT_N_SPEEDS, *
 # ---------------------------------------------------------------------- keys
 def vehicle_keys() -> list[str]:
     """The Table 1 keys a stability sweep varies as ``vehicle.<key>`` (scalars the model uses)."""
-    from railcosim.fmus.vehicle.vehicle_params import SCHEMA
+    from railcosim.fmus.vehicle.parameter_set import SCHEMA
 
     return [k for k, spec in SCHEMA.items() if spec.used and not spec.is_list]
 

@@ -2,8 +2,8 @@
 
 A run changes a Table 1 parameter through the Vehicle FMU's ``overrides`` parameter
 (``fmu.vehicle.parameters.overrides = "k_px = 1.2e5 lbf/ft; ..."``), which its
-``configure`` reads with ``vehicle_params.parse_override`` and validates against
-``vehicle_params.SCHEMA``. ``railcosim stability --vehicle-param`` and ``railcosim
+``configure`` reads with ``parameter_set.parse_override`` and validates against
+``parameter_set.SCHEMA``. ``railcosim stability --vehicle-param`` and ``railcosim
 sweep --study stability --vary vehicle.<key>=...`` go the same way: their items
 become pieces of that text (:func:`vehicle_param_pieces`, :func:`vehicle_override`),
 appended to the scenario's own (:func:`with_vehicle_overrides`), and
@@ -20,13 +20,13 @@ import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS as VEHICLE_PARAMETERS
-from railcosim.fmus.vehicle.vehicle_params import (
+from railcosim.fmus.vehicle.parameter_set import (
     SCHEMA,
     VehicleParameterError,
     parse_override,
     si_spelling,
 )
+from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
 
 from ..errors import RailcosimError
 from .parameter_binding import scenario_key
@@ -109,7 +109,7 @@ def vehicle_problem(sc: Scenario, fmu_dir: str | Path | None) -> str | None:
     the pure functions its ``configure`` runs. The speed is left out: a stability point
     sets it in the linear model, over a range the run's bound does not cover."""
     from railcosim.fmus.common.parameters import ParameterError, defaults
-    from railcosim.fmus.vehicle.vehicle_parameters import vehicle_from_values
+    from railcosim.fmus.vehicle.parameters import vehicle_from_values
 
     from .stability_run import tangent_system
 

@@ -9,9 +9,9 @@ import pytest
 
 from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.common import jit
-from railcosim.fmus.vehicle.vehicle_eom import VehicleInputs, initial_state
-from railcosim.fmus.vehicle.vehicle_integrator import rk4_advance
-from railcosim.fmus.vehicle.vehicle_params import load_design
+from railcosim.fmus.vehicle.eom import VehicleInputs, initial_state
+from railcosim.fmus.vehicle.integrator import rk4_advance
+from railcosim.fmus.vehicle.parameter_set import load_design
 from railcosim.orchestrator.engine.fmu_instance import FmuInstance
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
@@ -62,7 +62,7 @@ def test_static_outputs_and_station_positions(vehicle):
 @pytest.mark.parametrize("jit_env", ["0", "1"])
 def test_outputs_equal_the_pure_model(fmu_path, monkeypatch, jit_env):
     """The numpy path (RAILCOSIM_JIT=0) is the pure model bit for bit; the compiled
-    kernels (vehicle_kernels.py, the default with numba) equal it to rounding."""
+    kernels (kernels.py, the default with numba) equal it to rounding."""
     monkeypatch.setenv("RAILCOSIM_JIT", jit_env)  # read by the FMU at configuration
     p = load_design("forced_steered", "new_aar")
     x = initial_state(p, V)

@@ -50,7 +50,7 @@ policy = "paper"
 switch_tolerance = "1e-5 s"
 [fmu.vehicle]
 path = "{vehicle}"
-{vehicle_params}
+{parameter_set}
 [fmu.wheelrail]
 path = "{wheelrail}"
 [fmu.track]
@@ -65,7 +65,7 @@ def fake_scenario_file(tmp_path: Path, fake_fmus):
     def make(t_end: float = 0.3, decimation: int = 1, fail_time: float | None = None,
              name: str = "fake.toml") -> Path:
         vp = "" if fail_time is None else f"parameters = {{ fail_time = \"{fail_time} s\" }}"
-        text = SCENARIO.format(t_end=t_end, decimation=decimation, vehicle_params=vp,
+        text = SCENARIO.format(t_end=t_end, decimation=decimation, parameter_set=vp,
                                **{k: str(v) for k, v in fake_fmus.items()})
         path = tmp_path / name
         path.write_text(text)

@@ -42,7 +42,7 @@ def fake_container(fake_fmus, tmp_path_factory):
 
     d = tmp_path_factory.mktemp("fake_container")
     toml = d / "fake.toml"
-    toml.write_text(SCENARIO.format(t_end=0.1, decimation=1, vehicle_params="",
+    toml.write_text(SCENARIO.format(t_end=0.1, decimation=1, parameter_set="",
                                     **{k: str(v) for k, v in fake_fmus.items()}))
     fmu = d / "fake_system.fmu"
     res = CliRunner().invoke(app, ["export-fmu", str(toml), "-o", str(fmu)],

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.fmus.vehicle.vehicle_params import load_design, load_params
+from railcosim.fmus.vehicle.parameter_set import load_design, load_params
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 

@@ -18,9 +18,9 @@ import pytest
 from railcosim.fmus.common.parameters import defaults
 from railcosim.fmus.track.geometry import layout_from_values
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK
-from railcosim.fmus.vehicle.vehicle_eom import VehicleInputs, initial_state, wheel_loads
-from railcosim.fmus.vehicle.vehicle_parameters import PARAMETERS as VEHICLE
-from railcosim.fmus.vehicle.vehicle_parameters import vehicle_from_values
+from railcosim.fmus.vehicle.eom import VehicleInputs, initial_state, wheel_loads
+from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE
+from railcosim.fmus.vehicle.parameters import vehicle_from_values
 from railcosim.fmus.wheelrail.wheelrail_interface import VARIABLES as WHEELRAIL_VARIABLES
 from railcosim.fmus.wheelrail.wheelrail_parameters import PARAMETERS as WHEELRAIL
 from railcosim.orchestrator.study.parameter_binding import role_values

@@ -22,7 +22,7 @@ from railcosim.fmus.common.parameters import Bounds
 from railcosim.fmus.common.profiles import PROFILES
 from railcosim.fmus.common.slave_base import FmuInputError
 from railcosim.fmus.track.slave import TrackSlave
-from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
+from railcosim.fmus.vehicle.slave import VehicleSlave
 from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
 from railcosim.orchestrator.engines.reference_solver import _cached_table
 from railcosim.orchestrator.errors import ScenarioError
@@ -205,7 +205,7 @@ def test_the_materials_and_friction_of_the_contact():
 @pytest.mark.parametrize("identifier, own", [
     ("Track", "track/parameters.py"), ("TrackIrregular", "track/parameters.py"),
     ("WheelRail", "wheelrail/wheelrail_parameters.py"),
-    ("Vehicle", "vehicle/vehicle_parameters.py")])
+    ("Vehicle", "vehicle/parameters.py")])
 def test_each_fmu_packs_the_units_and_its_table(fmu_path, identifier, own):
     with zipfile.ZipFile(fmu_path(identifier)) as z:
         names = z.namelist()

@@ -10,7 +10,7 @@ import pytest
 from railcosim.fmus.common import slave_memory as mem
 from railcosim.fmus.track.irregular_slave import TrackIrregularSlave
 from railcosim.fmus.track.slave import TrackSlave
-from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
+from railcosim.fmus.vehicle.slave import VehicleSlave
 from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
 
 SLAVES = [TrackSlave, TrackIrregularSlave, WheelRailSlave, VehicleSlave]

@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
+from railcosim.fmus.vehicle.parameter_set import load_design
 from railcosim.fmus.vehicle.vehicle_analysis import LinearContact
-from railcosim.fmus.vehicle.vehicle_params import load_design
 from railcosim.orchestrator.study.stability import StabilityError, scan, speed_grid
 from railcosim.orchestrator.study.stability_checks import (
     RestrainedWheelset,

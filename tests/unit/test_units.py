@@ -6,7 +6,7 @@ import pint
 import pytest
 
 from railcosim.fmus.common import units
-from railcosim.fmus.vehicle.vehicle_params import unit_of
+from railcosim.fmus.vehicle.parameter_set import unit_of
 
 U = pint.UnitRegistry()
 
@@ -59,7 +59,7 @@ def test_pound_mass_is_not_a_force():
 
 
 def test_a_vehicle_override_in_lbf_equals_table1s_spelling():
-    from railcosim.fmus.vehicle.vehicle_params import load_design
+    from railcosim.fmus.vehicle.parameter_set import load_design
 
     a = load_design("conventional", "new_aar", {"k_px": (1.2e5, "lbf/ft")})
     b = load_design("conventional", "new_aar", {"k_px": (1.2e5, "lb/ft")})

@@ -1,6 +1,6 @@
 """The per-step affine form (model.md V-24) against the element-row derivatives (V-14).
 
-Independent path: :func:`vehicle_eom.derivatives_prepared` rebuilds every element
+Independent path: :func:`eom.derivatives_prepared` rebuilds every element
 force from the deflection rows; the affine form multiplies a matrix assembled once.
 They must agree to rounding at random states, with contact derivatives, in a spiral
 (curvature and cant changing) and with the friction damper both inside its viscous
@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.fmus.vehicle.vehicle_affine import affine_step
-from railcosim.fmus.vehicle.vehicle_eom import (
+from railcosim.fmus.vehicle.affine import affine_step
+from railcosim.fmus.vehicle.eom import (
     N_STATES,
     VehicleInputs,
     derivatives_prepared,
@@ -21,7 +21,7 @@ from railcosim.fmus.vehicle.vehicle_eom import (
     initial_state,
     structure,
 )
-from railcosim.fmus.vehicle.vehicle_params import TRUCK_DESIGNS, load_design
+from railcosim.fmus.vehicle.parameter_set import TRUCK_DESIGNS, load_design
 
 V = 45 * 0.3048
 CASES = [(d, p) for d in TRUCK_DESIGNS for p in ("new_aar", "heumann")]
@@ -113,7 +113,7 @@ def test_sub_steps_across_the_band_edge_match_clipped_rk4():
     """The integrator (frozen-regime maps, clipped stages where the regime changes)
     against clipped RK4 at every sub-step, through a yaw transient that crosses the
     band edges of both trucks many times: the same trajectory to 1e-9 of its range."""
-    from railcosim.fmus.vehicle.vehicle_integrator import rk4_advance_prepared
+    from railcosim.fmus.vehicle.integrator import rk4_advance_prepared
 
     p = load_design("conventional", "new_aar")
     rng = np.random.default_rng(5)

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.vehicle import vehicle_analysis as A
-from railcosim.fmus.vehicle.vehicle_band import band_step_limit
-from railcosim.fmus.vehicle.vehicle_eom import STATE_NAMES, VehicleDivergenceError
-from railcosim.fmus.vehicle.vehicle_params import load_design
+from railcosim.fmus.vehicle.band import band_step_limit
+from railcosim.fmus.vehicle.eom import STATE_NAMES, VehicleDivergenceError
+from railcosim.fmus.vehicle.parameter_set import load_design
 
 V, R = 13.716, 175.26
 TRACK = A.RampSpiral(phi_c=A.balance_cant(V, R), radius=R)
@@ -82,7 +82,7 @@ def test_forced_steering_in_a_steady_curve_with_linear_creep(profile):
     rec = tuple(range(34))
     t, out = A.run(p, V, 12.0, track=TRACK, record=rec)
     x = out[-1]
-    from railcosim.fmus.vehicle.vehicle_eom import VehicleInputs, element_forces, station_positions
+    from railcosim.fmus.vehicle.eom import VehicleInputs, element_forces, station_positions
 
     k, dk, ph, dph = TRACK.at(station_positions(p, V * t[-1]))
     assert np.all(k == 1.0 / R)  # the whole car is in the body of the curve

@@ -13,7 +13,7 @@ import pytest
 from scipy import linalg
 from scipy.integrate import quad
 
-from railcosim.fmus.vehicle.vehicle_eom import (
+from railcosim.fmus.vehicle.eom import (
     N_STATES,
     STATE_NAMES,
     VehicleDivergenceError,
@@ -26,9 +26,9 @@ from railcosim.fmus.vehicle.vehicle_eom import (
     station_positions,
     wheel_loads,
 )
-from railcosim.fmus.vehicle.vehicle_integrator import rk4_advance
-from railcosim.fmus.vehicle.vehicle_params import TRUCK_DESIGNS, load_design
-from railcosim.fmus.vehicle.vehicle_suspension import yaw_spring_pair_moment
+from railcosim.fmus.vehicle.integrator import rk4_advance
+from railcosim.fmus.vehicle.parameter_set import TRUCK_DESIGNS, load_design
+from railcosim.fmus.vehicle.suspension import yaw_spring_pair_moment
 
 G = 9.80665
 LBF = 4.4482216152605

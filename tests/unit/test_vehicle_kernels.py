@@ -1,6 +1,6 @@
-"""The compiled kernels of the Vehicle's step (vehicle_kernels.py) against the numpy path.
+"""The compiled kernels of the Vehicle's step (kernels.py) against the numpy path.
 
-The numpy implementation (vehicle_eom, vehicle_affine, vehicle_integrator) is the
+The numpy implementation (eom, affine, integrator) is the
 reference; the kernels implement the same equations and must equal it to rounding:
 the affine form of a step (V-24) and its sub-step count (V-22), the sub-steps in all
 nine damper-regime pairs and across the band edges (V-25, including a sub-step whose
@@ -17,10 +17,10 @@ from test_vehicle_affine import V, _clipped_rk4, _inputs, _state_in_regimes
 
 from railcosim.fmus.common import jit
 from railcosim.fmus.common.slave_base import FmuInputError
+from railcosim.fmus.vehicle import kernels as K
 from railcosim.fmus.vehicle import vehicle_analysis as analysis
-from railcosim.fmus.vehicle import vehicle_kernels as K
-from railcosim.fmus.vehicle.vehicle_affine import affine_step
-from railcosim.fmus.vehicle.vehicle_eom import (
+from railcosim.fmus.vehicle.affine import affine_step
+from railcosim.fmus.vehicle.eom import (
     N_STATES,
     STATE_BOUNDS,
     STATE_NAMES,
@@ -31,13 +31,13 @@ from railcosim.fmus.vehicle.vehicle_eom import (
     station_positions,
     track_frame_terms,
 )
-from railcosim.fmus.vehicle.vehicle_integrator import (
+from railcosim.fmus.vehicle.integrator import (
     contact_step_limit,
     n_substeps,
     rk4_advance_prepared,
 )
-from railcosim.fmus.vehicle.vehicle_params import TRUCK_DESIGNS, load_design
-from railcosim.fmus.vehicle.vehicle_slave import VehicleSlave
+from railcosim.fmus.vehicle.parameter_set import TRUCK_DESIGNS, load_design
+from railcosim.fmus.vehicle.slave import VehicleSlave
 
 CASES = [(d, p) for d in TRUCK_DESIGNS for p in ("new_aar", "heumann")]
 _KEYS = {"Fy_ws": "Fy", "Mz_ws": "Mz", "Tspin_ws": "Tspin", "dFy_dvy_ws": "dFy_dvy",
@@ -76,7 +76,7 @@ def _close(got: np.ndarray, ref: np.ndarray, span: np.ndarray | None = None,
 @pytest.mark.parametrize("derivs", [False, True])
 def test_affine_terms_equal_the_affine_step(design, profile, derivs):
     """(V-24, V-22) A, b, w0 and the sub-step limit from the raw inputs (the sub-step
-    count from the limit is the one function ``vehicle_terms.n_substeps``)."""
+    count from the limit is the one function ``terms.n_substeps``)."""
     p = load_design(design, profile)
     m = K.KernelModel.of(p).arrays()
     rng = np.random.default_rng(3)

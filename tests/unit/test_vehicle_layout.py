@@ -1,7 +1,7 @@
-"""The Vehicle's array layouts (vehicle_layout.py) against its variable table.
+"""The Vehicle's array layouts (layout.py) against its variable table.
 
 Every position is derived from names; these tests hold the names to the table the
-FMU registers (vehicle_interface.VARIABLES): each state is an output of the table,
+FMU registers (interface.VARIABLES): each state is an output of the table,
 the kernels' held inputs are one contiguous run of it in table order, every output
 the element rows write is an output of the table, and the sizes are the structural
 ones (4 wheelsets, 2 trucks, 7 stations).
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from railcosim.fmus.vehicle import vehicle_layout as L
-from railcosim.fmus.vehicle.vehicle_interface import VARIABLES
+from railcosim.fmus.vehicle import layout as L
+from railcosim.fmus.vehicle.interface import VARIABLES
 
 _VAR = {v.name: v for v in VARIABLES}
 

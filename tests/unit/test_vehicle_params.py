@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from railcosim.fmus.vehicle.vehicle_params import (
+from railcosim.fmus.vehicle.parameter_set import (
     PROFILES,
     TRUCK_DESIGNS,
     VehicleParameterError,

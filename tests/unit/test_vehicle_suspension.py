@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.fmus.vehicle.vehicle_suspension import (
+from railcosim.fmus.vehicle.suspension import (
     friction_damper_moment,
     hardening_energy,
     hardening_shape,

@@ -1,19 +1,19 @@
 """Compiled kernels of the Vehicle's per-step path (model.md §3.8, V-22 ... V-25).
 
 The kernels compile the formulas the numpy implementation runs as plain Python
-(:mod:`vehicle_terms`, with the element laws of :mod:`vehicle_suspension` and the
-steering law of :mod:`vehicle_steering`; ``common/jit.py``), from the raw input
-array (layout ``vehicle_layout.INPUT_ROWS``) and the arrays of one parameter set
+(:mod:`terms`, with the element laws of :mod:`suspension` and the
+steering law of :mod:`steering`; ``common/jit.py``), from the raw input
+array (layout ``layout.INPUT_ROWS``) and the arrays of one parameter set
 (:class:`KernelModel`):
 
 * :func:`affine_terms`: the track terms, the held contact inputs (V-19, V-19b),
   the affine form of the step (V-24) and the sub-step limit of the contact
-  derivatives (V-22), as ``vehicle_eom.frame_terms``, ``vehicle_affine.affine_step``
-  and ``vehicle_integrator.contact_step_limit`` assemble them;
-* :func:`advance`: the RK4 sub-steps of ``vehicle_integrator.rk4_advance_prepared``
+  derivatives (V-22), as ``eom.frame_terms``, ``affine.affine_step``
+  and ``integrator.contact_step_limit`` assemble them;
+* :func:`advance`: the RK4 sub-steps of ``integrator.rk4_advance_prepared``
   with linear element laws (V-25) and the state bounds (V-23);
 * :func:`step` and :func:`output_terms`, the two entry points the slave calls (one
-  call each per communication step); the outputs are ``vehicle_terms.element_outputs``
+  call each per communication step); the outputs are ``terms.element_outputs``
   (V-5 ... V-12, V-20).
 
 Written twice on purpose, the sub-step: the numpy path applies a frozen-regime
@@ -35,11 +35,11 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..common.jit import njit
-from .vehicle_affine import _constant_part
-from .vehicle_eom import STATE_BOUNDS, structure
-from .vehicle_layout import INPUT_ROWS as INPUT_ROWS  # the slave's and tests' names
-from .vehicle_layout import N_OUTPUTS as N_OUTPUTS
-from .vehicle_layout import (
+from .affine import _constant_part
+from .eom import STATE_BOUNDS, structure
+from .layout import INPUT_ROWS as INPUT_ROWS  # the slave's and tests' names
+from .layout import N_OUTPUTS as N_OUTPUTS
+from .layout import (
     N_STATIONS,
     N_TR,
     N_WS,
@@ -60,10 +60,10 @@ from .vehicle_layout import (
     U_PH,
     U_TS,
 )
-from .vehicle_layout import OUTPUT_ROWS as OUTPUT_ROWS
-from .vehicle_params import VehicleParams
-from .vehicle_suspension import friction_damper_moment
-from .vehicle_terms import (
+from .layout import OUTPUT_ROWS as OUTPUT_ROWS
+from .parameter_set import VehicleParams
+from .suspension import friction_damper_moment
+from .terms import (
     affine_system,
     contact_step_limit,
     contact_terms,
@@ -98,7 +98,7 @@ class KernelModel:
     xw: np.ndarray  # (4,) wheelset x in its truck frame
     xT: np.ndarray  # (2,) truck x in the carbody frame
     bounds: np.ndarray  # (34,) the state bounds (V-23)
-    pv: np.ndarray  # the scalar parameters (vehicle_layout.PARAMETERS)
+    pv: np.ndarray  # the scalar parameters (layout.PARAMETERS)
 
     @classmethod
     def of(cls, p: VehicleParams) -> KernelModel:
@@ -161,7 +161,7 @@ CLIPPED = 2
 
 @njit
 def _regimes(W, w0, c_o, T_o, y):
-    """The two trucks' damper regimes at ``y`` (``vehicle_terms.damper_regime``)."""
+    """The two trucks' damper regimes at ``y`` (``terms.damper_regime``)."""
     s0 = s1 = 0.0
     for k in range(y.shape[0]):
         s0 += W[0, k] * y[k]
@@ -198,7 +198,7 @@ def _derivative(A_T, b, W, w0, B, c_o, T_o, y, r0, r1, out):
 
 @njit
 def _rk4_step(A_T, b, W, w0, B, c_o, T_o, y, h, r0, r1, ks, y_new):
-    """One classical RK4 step of size h from y into ``y_new`` (``vehicle_integrator._rk4_step``;
+    """One classical RK4 step of size h from y into ``y_new`` (``integrator._rk4_step``;
     ``ks``: (5, n) work rows for k1 ... k4 and the stage state)."""
     n = y.shape[0]
     k1, k2, k3, k4, z = ks[0], ks[1], ks[2], ks[3], ks[4]
@@ -253,7 +253,7 @@ def advance(A_T, b, W, w0, B, c_o, T_o, x, hh, n, bounds):
 def step(x, x_ref, h, h_sub, u, V, T_drive, spin_estimate, m):
     """The state after one communication step ``h`` from ``x`` with the inputs ``u``
     (layout ``INPUT_ROWS``) held: :func:`affine_terms`, the sub-step count
-    (``vehicle_terms.n_substeps``) and :func:`advance` (V-22 ... V-25). ``x_ref``: the
+    (``terms.n_substeps``) and :func:`advance` (V-22 ... V-25). ``x_ref``: the
     state about which the held contact inputs are expanded (V-19; ``x`` itself unless
     the contact gives the state it evaluated them at).
 
@@ -271,8 +271,8 @@ def step(x, x_ref, h, h_sub, u, V, T_drive, spin_estimate, m):
 @njit
 def output_terms(x, u, V, m, out):
     """The element-force and wheel-load outputs at state ``x`` for the track inputs of
-    ``u``, into ``out`` (layout ``OUTPUT_ROWS``): ``vehicle_terms.element_outputs``
-    of the element rows (V-5 ... V-12, V-20), as ``vehicle_eom.output_array`` with the
+    ``u``, into ``out`` (layout ``OUTPUT_ROWS``): ``terms.element_outputs``
+    of the element rows (V-5 ... V-12, V-20), as ``eom.output_array`` with the
     track frame terms only (the contact inputs do not enter).
     """
     pv = m[_M_PV]

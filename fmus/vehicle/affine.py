@@ -7,12 +7,12 @@ of V-14 ... V-19 is affine in the 34 states except the friction damper's clipped
     xdot = A x + b + B m(W x + w0),    m(w) = clip(c_o w, -T_o, T_o)
 
 with ``A``, ``b`` assembled from the same element rows (``D``, ``k_el``, ``c_el``)
-and frame terms as :func:`vehicle_eom.derivatives_prepared`, ``W x + w0`` the two
+and frame terms as :func:`eom.derivatives_prepared`, ``W x + w0`` the two
 trucks' yaw rates relative to the carbody and ``B`` the generalized accelerations of
 a unit friction moment. One derivative is then one 34x34 product plus the two
 damper rows, a few microseconds, instead of rebuilding the element forces. The
-result equals :func:`vehicle_eom.derivatives_prepared` to rounding (tested). ``A``
-and ``b`` are :func:`vehicle_terms.affine_system`, which the compiled kernels run too.
+result equals :func:`eom.derivatives_prepared` to rounding (tested). ``A``
+and ``b`` are :func:`terms.affine_system`, which the compiled kernels run too.
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .vehicle_eom import SL_PW, SL_YW, FrameTerms, structure
-from .vehicle_layout import N_POS, N_ROWS, N_STATES, N_TR, N_WS, ROW_FZ
-from .vehicle_params import VehicleParams
-from .vehicle_suspension import friction_damper_moment
-from .vehicle_terms import affine_system, damper_regime
+from .eom import SL_PW, SL_YW, FrameTerms, structure
+from .layout import N_POS, N_ROWS, N_STATES, N_TR, N_WS, ROW_FZ
+from .parameter_set import VehicleParams
+from .suspension import friction_damper_moment
+from .terms import affine_system, damper_regime
 
 _V = slice(N_POS, 2 * N_POS)
 

@@ -6,8 +6,8 @@ inputs held (RK4 sub-steps, V-22). All internal state (the state vector and the
 model time) is saved by the FMU-state hooks.
 
 With numba (``common/jit.py``) and linear element laws, the step and the element-force
-outputs are the compiled kernels of ``vehicle_kernels.py`` (the same equations; the
-numpy functions of ``vehicle_eom``/``vehicle_integrator`` otherwise).
+outputs are the compiled kernels of ``kernels.py`` (the same equations; the
+numpy functions of ``eom``/``integrator`` otherwise).
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import numpy as np
 from ..common import jit
 from ..common.parameters import ParameterError
 from ..common.slave_base import FmuInputError, ModelSlave, StateArray, Volatile
-from . import vehicle_kernels as kernels
-from .vehicle_eom import (
+from . import kernels
+from .eom import (
     FrameTerms,
     VehicleDivergenceError,
     VehicleInputs,
@@ -32,11 +32,11 @@ from .vehicle_eom import (
     track_frame_terms,
     with_contact_terms,
 )
-from .vehicle_integrator import rk4_advance_prepared
-from .vehicle_interface import VARIABLES
-from .vehicle_layout import INPUT_ROWS, N_STATES, OUTPUT_ROWS, STATE, STATE_NAMES
-from .vehicle_parameters import vehicle_from_values
-from .vehicle_terms import spin_derivative
+from .integrator import rk4_advance_prepared
+from .interface import VARIABLES
+from .layout import INPUT_ROWS, N_STATES, OUTPUT_ROWS, STATE, STATE_NAMES
+from .parameters import vehicle_from_values
+from .terms import spin_derivative
 
 #: the linearisation-point inputs of V-19 and the states they stand for
 _EVAL_ROWS = (("y_ws_eval", "y_ws"), ("vy_ws_eval", "vy_ws"), ("dpsi_ws_eval", "dpsi_ws"),
@@ -73,13 +73,13 @@ class VehicleSlave(ModelSlave):
             pos.append(rows[row].start + (int(index[:-1]) - 1 if index else 0))
         self._state_out_pos = np.array(pos)
         # the compiled kernels take the held inputs as one view of the flat array
-        # (vehicle_layout.INPUT_ROWS); both paths write the element outputs as one
+        # (layout.INPUT_ROWS); both paths write the element outputs as one
         # array (OUTPUT_ROWS)
         ins = [rows[n] for n, _ in INPUT_ROWS]
         if any(a.stop != b.start for a, b in zip(ins[:-1], ins[1:], strict=True)) or [
                 a.stop - a.start for a in ins] != [k for _, k in INPUT_ROWS]:
             raise RuntimeError("Vehicle: the held inputs are not contiguous in the table "
-                               "in the order of vehicle_layout.INPUT_ROWS")
+                               "in the order of layout.INPUT_ROWS")
         self._u_flat = flat[ins[0].start:ins[-1].stop]
         self._out_pos = np.concatenate(
             [np.arange(rows[n].start, rows[n].stop) for n, _ in OUTPUT_ROWS])
@@ -112,7 +112,7 @@ class VehicleSlave(ModelSlave):
         speed, h_sub = setup.speed, setup.h_sub
         self.speed, self.h_sub = speed, h_sub
         self._stations_at_zero = station_positions(self.params, 0.0)  # (V-1), s_lead = 0
-        # the compiled kernels (vehicle_kernels.py) when numba is available and the
+        # the compiled kernels (kernels.py) when numba is available and the
         # element laws are linear (the affine form of V-24)
         use_kernel = jit.enabled() and not structure(self.params).hardening
         self._kernel = kernels.KernelModel.of(self.params).arrays() if use_kernel else None

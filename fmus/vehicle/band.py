@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from .vehicle_params import VehicleParams
+from .parameter_set import VehicleParams
 
 #: RK4 is stable on the negative real axis for h*|lambda| <= 2.785.
 RK4_REAL_STABILITY = 2.785

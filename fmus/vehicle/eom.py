@@ -1,6 +1,6 @@
 """Equations of motion of the 34 vehicle body states (model.md §3, equations V-1 ... V-20).
 
-State vector ``x`` (SI units), see :data:`STATE_NAMES` (layout: ``vehicle_layout``):
+State vector ``x`` (SI units), see :data:`STATE_NAMES` (layout: ``layout``):
 
 =========  ==============================================================
 0:4        y_w      wheelset lateral displacements [m]
@@ -19,7 +19,7 @@ station (model.md §0): ``y`` from the centreline, ``psi`` from the local tangen
 :func:`derivatives` is pure and imports only numpy, so the in-process reference
 solver integrates exactly the equations the FMU integrates. The per-step formulas
 (track terms, contact terms, element laws, wheel loads) are those of
-:mod:`vehicle_terms`, which the compiled kernels run too.
+:mod:`terms`, which the compiled kernels run too.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .vehicle_layout import (
+from .layout import (
     COORDINATES,
     N_OUTPUTS,
     N_POS,
@@ -58,15 +58,15 @@ from .vehicle_layout import (
     WS_PER_TRUCK,
     X_OMEGA,
 )
-from .vehicle_params import VehicleParams
-from .vehicle_steering import steering_offset_gradient, truck_sign
-from .vehicle_suspension import (
+from .parameter_set import VehicleParams
+from .steering import steering_offset_gradient, truck_sign
+from .suspension import (
     hardening_energy,
     spring_damper_force,
     spring_pair_coefficients,
     yaw_spring_pair_moment,
 )
-from .vehicle_terms import (
+from .terms import (
     contact_terms,
     element_deflections,
     element_magnitudes,
@@ -74,7 +74,7 @@ from .vehicle_terms import (
     track_terms,
 )
 
-#: the state's blocks, by the names of the interface (``vehicle_layout.STATE``)
+#: the state's blocks, by the names of the interface (``layout.STATE``)
 SL_YW, SL_PW, SL_YT, SL_PT = Q_YW, Q_PW, Q_YT, Q_PT
 I_YC, I_PC, I_FC = Q_YC, Q_PC, Q_FC
 SL_OMEGA = X_OMEGA
@@ -140,7 +140,7 @@ def station_positions(params: VehicleParams, s_lead: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------
-# Element rows (model.md §3.3-§3.5; ROW_* of vehicle_layout). Every suspension element
+# Element rows (model.md §3.3-§3.5; ROW_* of layout). Every suspension element
 # has a deflection that is linear in the 15 positions q: delta = D[r] @ q + d0[r] (d0:
 # curving offsets, V-2/V-3), and a rate ddelta = D[r] @ qdot + dd0[r]. The element law
 # gives the force (moment) magnitude f[r]; by virtual work the generalized forces on q
@@ -159,7 +159,7 @@ class _Structure:
     inv_m: np.ndarray  # (15,) their inverses
     xw: np.ndarray  # (4,) wheelset x in its truck frame
     xT: np.ndarray  # (2,) truck x in the carbody frame
-    pv: np.ndarray  # the scalar parameters (vehicle_layout.PARAMETERS)
+    pv: np.ndarray  # the scalar parameters (layout.PARAMETERS)
     hardening: bool
 
 
@@ -202,7 +202,7 @@ def structure(p: VehicleParams) -> _Structure:
     k_el = np.zeros(N_ROWS)
     c_el = np.zeros(N_ROWS)
     # laws (V-5 ... V-9), linear parts: two springs per primary/secondary element (the
-    # friction rows have none: zero; vehicle_terms.element_magnitudes adds their law)
+    # friction rows have none: zero; terms.element_magnitudes adds their law)
     k_el[ROW_PY], c_el[ROW_PY] = 2.0 * p.k_py, 2.0 * p.c_py
     k_el[ROW_PZ], c_el[ROW_PZ] = spring_pair_coefficients(p.k_px, p.c_px, p.d_p)
     k_el[ROW_SY], c_el[ROW_SY] = 2.0 * p.k_sy, 2.0 * p.c_sy
@@ -249,7 +249,7 @@ def frame_terms(u: VehicleInputs, p: VehicleParams) -> FrameTerms:
 
 def track_frame_terms(u: VehicleInputs, p: VehicleParams) -> FrameTerms:
     """The terms of the track geometry inputs only (V-2, V-3, V-8, V-10, V-13;
-    :func:`vehicle_terms.track_terms`).
+    :func:`terms.track_terms`).
 
     The contact fields are left at zero (no contact input); :func:`with_contact_terms`
     fills them. A slave caches this part on the geometry inputs alone.
@@ -351,7 +351,7 @@ _OUTPUT_KEY = {"gamma_b": "gamma", "w_rel_T": "w_rel"}
 
 def output_array(x: np.ndarray, fr: FrameTerms, params: VehicleParams) -> np.ndarray:
     """The element-force and wheel-load outputs at ``x`` in the layout
-    ``vehicle_layout.OUTPUT_ROWS`` (:func:`vehicle_terms.element_outputs`)."""
+    ``layout.OUTPUT_ROWS`` (:func:`terms.element_outputs`)."""
     st = structure(params)
     d, dd, f = _rates(x, fr, params, st)
     out = np.empty(N_OUTPUTS)
@@ -387,7 +387,7 @@ def wheel_loads(x: np.ndarray, inputs: VehicleInputs,
     """Vertical (track-normal) load of each wheel on its rail, Q_L and Q_R [N] (V-20).
 
     Quasi-static roll balance of each truck with its two wheelsets about the track
-    centreline at rail level (model.md §3.7; :func:`vehicle_terms.wheel_loads`): the
+    centreline at rail level (model.md §3.7; :func:`terms.wheel_loads`): the
     rails' lateral forces act at rail level and drop out, so the loads depend on the
     state only (no algebraic loop through the contact FMU).
     """

@@ -4,7 +4,7 @@ The inputs are held over ``[t0, t0 + h]``; the step is cut into ``n`` equal
 sub-steps of at most ``h_sub`` and of at most :func:`contact_step_limit` (the
 stiffness of the optional contact derivatives); sub-step ``k`` starts at ``t0 + k*(h/n)`` (never
 accumulated). After every sub-step the state is checked against its physical
-bounds (:func:`vehicle_eom.check_state`).
+bounds (:func:`eom.check_state`).
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .vehicle_affine import affine_step
-from .vehicle_eom import (
+from .affine import affine_step
+from .eom import (
     FrameTerms,
     VehicleInputs,
     check_state,
@@ -22,16 +22,16 @@ from .vehicle_eom import (
     frame_terms,
     structure,
 )
-from .vehicle_layout import N_POS, N_WS, Q_PW, Q_YW
-from .vehicle_params import VehicleParams
-from .vehicle_terms import CONTACT_STEP_FACTOR as CONTACT_STEP_FACTOR
-from .vehicle_terms import contact_step_limit as _contact_step_limit
-from .vehicle_terms import n_substeps
+from .layout import N_POS, N_WS, Q_PW, Q_YW
+from .parameter_set import VehicleParams
+from .terms import CONTACT_STEP_FACTOR as CONTACT_STEP_FACTOR
+from .terms import contact_step_limit as _contact_step_limit
+from .terms import n_substeps
 
 
 def contact_step_limit(fr: FrameTerms, params: VehicleParams) -> float:
     """Largest sub-step for the stiffness the contact derivatives add (V-22) [s]
-    (:func:`vehicle_terms.contact_step_limit` of the held frame terms)."""
+    (:func:`terms.contact_step_limit` of the held frame terms)."""
     none = np.zeros(N_POS)
     j_in = none if fr.j_in is None else fr.j_in
     j_pos = none if fr.j_pos is None else fr.j_pos
@@ -89,7 +89,7 @@ def rk4_advance_prepared(
     """:func:`rk4_advance` with the input-only terms precomputed (``frame_terms``).
 
     With linear element laws the derivative is the step's affine form (V-24,
-    :mod:`vehicle_affine`) and a sub-step whose damper regimes are the same at both
+    :mod:`affine`) and a sub-step whose damper regimes are the same at both
     ends is the RK4 map of the frozen regime (V-25); a sub-step across a regime
     boundary is redone with the clipped RK4 stages. With hardening springs the
     element rows are evaluated at every stage.

@@ -1,12 +1,12 @@
 """The Vehicle's per-step formulas, the one form both paths run (docs/model.md §3.3-§3.8).
 
 Each formula of a step is written once: here, in the element laws
-(:mod:`vehicle_suspension`) or in the steering law (:mod:`vehicle_steering`). They
+(:mod:`suspension`) or in the steering law (:mod:`steering`). They
 are plain Python and numpy that numba compiles (``common/jit.py`` ``jitable``): the
-numpy implementation (:mod:`vehicle_eom`, :mod:`vehicle_affine`,
-:mod:`vehicle_integrator`) calls them as plain Python, the compiled kernels
-(:mod:`vehicle_kernels`) compile them inline. Array positions come from
-:mod:`vehicle_layout`.
+numpy implementation (:mod:`eom`, :mod:`affine`,
+:mod:`integrator`) calls them as plain Python, the compiled kernels
+(:mod:`kernels`) compile them inline. Array positions come from
+:mod:`layout`.
 
 They loop over the 4 wheelsets, 2 trucks and 7 stations where numpy would
 broadcast over a handful of values: compiled, a loop allocates nothing (the track
@@ -20,9 +20,9 @@ expression, 3 s for the first copy of an array into a slice, 7 s for numba's BLA
 fills slices in place, and :func:`matvec` is numpy's ``M @ v`` in Python and a loop
 in the kernels.
 
-numba keys the kernels' on-disk cache on ``vehicle_kernels.py`` alone: after
+numba keys the kernels' on-disk cache on ``kernels.py`` alone: after
 editing this module (or the laws it calls) in a source tree, delete
-``fmus/vehicle/__pycache__/vehicle_kernels*.nb*`` (a built FMU compiles anew).
+``fmus/vehicle/__pycache__/kernels*.nb*`` (a built FMU compiles anew).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ import numpy as np
 
 from ..common import jit
 from ..common.jit import jitable
-from .vehicle_layout import (
+from .layout import (
     N_POS,
     N_ROWS,
     N_STATES,
@@ -80,9 +80,9 @@ from .vehicle_layout import (
     WS_PER_TRUCK,
     X_OMEGA,
 )
-from .vehicle_params import G0
-from .vehicle_steering import interaxle_deflections, steering_offset, truck_sign
-from .vehicle_suspension import friction_damper_moment
+from .parameter_set import G0
+from .steering import interaxle_deflections, steering_offset, truck_sign
+from .suspension import friction_damper_moment
 
 # first index of each block, as the integer constants the kernels compile
 _PY, _PZ, _SY, _SX = ROW_PY.start, ROW_PZ.start, ROW_SY.start, ROW_SX.start
@@ -310,7 +310,7 @@ def affine_system(A0_T, K, C, DT_neg, inv_m, I_wy, d0, dd0, frame_acc, pend, q_i
     """``A^T`` and ``b`` of the affine form of a step, ``xdot = A x + b + B m`` (V-24).
 
     ``A0_T``: the transposed state matrix of the linear element laws (friction rows
-    zeroed, ``vehicle_affine``), to which the held inputs add the contact derivatives
+    zeroed, ``affine``), to which the held inputs add the contact derivatives
     on the wheelsets' own coordinates (V-19, each of size 4) and the pendulum moment
     (V-17); ``b`` is the elements' response
     to the curving offsets ``K d0 + C dd0``, the contact inputs' constant parts
@@ -360,12 +360,12 @@ def element_magnitudes(K, C, d, dd, c_o, T_o):
     """Force (moment) magnitude ``f`` of every element row with linear springs (V-5 ...
     V-9); the generalized forces are ``Q = -D^T f``.
 
-    ``K d + C dd`` with each row's linear stiffness and damping (``vehicle_eom.structure``:
+    ``K d + C dd`` with each row's linear stiffness and damping (``eom.structure``:
     two springs per primary lateral and secondary lateral element, the pairs' rotational
-    ``vehicle_suspension.spring_pair_coefficients`` for the primary yaw and the
+    ``suspension.spring_pair_coefficients`` for the primary yaw and the
     secondary roll, the interaxle springs; zero on the friction rows), and the friction
     damper's clipped law (V-7). The hardening primaries (V-4) replace their rows
-    (``vehicle_eom``).
+    (``eom``).
     """
     f = K * d + C * dd  # zero on the friction rows, which have no linear law
     f_fz = f[_FZ:_FZ + N_TR]  # a view, filled in place (compile time)
@@ -374,7 +374,7 @@ def element_magnitudes(K, C, d, dd, c_o, T_o):
 
 
 #: each element row's output and the sign that makes it the force (moment) on the body
-#: the output names (vehicle_layout.OUTPUT_ROWS; V-5 ... V-9)
+#: the output names (layout.OUTPUT_ROWS; V-5 ... V-9)
 _ROW_OUTPUTS = ((ROW_PY, "F_py", -1.0), (ROW_PZ, "M_pz", -1.0), (ROW_SY, "F_sy", -1.0),
                 (ROW_SX, "M_sx", -1.0), (ROW_FZ, "M_fz", -1.0), (ROW_B2, "M_b2", 1.0),
                 (ROW_S2, "F_s2", 1.0))
@@ -413,7 +413,7 @@ def wheel_loads(x, d, f, acc_T, a_y, a_z, pv, Q_L, Q_R):
 @jitable
 def element_outputs(x, d, dd, f, d0, frame_acc, a_y, a_z, ddphi_T, DT_neg, inv_m, pv, out):
     """The element-force, steering and wheel-load outputs at state ``x``, into ``out``
-    (layout ``vehicle_layout.OUTPUT_ROWS``; V-5 ... V-12, V-20).
+    (layout ``layout.OUTPUT_ROWS``; V-5 ... V-12, V-20).
 
     ``d``, ``dd``, ``f``: the element rows at ``x`` (:func:`element_deflections`,
     :func:`element_magnitudes`); the track terms of :func:`track_terms`. The wheel

@@ -3,7 +3,7 @@
 Pure numpy functions, vectorised over elements. Sign convention: every function
 returns the force (moment) *exerted by the element on the body whose deflection is
 the argument*, i.e. a restoring force ``-k*delta`` for a linear spring. The
-element rows of both paths (``vehicle_terms.element_magnitudes``) evaluate the
+element rows of both paths (``terms.element_magnitudes``) evaluate the
 linear laws with the coefficients of :func:`spring_pair_coefficients`; the
 friction damper's law is also compiled into the kernels (``common/jit.py``
 ``jitable``: array-agnostic).
@@ -117,7 +117,7 @@ def yaw_spring_pair_moment(
     ``d``: ``M = -2*d*(k_x*H(d*dpsi) + c_x*d*dpsi_dot) = -(k_psi*H(d*dpsi)/d +
     c_psi*dpsi_dot)`` with the pair's :func:`spring_pair_coefficients` ``k_psi =
     2*k_x*d^2``, ``c_psi = 2*c_x*d^2``. Linear: ``-(k_psi*dpsi + c_psi*dpsi_dot)``, as
-    the linear element rows evaluate it (``vehicle_terms.element_magnitudes``, the
+    the linear element rows evaluate it (``terms.element_magnitudes``, the
     affine form of V-24).
 
     Parameters

@@ -1,12 +1,12 @@
 """Variable table of Vehicle.fmu (docs/interfaces.md is generated from it; model.md §3).
 
-The parameters are the rows of ``vehicle_parameters.py``.
+The parameters are the rows of ``parameters.py``.
 """
 
 from __future__ import annotations
 
 from ..common.variables import Var
-from .vehicle_parameters import N_STATIONS, N_TRUCKS, N_WHEELSETS, PARAMETERS
+from .parameters import N_STATIONS, N_TRUCKS, N_WHEELSETS, PARAMETERS
 
 _W, _T, _S = N_WHEELSETS, N_TRUCKS, N_STATIONS
 _GEOM = ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds")

@@ -3,7 +3,7 @@
 Every position in the state vector, the generalized coordinates, the stations,
 the suspension element rows, the compiled kernels' input and output arrays and
 their scalar parameter vector is computed here from a tuple of names, with the
-sizes of the variable table (:mod:`vehicle_interface`): no other module writes
+sizes of the variable table (:mod:`interface`): no other module writes
 a literal offset. The kernels read the integer constants below as compile-time
 constants.
 """
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from .vehicle_interface import N_STATIONS, N_TRUCKS, N_WHEELSETS, VARIABLES
+from .interface import N_STATIONS, N_TRUCKS, N_WHEELSETS, VARIABLES
 
 N_WS, N_TR = N_WHEELSETS, N_TRUCKS
 #: wheelsets per truck: wheelset i is in truck i // WS_PER_TRUCK
@@ -101,7 +101,7 @@ N_OUTPUTS = total(OUT)
 O_QL, O_QR, O_GAMMA, O_WREL = (OUT[n].start for n in ("Q_L", "Q_R", "gamma_b", "w_rel_T"))
 
 #: the scalar parameters (``VehicleParams`` fields) of the shared formulas, in the
-#: order of their vector ``pv`` (``vehicle_eom.structure``)
+#: order of their vector ``pv`` (``eom.structure``)
 PARAMETERS = ("b", "l_s", "h_cs", "z_T", "z_c", "z_s", "m_w", "m_T", "m_c", "I_wy", "I_wz",
               "G", "forced", "c_o", "T_o", "r_o", "a")
 _P = {name: i for i, name in enumerate(PARAMETERS)}

@@ -19,8 +19,8 @@ from ..common.operating_point import SPEED, TANGENT_LENGTH
 from ..common.parameters import Bounds, Param, ParameterError, check, plain
 from ..common.profiles import PROFILES
 from ..common.units import FT, LBF
-from .vehicle_band import band_step_limit
-from .vehicle_params import (
+from .band import band_step_limit
+from .parameter_set import (
     TRUCK_DESIGNS,
     VehicleParameterError,
     VehicleParams,
