@@ -5,7 +5,7 @@ best of several repeats of :func:`evaluate_contact` (input checks, geometry
 interpolation at 8 wheels, Hertz/Kalker coefficients, creepages, the normal-force
 fixed point with saturation, two-point solve, resultants and indices) for the
 two built-in profile pairs, with one wheelset in two-point contact for new AAR;
-then the same evaluation through the compiled kernel (``wheelrail_kernels.py``,
+then the same evaluation through the compiled kernel (``contact_kernels.py``,
 what WheelRail.fmu runs when numba is available), in the same process, with the
 ratio, and the kernel's first-call time (compilation or loading numba's cache);
 last the compiled kernel with ``creep_law = "fastsim"`` and its ratio to the cubic law.
@@ -19,10 +19,10 @@ import timeit
 
 import numpy as np
 
+from railcosim.fmus.wheelrail.contact_kernels import CompiledContact, kinematics_array
+from railcosim.fmus.wheelrail.contact_procedure import ContactParams, Kinematics, evaluate_contact
+from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
-from railcosim.fmus.wheelrail.wheelrail_kernels import CompiledContact, kinematics_array
-from railcosim.fmus.wheelrail.wheelrail_normal import ContactParams, Kinematics, evaluate_contact
-from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5
 

@@ -105,7 +105,7 @@ def measure(fmu: str, steps: int, root: Path) -> tuple[float, float]:
         def inputs(k, t):
             s.set_real(s_in, list(35.0 + V * (t + 0.01 * k * 7.5e-4) + OFFSETS))
     elif fmu == "wheelrail":
-        from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
+        from railcosim.fmus.wheelrail.slave import WheelRailSlave
 
         s = WheelRailSlave(instance_name=fmu)
         _start(s, table_file=_table_dir(root))

@@ -86,6 +86,7 @@ TSC = _import_path("test_steady_curving", REPO / "tests" / "integration"
 
 from railcosim.fmus.vehicle import eom, terms  # noqa: E402
 from railcosim.fmus.vehicle.eom import N_STATES, SL_OMEGA  # noqa: E402
+from railcosim.fmus.wheelrail.geometry_table import RuntimeTable  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.prebuild import STEP, Y_MAX  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
@@ -94,7 +95,6 @@ from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
     new_aar_wheel,
     worn_rail,
 )
-from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable  # noqa: E402
 from railcosim.orchestrator.engines.reference_solver import ReferenceModel  # noqa: E402
 from railcosim.orchestrator.study.runner import build_system  # noqa: E402
 from railcosim.orchestrator.study.scenario import load_scenario  # noqa: E402

@@ -57,7 +57,7 @@ FMUS: tuple[FmuSpec, ...] = (
     FmuSpec(
         identifier="WheelRail",
         package="wheelrail",
-        slave_module="wheelrail_slave",
+        slave_module="slave",
         slave_class="WheelRailSlave",
         description="Wheel/rail contact from profile geometry tables: Hertz, Kalker creep "
         "with cubic saturation, two-point tread+flange contact logic, wear indices",

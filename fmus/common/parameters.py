@@ -1,7 +1,7 @@
 """Parameter tables: each FMU parameter's name, unit, default and allowed values.
 
 Each FMU folder declares one table, a tuple of :class:`Param` rows
-(``track/parameters.py``, ``wheelrail/wheelrail_parameters.py``,
+(``track/parameters.py``, ``wheelrail/parameters.py``,
 ``vehicle/parameters.py``). The same rows are read by
 
 * the FMU's variable table (:meth:`Param.var`: the parameter's row, its start

@@ -2,7 +2,7 @@
 
 Track.fmu declares each rail's lateral stiffness and damping (its parameters,
 passed on as outputs); WheelRail.fmu integrates the massless rails with them
-(``wheelrail_rails``). Both take the default and the allowed values from the
+(``rails``). Both take the default and the allowed values from the
 two rows here: the study's stiff rail, 1.0e7 lbf/ft, and its damping,
 1.0e4 lbf*s/ft (docs/model.md §1.2).
 """

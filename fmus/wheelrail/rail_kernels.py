@@ -1,6 +1,6 @@
 """Compiled glue of WheelRail.fmu: rails, contact and outputs in one call per update (§1.2, §2.5).
 
-With the compiled contact (``wheelrail_kernels.contact_kernel``), what the slave
+With the compiled contact (``contact_kernels.contact_kernel``), what the slave
 did around it in Python cost more than the contact itself: the rail positions,
 the Newton-secant solve of the rail velocities (T-17), the kinematics gather, the
 output writes, and after each step the held-force rail step (T-8) and the next
@@ -11,9 +11,9 @@ solve's first guess. Here they are two kernels on the slave's flat value arrays:
   the ``*_eval`` echo, rail velocities, ``mode`` and ``derail``);
 * :func:`advance_rails`: the committed modes, the rail step (T-8) and the warm start.
 
-The formulas are the ``jitable`` ones of ``wheelrail_rails`` (:func:`rail_relax`,
+The formulas are the ``jitable`` ones of ``rails`` (:func:`rail_relax`,
 :func:`rail_velocity`, :func:`rail_residual`, :func:`newton_correction`,
-:func:`secant_slope`); the iteration of :func:`~.wheelrail_rails.solve_rail_velocity`
+:func:`secant_slope`); the iteration of :func:`~.rails.solve_rail_velocity`
 is written twice (masks there, loops here), as the contact procedure is, and
 ``tests/unit/test_wheelrail_rail_kernels.py`` ties the slave's two paths output
 for output. Any input the fast tests refuse returns a status instead, and the
@@ -28,8 +28,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.jit import njit
-from .wheelrail_kernels import PATCH_QUANTITIES, WHEELSET_ROWS, contact_kernel
-from .wheelrail_rails import (
+from .contact_kernels import PATCH_QUANTITIES, WHEELSET_ROWS, contact_kernel
+from .rails import (
     newton_correction,
     rail_relax,
     rail_residual,
@@ -85,7 +85,7 @@ def evaluate_outputs(flat, flat_int, kin_idx, pos, out_rows, echo_src, y_el, v0,
     the contiguous contact output block; ``echo_src``: the inputs echoed as ``*_eval``.
     ``y_el``, ``v0``, ``slope0``: the elastic rail displacements, the first guess and
     its slopes (T-17). Writes the solution into ``work`` (``W_*`` rows) and the contact
-    result into ``out``/``modes``/``derail``/``oor`` (``wheelrail_kernels``).
+    result into ``out``/``modes``/``derail``/``oor`` (``contact_kernels``).
 
     Returns ``(status, iterations, new_oor)``: ``CONVERGED``, ``NOT_CONVERGED`` (the
     last iterate is used), ``BAD_RAIL`` or ``BAD_INPUT``; the Newton-secant corrections
@@ -163,7 +163,7 @@ def advance_rails(flat, p_kc, modes_eval, oor_eval, work, t, h, decay, decay_key
     or, before there are two, the held force's rail velocity at ``t + h`` (T-7).
 
     ``decay``: each rail's ``exp(-k h / c)``, formed by numpy
-    (``wheelrail_rails.rail_decay``) at ``decay_key`` = ``[h, k..., c...]``. With
+    (``rails.rail_decay``) at ``decay_key`` = ``[h, k..., c...]``. With
     ``check``, returns False and changes nothing unless that key is this step's (the
     caller then forms ``decay`` and calls again without ``check``); else True.
     """

@@ -57,6 +57,7 @@ def contact_table(
                               help="PNG of the table and profiles (default: next to the CSV)"),
 ) -> None:
     """Tabulate rigid-profile contact geometry versus lateral wheelset shift (model.md §2.2)."""
+    from railcosim.fmus.wheelrail.geometry_table import TableError, meta_path
     from railcosim.fmus.wheelrail.preprocessing.geometry import (
         GaugeDepthError,
         PairSetup,
@@ -70,7 +71,6 @@ def contact_table(
         rotated,
         worn_rail,
     )
-    from railcosim.fmus.wheelrail.wheelrail_table import TableError, meta_path
 
     from ..errors import RailcosimError
     from .output_check import output_file

@@ -12,7 +12,7 @@ At every evaluation of ``dX/dt``:
 1. stations and track geometry at ``t`` (T-6); wheel loads from the state (V-20);
 2. the massless rails' velocities solve ``c v + k y = F_rail(v)`` (T-17) with the
    contact forces, by the same per-rail Newton-secant iteration WheelRail.fmu
-   runs (``wheelrail_rails.solve_rail_velocity``), started from the previous
+   runs (``rails.solve_rail_velocity``), started from the previous
    solution;
 3. contact forces (C-26..C-33) from the committed modes of the step's start as
    the consistency procedure's previous modes, vehicle accelerations
@@ -59,11 +59,11 @@ from railcosim.fmus.vehicle.eom import (
 )
 from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
 from railcosim.fmus.vehicle.parameters import vehicle_from_values
-from railcosim.fmus.wheelrail.wheelrail_normal import Kinematics, evaluate_contact
-from railcosim.fmus.wheelrail.wheelrail_parameters import PARAMETERS as WHEELRAIL_PARAMETERS
-from railcosim.fmus.wheelrail.wheelrail_parameters import contact_from_values
-from railcosim.fmus.wheelrail.wheelrail_rails import solve_rail_velocity
-from railcosim.fmus.wheelrail.wheelrail_table import DATA_DIR
+from railcosim.fmus.wheelrail.contact_procedure import Kinematics, evaluate_contact
+from railcosim.fmus.wheelrail.geometry_table import DATA_DIR
+from railcosim.fmus.wheelrail.parameters import PARAMETERS as WHEELRAIL_PARAMETERS
+from railcosim.fmus.wheelrail.parameters import contact_from_values
+from railcosim.fmus.wheelrail.rails import solve_rail_velocity
 
 from .. import interrupt
 from ..engine.system import SystemDescription

@@ -1,7 +1,7 @@
 """Where each scenario value goes: the FMU parameter it sets, by role.
 
 The three FMUs' parameter tables (``fmus/track/parameters.py``,
-``fmus/wheelrail/wheelrail_parameters.py``, ``fmus/vehicle/parameters.py``)
+``fmus/wheelrail/parameters.py``, ``fmus/vehicle/parameters.py``)
 are the contract: a scenario key bound here takes its unit, default and allowed
 values from the row of its first target (``scenario.SCHEMA``), and
 :func:`role_values` gives the values a run sets on each role, by the names the
@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 from railcosim.fmus.common.parameters import Param, defaults, rows
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
-from railcosim.fmus.wheelrail.wheelrail_parameters import PARAMETERS as WHEELRAIL_PARAMETERS
+from railcosim.fmus.wheelrail.parameters import PARAMETERS as WHEELRAIL_PARAMETERS
 
 if TYPE_CHECKING:
     from .scenario import Scenario, TrackSpec

@@ -138,7 +138,7 @@ def contact_centre(sm: StabilityModel, h: float = 1.0e-6) -> dict[str, float]:
     table = sm.model.contact.table
     e = np.array([[-h, 0.0, h], [-h, 0.0, h]])  # both wheels at their excursion y (C-9)
     q = table.evaluate_both(e)
-    from railcosim.fmus.wheelrail.wheelrail_table import RUN_FIELDS
+    from railcosim.fmus.wheelrail.geometry_table import RUN_FIELDS
 
     r, arm = q[RUN_FIELDS.index("r")], q[RUN_FIELDS.index("arm")]
     dr = r[0] - r[1]  # r_L - r_R at y = -h, 0, +h

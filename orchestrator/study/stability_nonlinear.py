@@ -26,7 +26,7 @@ from railcosim.fmus.vehicle.eom import (
     check_state,
     initial_state,
 )
-from railcosim.fmus.wheelrail.wheelrail_normal import ContactInputError
+from railcosim.fmus.wheelrail.contact_procedure import ContactInputError
 
 from ..engine.system import SystemDescription
 from ..engines.reference_solver import N_WS, N_X

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.buildtools.fmu_validate import validate
+from railcosim.fmus.wheelrail.contact_procedure import ContactParams, Kinematics, evaluate_contact
+from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
-from railcosim.fmus.wheelrail.wheelrail_normal import ContactParams, Kinematics, evaluate_contact
-from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
 from railcosim.orchestrator.engine.fmu_instance import FmuInstance
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError

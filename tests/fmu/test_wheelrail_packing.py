@@ -34,8 +34,8 @@ def test_the_archive_holds_no_preprocessing_module(fmu_path):
     assert not modules & {"profiles.py", "geometry.py", "prebuild.py", "plots.py", "yaw.py",
                           "wheelrail_profiles.py", "wheelrail_geometry.py",
                           "wheelrail_prebuild.py", "wheelrail_plots.py", "wheelrail_yaw.py"}
-    assert {"wheelrail_slave.py", "wheelrail_table.py", "wheelrail_hertz.py",
-            "wheelrail_kalker.py"} <= modules
+    assert {"slave.py", "geometry_table.py", "hertz.py",
+            "kalker.py"} <= modules
     # the default tables are packed: a host gets the built-in pairs without preprocessing
     for pair in ("new_aar", "heumann"):
         assert f"resources/{package}/wheelrail/data/{pair}.csv" in names

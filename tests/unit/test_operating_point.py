@@ -21,8 +21,8 @@ from railcosim.fmus.track.parameters import PARAMETERS as TRACK
 from railcosim.fmus.vehicle.eom import VehicleInputs, initial_state, wheel_loads
 from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE
 from railcosim.fmus.vehicle.parameters import vehicle_from_values
-from railcosim.fmus.wheelrail.wheelrail_interface import VARIABLES as WHEELRAIL_VARIABLES
-from railcosim.fmus.wheelrail.wheelrail_parameters import PARAMETERS as WHEELRAIL
+from railcosim.fmus.wheelrail.interface import VARIABLES as WHEELRAIL_VARIABLES
+from railcosim.fmus.wheelrail.parameters import PARAMETERS as WHEELRAIL
 from railcosim.orchestrator.study.parameter_binding import role_values
 from railcosim.orchestrator.study.scenario import load_scenario
 

@@ -15,7 +15,7 @@ import pytest
 
 from railcosim.fmus.buildtools.fmu_build import FMUS_DIR, NOT_PACKED
 from railcosim.fmus.buildtools.registry import FMUS
-from railcosim.fmus.wheelrail.wheelrail_table import TableError, load_table
+from railcosim.fmus.wheelrail.geometry_table import TableError, load_table
 
 #: third-party libraries an FMU may import at run time (the host's Python has them)
 RUN_TIME_LIBRARIES = {"numpy", "numba", "pythonfmu"}
@@ -100,7 +100,7 @@ def _stdlib() -> frozenset[str]:
 
 
 def test_no_import_circle_in_fmus():
-    """Formerly ``wheelrail_table.load_table`` imported the prebuild, which imported the
+    """Formerly ``geometry_table.load_table`` imported the prebuild, which imported the
     geometry, which imported the table: the run time depended on the preprocessing."""
     graph = _graph()
     state: dict[str, int] = {}  # 1 on the current path, 2 done

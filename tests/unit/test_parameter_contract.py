@@ -23,7 +23,7 @@ from railcosim.fmus.common.profiles import PROFILES
 from railcosim.fmus.common.slave_base import FmuInputError
 from railcosim.fmus.track.slave import TrackSlave
 from railcosim.fmus.vehicle.slave import VehicleSlave
-from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
+from railcosim.fmus.wheelrail.slave import WheelRailSlave
 from railcosim.orchestrator.engines.reference_solver import _cached_table
 from railcosim.orchestrator.errors import ScenarioError
 from railcosim.orchestrator.study import parameter_binding as binding
@@ -204,7 +204,7 @@ def test_the_materials_and_friction_of_the_contact():
 # ------------------------------------------------ every FMU carries the contract it reads
 @pytest.mark.parametrize("identifier, own", [
     ("Track", "track/parameters.py"), ("TrackIrregular", "track/parameters.py"),
-    ("WheelRail", "wheelrail/wheelrail_parameters.py"),
+    ("WheelRail", "wheelrail/parameters.py"),
     ("Vehicle", "vehicle/parameters.py")])
 def test_each_fmu_packs_the_units_and_its_table(fmu_path, identifier, own):
     with zipfile.ZipFile(fmu_path(identifier)) as z:

@@ -11,7 +11,7 @@ from railcosim.fmus.common import slave_memory as mem
 from railcosim.fmus.track.irregular_slave import TrackIrregularSlave
 from railcosim.fmus.track.slave import TrackSlave
 from railcosim.fmus.vehicle.slave import VehicleSlave
-from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
+from railcosim.fmus.wheelrail.slave import WheelRailSlave
 
 SLAVES = [TrackSlave, TrackIrregularSlave, WheelRailSlave, VehicleSlave]
 

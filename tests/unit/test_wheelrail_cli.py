@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from railcosim.fmus.wheelrail.wheelrail_table import ContactTable
+from railcosim.fmus.wheelrail.geometry_table import ContactTable
 from railcosim.orchestrator.cli import app
 
 

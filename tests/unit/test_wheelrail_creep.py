@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_creep import (
+from railcosim.fmus.wheelrail.creep import (
     creepages,
     kalker_cubic,
     kalker_forces,
@@ -84,7 +84,7 @@ def test_creepages_of_a_centred_rolling_wheelset_vanish():
 def test_saturation_scale_is_the_cubic_law_over_beta():
     """The branch-free S(beta)/beta (C-22) against the law itself, both sides of 3, and
     its limit 1 for a vanishing creep force."""
-    from railcosim.fmus.wheelrail.wheelrail_creep import saturation_scale
+    from railcosim.fmus.wheelrail.creep import saturation_scale
 
     b = np.array([1e-9, 0.1, 1.0, 2.5, 2.999, 3.0, 3.001, 7.0, 1e6])
     np.testing.assert_allclose(saturation_scale(b), saturation(b) / b, rtol=1e-14)

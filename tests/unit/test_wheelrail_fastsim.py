@@ -17,13 +17,13 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_fastsim import (
+from railcosim.fmus.wheelrail.fastsim import (
     N_STEPS,
     N_STRIPS,
     fastsim,
     flexibilities,
 )
-from railcosim.fmus.wheelrail.wheelrail_kalker import kalker_coefficients
+from railcosim.fmus.wheelrail.kalker import kalker_coefficients
 
 A, B, N, MU, G, NU = 8e-3, 4e-3, 82e3, 0.3, 82e9, 0.28
 XI, ETA, PHI = 0.0, -6.25e-4, 0.625          # phi: 6.25e-4 /mm
@@ -91,7 +91,7 @@ def test_full_slip_saturates_at_mu_n():
 
 
 def test_flexibilities_from_the_per_load_coefficients():
-    """``flexibilities`` (from wheelrail_table's per-load k's) equals Kalker's formulas."""
+    """``flexibilities`` (from geometry_table's per-load k's) equals Kalker's formulas."""
     c11, c22, c23, _, _ = (np.atleast_1d(v)[0] for v in kalker_coefficients(np.array([2.0]),
                                                                           NU))
     n = 1.0e5

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from railcosim.fmus.wheelrail.geometry_table import ContactTable, TableError, columns
 from railcosim.fmus.wheelrail.preprocessing.geometry import (
     PairSetup,
     build_table,
@@ -26,7 +27,6 @@ from railcosim.fmus.wheelrail.preprocessing.profiles import (
     worn_rail,
     write_xy,
 )
-from railcosim.fmus.wheelrail.wheelrail_table import ContactTable, TableError, columns
 
 LAM, R_RAIL, R0 = 0.05, 0.3, 0.45
 

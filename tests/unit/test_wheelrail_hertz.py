@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.special import ellipe, ellipk
 
-from railcosim.fmus.wheelrail.wheelrail_hertz import (
+from railcosim.fmus.wheelrail.hertz import (
     contact_area,
     effective_modulus,
     ellip_ke,

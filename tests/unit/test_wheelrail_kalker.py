@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.wheelrail_kalker import (
+from railcosim.fmus.wheelrail.kalker import (
     G_NODES,
     NU_NODES,
     TABLES,

@@ -1,4 +1,4 @@
-"""The compiled contact evaluation (wheelrail_kernels.py) equals the numpy one (wheelrail_normal).
+"""The compiled contact evaluation (contact_kernels.py) equals the numpy one (contact_procedure).
 
 Two implementations of the procedure of model.md §2.5 (broadcast arrays and masks
 vs element loops and branches) around the same per-patch formulas (compiled in one,
@@ -17,19 +17,19 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.common import jit
-from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
-from railcosim.fmus.wheelrail.wheelrail_kernels import (
+from railcosim.fmus.wheelrail.contact_kernels import (
     KIN_FIELDS,
     CompiledContact,
     kinematics_array,
 )
-from railcosim.fmus.wheelrail.wheelrail_normal import (
+from railcosim.fmus.wheelrail.contact_procedure import (
     ContactInputError,
     ContactParams,
     Kinematics,
     evaluate_contact,
 )
-from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
+from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
+from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5
 N_WS = 4

@@ -7,15 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair
-from railcosim.fmus.wheelrail.preprocessing.profiles import new_aar_wheel, worn_rail
-from railcosim.fmus.wheelrail.wheelrail_normal import (
+from railcosim.fmus.wheelrail.contact_procedure import (
     ContactInputError,
     ContactParams,
     Kinematics,
     evaluate_contact,
 )
-from railcosim.fmus.wheelrail.wheelrail_table import RuntimeTable
+from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
+from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair
+from railcosim.fmus.wheelrail.preprocessing.profiles import new_aar_wheel, worn_rail
 
 Q, K, C, V, R0 = 40e3, 1.46e8, 1.46e5, 13.7, 0.3556
 FRICTIONLESS = ContactParams(mu=1e-9)
@@ -228,7 +228,7 @@ def test_runtime_interpolation_is_the_hermite_cubic_of_the_table(aar):
     spline through the same nodes and slopes (C-9), on both sides, clipped at the ends."""
     from scipy.interpolate import CubicHermiteSpline
 
-    from railcosim.fmus.wheelrail.wheelrail_table import RUN_FIELDS
+    from railcosim.fmus.wheelrail.geometry_table import RUN_FIELDS
 
     _, rt = aar
     rng = np.random.default_rng(3)

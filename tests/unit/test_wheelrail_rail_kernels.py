@@ -2,7 +2,7 @@
 
 With the compiled contact, the slave runs the rails, the rail-velocity solve (T-17),
 the rail step (T-8), the warm start and the output writes either as the two kernels
-of ``rail_kernels`` or as the Python of ``wheelrail_slave``/``wheelrail_rails`` (the
+of ``rail_kernels`` or as the Python of ``slave``/``rails`` (the
 numpy path's glue, ``compiled_glue = False``). The two must agree bit for bit, output
 for output and state for state, over a run that visits single-point and two-point
 contact at both wheels and steps of changing size; and the numpy path to the
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
-from railcosim.fmus.wheelrail.wheelrail_slave import WheelRailSlave
+from railcosim.fmus.wheelrail.slave import WheelRailSlave
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import brentq
 
 from railcosim.fmus.common.rails import C_RAIL, K_RAIL
-from railcosim.fmus.wheelrail.wheelrail_rails import rail_step, solve_rail_velocity
+from railcosim.fmus.wheelrail.rails import rail_step, solve_rail_velocity
 
 K = 1.459e8  # N/m (1e7 lb/ft)
 C = 1.459e5  # N.s/m (1e4 lb s/ft)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..wheelrail_table import POINT_FIELDS, SIDES, ContactTable, columns
+from ..geometry_table import POINT_FIELDS, SIDES, ContactTable, columns
 from .profiles import IN, Profile, ProfileError, wheel_back_offset
 
 #: gap tolerance below which a second local minimum counts as a contact point [m]

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ...common.units import IN
-from ..wheelrail_table import ContactTable
+from ..geometry_table import ContactTable
 from .geometry import PairSetup, carrying, rolling_radius_difference
 
 

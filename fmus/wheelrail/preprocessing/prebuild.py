@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..wheelrail_table import ContactTable
+from ..geometry_table import ContactTable
 from .geometry import build_table, centred_pair
 from .profiles import heumann_wheel, new_aar_wheel, worn_rail
 

@@ -1,23 +1,23 @@
 """Compiled contact evaluation: :func:`evaluate_contact` as one numba kernel (model.md §2.5).
 
-The numpy implementation in ``wheelrail_normal.py`` broadcasts over arrays
+The numpy implementation in ``contact_procedure.py`` broadcasts over arrays
 ``(patch, side, wheelset)`` (it is the fallback without numba, ``common/jit.py``);
 this kernel loops over their elements instead, because a contact evaluation is a
 few hundred numpy calls on 16-element arrays whose cost is the call, not the data.
 The formulas are not restated here: both paths call the same ``jitable`` functions
 (with arrays there, scalars here), for the table interpolation (C-9,
-``wheelrail_table``), creepages, Kalker's law and the cubic saturation
-(C-17..C-22, ``wheelrail_creep``) or FASTSIM (C-21a..C-21c, ``wheelrail_fastsim``),
+``geometry_table``), creepages, Kalker's law and the cubic saturation
+(C-17..C-22, ``creep``) or FASTSIM (C-21a..C-21c, ``fastsim``),
 the normal-force fixed point of single- and two-point contact (C-26..C-29, one
 convergence test over all wheels and patches), the consistency procedure's margins
 and fallbacks (C-33), resultants and rate derivatives (C-30..C-32, C-36,
-``wheelrail_normal``), work and Nadal (C-34, C-35, ``wheelrail_indices``). What
+``contact_procedure``), work and Nadal (C-34, C-35, ``wear_indices``). What
 stays twice is the procedure around them (loops here, masks there).
 
 ``tests/unit/test_wheelrail_kernels.py`` compares every output with
-:func:`~.wheelrail_normal.evaluate_contact` in every mode and fallback. numba keys
+:func:`~.contact_procedure.evaluate_contact` in every mode and fallback. numba keys
 the kernel's on-disk cache on this file alone: after editing a module it calls in a
-source tree, delete ``__pycache__/wheelrail_kernels*.nb*`` (a built FMU compiles anew).
+source tree, delete ``__pycache__/contact_kernels*.nb*`` (a built FMU compiles anew).
 """
 
 from __future__ import annotations
@@ -27,17 +27,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..common.jit import njit
-from .wheelrail_creep import (
-    absolute_yaw_rate,
-    creepages,
-    kalker_cubic,
-    kalker_slopes,
-    kalker_spin_ratio,
-)
-from .wheelrail_fastsim import patch_forces
-from .wheelrail_hertz import contact_area
-from .wheelrail_indices import contact_work, wheel_indices
-from .wheelrail_normal import (
+from .contact_procedure import (
     CREEP_LAWS,
     DERAIL_NADAL,
     DERAIL_OK,
@@ -63,13 +53,23 @@ from .wheelrail_normal import (
     two_point_determinant,
     two_point_normal,
 )
-from .wheelrail_table import (
+from .creep import (
+    absolute_yaw_rate,
+    creepages,
+    kalker_cubic,
+    kalker_slopes,
+    kalker_spin_ratio,
+)
+from .fastsim import patch_forces
+from .geometry_table import (
     RUN_FIELDS,
     RuntimeTable,
     hermite_power,
     outside_table,
     table_interval,
 )
+from .hertz import contact_area
+from .wear_indices import contact_work, wheel_indices
 
 #: rows of the kinematics array the kernel takes: the :class:`Kinematics` fields in order
 KIN_FIELDS = tuple(f.name for f in fields(Kinematics))
@@ -169,9 +169,9 @@ def _creepages(g, cr, V, omega, edot, psi, yaw_abs):
 
 @njit
 def _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw):
-    """Normal and creep forces (C-26..C-29): ``_solve`` of wheelrail_normal, per element.
+    """Normal and creep forces (C-26..C-29): ``_solve`` of contact_procedure, per element.
 
-    ``law``: index into ``wheelrail_normal.CREEP_LAWS``. Writes
+    ``law``: index into ``contact_procedure.CREEP_LAWS``. Writes
     ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces ``n_raw``; returns
     the iteration count (one convergence test over all elements).
     """
@@ -449,7 +449,7 @@ def _resultants(g, cr, forces, Q, cand, V, k_r, c_r, mu, oor, out, modes, derail
 
 
 class CompiledContact:
-    """:func:`~.wheelrail_normal.evaluate_contact` through :func:`contact_kernel`."""
+    """:func:`~.contact_procedure.evaluate_contact` through :func:`contact_kernel`."""
 
     def __init__(self, table: RuntimeTable, params: ContactParams, n: int) -> None:
         self.table = KernelTable.of(table)

@@ -1,8 +1,8 @@
 """Wear and safety indices (model.md §2.6, C-34, C-35).
 
 Numpy + ``common/jit.py`` (bundled into WheelRail.fmu): :func:`~..common.jit.jitable`
-functions, called with arrays by the numpy path (``wheelrail_normal``) and with
-scalars by the compiled kernel (``wheelrail_kernels``).
+functions, called with arrays by the numpy path (``contact_procedure``) and with
+scalars by the compiled kernel (``contact_kernels``).
 """
 
 from __future__ import annotations

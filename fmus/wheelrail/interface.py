@@ -1,6 +1,6 @@
 """Variable table of WheelRail.fmu (docs/interfaces.md is generated from it; model.md §2).
 
-The parameters are the rows of ``wheelrail_parameters.py``; the rail inputs start
+The parameters are the rows of ``parameters.py``; the rail inputs start
 at the rail rows' defaults (``common/rails.py``), the speed, spin and wheel loads
 at the demo's operating point (``common/operating_point.py``).
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..common.operating_point import ROLLING_RADIUS, SPEED, STATIC_WHEEL_LOAD
 from ..common.rails import C_RAIL, K_RAIL
 from ..common.variables import Var
-from .wheelrail_parameters import N_WHEELSETS, PARAMETERS
+from .parameters import N_WHEELSETS, PARAMETERS
 
 _W = N_WHEELSETS
 

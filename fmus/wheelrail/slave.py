@@ -3,7 +3,7 @@
 Continuous state: the elastic lateral displacements of the eight massless rails
 (model.md §1.2), integrated over each step with the force of the step's start
 held (T-8). At every evaluation the rail velocities solve ``c v + k y = F(v)``
-together with the contact (T-17, :func:`~.wheelrail_rails.solve_rail_velocity`),
+together with the contact (T-17, :func:`~.rails.solve_rail_velocity`),
 so the rail-velocity loop closes inside this FMU (model.md §4.1). Discrete
 state: the committed contact mode of each wheelset (hysteresis of the two-point
 logic) and the out-of-range flags used to log a warning once per excursion.
@@ -23,18 +23,18 @@ from pythonfmu.enums import Fmi2Status
 from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave, StateArray, Volatile
 from . import rail_kernels
-from .wheelrail_interface import N_WHEELSETS, VARIABLES
-from .wheelrail_kernels import KIN_FIELDS, CompiledContact, output_source
-from .wheelrail_normal import ContactInputError, Kinematics, evaluate_contact
-from .wheelrail_parameters import contact_from_values
-from .wheelrail_rails import (
+from .contact_kernels import KIN_FIELDS, CompiledContact, output_source
+from .contact_procedure import ContactInputError, Kinematics, evaluate_contact
+from .geometry_table import DATA_DIR
+from .interface import N_WHEELSETS, VARIABLES
+from .parameters import contact_from_values
+from .rails import (
     RailSolution,
     rail_decay,
     rail_step,
     rail_velocity,
     solve_rail_velocity,
 )
-from .wheelrail_table import DATA_DIR
 
 #: the outputs that are the rails' state and velocity, not a contact result
 RAIL_OUTPUTS = ("y_rail_L", "y_rail_R", "v_rail_L", "v_rail_R")
@@ -110,7 +110,7 @@ class WheelRailSlave(ModelSlave):
         self.slope_guess = np.zeros(n)  # its Newton slopes dF/dv
         self.v_hist = np.zeros((2, n))  # the last two solutions at the start of a step ...
         self.t_hist = np.full(2, np.nan)  # ... and their times (nan: none yet)
-        # the compiled glue's rail decay factors, formed by numpy (wheelrail_rails.rail_decay)
+        # the compiled glue's rail decay factors, formed by numpy (rails.rail_decay)
         # and kept while the step size and the rails' k and c are those of decay_key
         p_kc = int(self._glue_pos[rail_kernels.P_KC])
         self._rail_kc = self._flat["Real"][p_kc:p_kc + 2 * n]  # a view: [k..., c...]
@@ -142,7 +142,7 @@ class WheelRailSlave(ModelSlave):
         except ValueError as exc:  # a refused parameter or a table that cannot be read
             raise FmuInputError(str(exc)) from exc
         self.table, self.params = model.table, model.params
-        # the compiled kernel (wheelrail_kernels.py) when numba is available (common/jit.py)
+        # the compiled kernel (contact_kernels.py) when numba is available (common/jit.py)
         self._compiled = None
         if jit.enabled():
             self._compiled = CompiledContact(self.table, self.params, N_WHEELSETS)

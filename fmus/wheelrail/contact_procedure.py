@@ -5,9 +5,9 @@ the one entry point the slave and the in-process reference solver call: everythi
 is vectorised over the wheelsets (arrays of shape ``(n,)``, per patch
 ``(patch, side, wheelset)``); the only loop is the fixed-point iteration on the
 creep-force ratios (a few passes). The formulas of one patch or wheel are
-``jitable`` functions, here and in ``wheelrail_creep``, ``wheelrail_indices`` and
-``wheelrail_table``: this module calls them with arrays, the compiled kernel
-(``wheelrail_kernels``) with scalars, so each is written once.
+``jitable`` functions, here and in ``creep``, ``wear_indices`` and
+``geometry_table``: this module calls them with arrays, the compiled kernel
+(``contact_kernels``) with scalars, so each is written once.
 
 Modes per wheelset (``MODE_*``): 0 single-point at both wheels, 1 two-point
 (tread + flange) at the left wheel, 2 two-point at the right wheel.
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..common.jit import jitable
-from .wheelrail_creep import (
+from .creep import (
     absolute_yaw_rate,
     creepages,
     kalker_cubic,
@@ -30,10 +30,10 @@ from .wheelrail_creep import (
     kalker_spin_ratio,
     saturation_scale,
 )
-from .wheelrail_fastsim import patch_forces
-from .wheelrail_hertz import contact_area
-from .wheelrail_indices import contact_work, wheel_indices
-from .wheelrail_table import RUN_FIELDS, RuntimeTable, outside_table
+from .fastsim import patch_forces
+from .geometry_table import RUN_FIELDS, RuntimeTable, outside_table
+from .hertz import contact_area
+from .wear_indices import contact_work, wheel_indices
 
 MODE_SINGLE, MODE_TWO_LEFT, MODE_TWO_RIGHT = 0, 1, 2
 #: derailment flag values

@@ -16,8 +16,8 @@ from typing import Any
 
 from ..common.parameters import Bounds, Param, check, plain
 from ..common.profiles import PROFILES
-from .wheelrail_normal import CREEP_LAWS, ContactParams
-from .wheelrail_table import Materials, RuntimeTable, load_table
+from .contact_procedure import CREEP_LAWS, ContactParams
+from .geometry_table import Materials, RuntimeTable, load_table
 
 N_WHEELSETS = 4  #: wheelsets the built FMU serves (structural: fixed at build)
 

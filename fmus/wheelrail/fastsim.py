@@ -25,7 +25,7 @@ in ``y`` (exact for the linear adhesion tractions along a strip). The spin
 enters both directions with its own flexibility ``L3`` (three-flexibility form).
 
 The compiled contact kernel calls :func:`patch_forces` (after editing this module in
-a source tree, clear the kernel's numba cache: ``wheelrail_kernels``).
+a source tree, clear the kernel's numba cache: ``contact_kernels``).
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def flexibilities(ca: float, cb: float, k11: float, k22: float, k23: float,
     """``L1, L2, L3`` [m/Pa] at load ``N = c^3`` from the per-load coefficients (C-21a).
 
     ``ca, cb``: semi-axes per ``N^(1/3)``; ``k11, k22`` = ``G ab C11, G ab C22`` per
-    ``N^(2/3)``; ``k23 = G (ab)^1.5 C23`` per ``N`` (``wheelrail_table.patch_coefficients``).
+    ``N^(2/3)``; ``k23 = G (ab)^1.5 C23`` per ``N`` (``geometry_table.patch_coefficients``).
     """
     a = ca * c
     ab = ca * cb

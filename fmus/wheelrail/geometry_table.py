@@ -31,8 +31,8 @@ import numpy as np
 
 from ..common.jit import jitable
 from ..common.profiles import PROFILES
-from .wheelrail_hertz import effective_modulus, hertz_shape
-from .wheelrail_kalker import kalker_coefficients, pchip_slopes
+from .hertz import effective_modulus, hertz_shape
+from .kalker import kalker_coefficients, pchip_slopes
 
 SIDES = ("left", "right")
 POINT_FIELDS = ("contact_angle_rad", "rolling_radius_m", "rail_contact_y_m",

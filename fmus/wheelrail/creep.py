@@ -1,9 +1,9 @@
 """Creepages, Kalker's linear creep law and the cubic saturation (model.md §2.4, C-17..C-22).
 
 Numpy + ``common/jit.py`` (bundled into WheelRail.fmu). The run-time functions are
-:func:`~..common.jit.jitable`: the numpy path of ``wheelrail_normal`` calls them
+:func:`~..common.jit.jitable`: the numpy path of ``contact_procedure`` calls them
 with arrays (one element per contact patch, broadcasting), the compiled kernel of
-``wheelrail_kernels`` with scalars. Contact frame of a patch (right-handed): ``x``
+``contact_kernels`` with scalars. Contact frame of a patch (right-handed): ``x``
 forward, ``n`` the normal along which the rail pushes the wheel (up and toward the
 track centre for a positive contact angle), ``t = n x x`` the lateral tangent,
 whose horizontal component points to ``+y`` for both wheels (model.md §2.4).
@@ -81,7 +81,7 @@ def kalker_forces(f11, f22, f23, xi_x, xi_t, phi):
 def kalker_slopes(k11, k22, k23, xi_x, xi_t, phi):
     """Kalker's linear law (C-20) per power of the normal force at fixed creepages.
 
-    With the coefficients per load power of ``wheelrail_table.patch_coefficients``
+    With the coefficients per load power of ``geometry_table.patch_coefficients``
     (``f11 = k11 N^(2/3)``, ``f22 = k22 N^(2/3)``, ``f23 = k23 N``) the unsaturated
     forces on the wheel are ``Fx = sx N^(2/3)`` and ``Ft = st N^(2/3) + sp N``;
     returns ``(sx, st, sp)``. The normal-force fixed point evaluates the law in this
