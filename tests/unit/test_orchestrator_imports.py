@@ -9,8 +9,6 @@ is still a dependency). The checks:
   attribute of an imported module by, another;
 - the layers: ``engine/`` imports nothing of ``engines/``, ``study/``, ``report/``
   or ``cli/``; nothing but ``entry.py`` and ``cli/`` itself imports ``cli/``;
-- the module paths of 0.1.0 (``orchestrator/moved.py``) import the modules at
-  their new places, with a warning, and nothing in the repository uses them.
 
 The graph builder is checked on a small package written for the purpose.
 """
@@ -18,8 +16,6 @@ The graph builder is checked on a small package written for the purpose.
 from __future__ import annotations
 
 import ast
-import re
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -206,54 +202,6 @@ def test_no_private_name_is_imported_across_modules(mods):
 
 def test_the_engine_imports_no_layer_above_it_and_only_entry_uses_the_cli(mods):
     assert layer_violations(module_graph(mods)) == []
-
-
-def _old_path_uses() -> list[str]:
-    """Every use of a 0.1.0 module path in the repository's code and docs."""
-    from railcosim.orchestrator.moved import MOVED
-
-    names = "|".join(sorted(MOVED, key=len, reverse=True))
-    dotted = re.compile(rf"railcosim\.orchestrator\.({names})\b")
-    slashed = re.compile(rf"\borchestrator/({names})\.py\b")
-    own = {ORCHESTRATOR / "moved.py", Path(__file__).resolve()}
-    files = [p for d in ("orchestrator", "tests", "benchmarks", "examples", "docs")
-             for p in (ROOT / d).rglob("*") if p.suffix in (".py", ".md")] + [ROOT / "README.md"]
-    uses = []
-    for path in files:
-        if path in own or not path.is_file():
-            continue
-        for k, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            if dotted.search(line) or slashed.search(line):
-                uses.append(f"{path.relative_to(ROOT)}:{k}: {line.strip()}")
-    return uses
-
-
-def test_the_old_module_paths_are_the_new_modules_with_a_warning(mods):
-    import importlib
-
-    from railcosim.orchestrator.moved import MOVED
-
-    for old, new in MOVED.items():
-        assert f"{PACKAGE}.{new}" in mods, new
-        assert f"{PACKAGE}.{old}" not in mods, old  # an alias never hides a real module
-    for old in ("runner", "master", "results", "cli_sweep"):
-        sys.modules.pop(f"{PACKAGE}.{old}", None)
-        new = importlib.import_module(f"{PACKAGE}.{MOVED[old]}")
-        with pytest.warns(DeprecationWarning, match=rf"{PACKAGE}\.{old} moved to "
-                                                    rf"{PACKAGE}\.{MOVED[old]};"):
-            alias = importlib.import_module(f"{PACKAGE}.{old}")
-        assert alias is new and new.__spec__.name == f"{PACKAGE}.{MOVED[old]}"
-    with pytest.warns(DeprecationWarning):
-        sys.modules.pop(f"{PACKAGE}.scenario", None)
-        from railcosim.orchestrator.scenario import load_scenario
-    from railcosim.orchestrator.study.scenario import load_scenario as new_load
-    assert load_scenario is new_load
-    with pytest.raises(ModuleNotFoundError):
-        importlib.import_module(f"{PACKAGE}.no_such_module")
-
-
-def test_nothing_in_the_repository_uses_an_old_module_path():
-    assert _old_path_uses() == []
 
 
 # ---------------------------------------------------------------------- the checker
