@@ -105,8 +105,8 @@ class _Track:
 
 
 def _fixed_master(t_end: float, transfer: str = "ordered"):
-    from railcosim.orchestrator.engine.master import Master
-    from railcosim.orchestrator.engine.step_policies import (
+    from railcosim.orchestrator.cosim.master import Master
+    from railcosim.orchestrator.cosim.step_policies import (
         FixedPolicy,
         FixedPolicyParams,
         SwitchLocator,

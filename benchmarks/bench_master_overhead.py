@@ -48,8 +48,8 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=2000)
     args = ap.parse_args()
 
-    from railcosim.orchestrator.engine.master import Master
-    from railcosim.orchestrator.engine.system import default_system
+    from railcosim.orchestrator.cosim.master import Master
+    from railcosim.orchestrator.cosim.system import default_system
 
     with tempfile.TemporaryDirectory() as tmp:
         if args.real:

@@ -133,7 +133,7 @@ def bench_fmu(design: str, t_sim: float = 1.0, path: Path | None = None,
     """(first doStep with its exchange [s], wall per simulated second after it [s])."""
     from railcosim.fmus.buildtools.fmu_build import build_fmu
     from railcosim.fmus.buildtools.registry import spec
-    from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+    from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
 
     if path is None:
         path = Path("build/fmus/Vehicle.fmu")

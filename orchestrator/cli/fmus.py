@@ -30,7 +30,7 @@ def build(
         paths = build_all(out, fmu or None)
     except (FmuBuildError, RailcosimError) as exc:
         raise fail(str(exc)) from exc
-    from ..engine.fmu_unpack import remove_stale_unpacked
+    from ..cosim.fmu_unpack import remove_stale_unpacked
 
     for p in paths:
         remove_stale_unpacked(p)
@@ -69,10 +69,10 @@ def _check_wiring(scenario: Path | None) -> int:
     ``scenario`` is None); 1 if it closes an algebraic loop or cannot be read, else 0."""
     from fmpy import read_model_description
 
-    from ..engine.fmu_instance import rows_of
-    from ..engine.interface_check import connections_made, fmu_file_problems
-    from ..engine.system import default_system
-    from ..engine.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
+    from ..cosim.fmu_instance import rows_of
+    from ..cosim.interface_check import connections_made, fmu_file_problems
+    from ..cosim.system import default_system
+    from ..cosim.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
     from ..errors import RailcosimError
     from ..study.runner import build_system
     from ..study.scenario import load_scenario
@@ -108,7 +108,7 @@ def docs_interfaces(
                               help="document to update"),
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
-    from ..engine.interfaces_doc import update
+    from ..cosim.interfaces_doc import update
     from ..errors import RailcosimError
     from .output_check import output_file
 

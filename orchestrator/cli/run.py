@@ -41,7 +41,7 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
          plots: bool):
     """Load, check the output folder, run under a SIGINT guard, write; see :func:`run`."""
     from .. import interrupt
-    from ..engine.observers import Progress, ProgressLines
+    from ..cosim.observers import Progress, ProgressLines
     from ..errors import RailcosimError, ScenarioError
     from ..interrupt import SigintGuard
     from ..report.results import clear_results, write_results

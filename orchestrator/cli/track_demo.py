@@ -33,7 +33,7 @@ def track_demo(
     from rich.markup import escape
     from rich.table import Table
 
-    from ..engine.fmu_instance import FmuInstance
+    from ..cosim.fmu_instance import FmuInstance
     from ..errors import RailcosimError
 
     speed, h, t_end = 45.0 * FT, 5.0e-4, 4.0

@@ -2,7 +2,7 @@
 
 :func:`export_container` packs the scenario's three FMUs (the default builds or
 the scenario's ``[fmu.<role>]`` ones) and their connections
-(:data:`~railcosim.orchestrator.engine.connections.DEFAULT_CONNECTIONS`, element by
+(:data:`~railcosim.orchestrator.cosim.connections.DEFAULT_CONNECTIONS`, element by
 element; an optional connection only where both FMUs have the rows) into one
 FMU with ``fmpy.container_fmu`` (a compiled host shipped with fmpy that steps the
 nested FMUs at a fixed internal step). The container exposes
@@ -34,9 +34,9 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..engine.connections import Connection
-from ..engine.interface_check import fmu_file_problems
-from ..engine.system import ROLES, SystemDescription
+from ..cosim.connections import Connection
+from ..cosim.interface_check import fmu_file_problems
+from ..cosim.system import ROLES, SystemDescription
 from ..errors import ScenarioError
 from ..study.scenario import Scenario
 from ..study.ssp import value_text

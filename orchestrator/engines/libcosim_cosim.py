@@ -22,17 +22,17 @@ from typing import Any
 
 import numpy as np
 
-from ..engine.execution import libcosim_seconds
-from ..engine.fmu_instance import Row, rows_of
-from ..engine.master import Master
-from ..engine.step_policies import (
+from ..cosim.execution import libcosim_seconds
+from ..cosim.fmu_instance import Row, rows_of
+from ..cosim.master import Master
+from ..cosim.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
     SwitchLocator,
     SwitchLocatorParams,
     to_ns,
 )
-from ..engine.system import SystemDescription
+from ..cosim.system import SystemDescription
 from ..errors import CoSimulationError
 
 DRIVER = Path(__file__).with_name("libcosim_driver.py")
@@ -171,7 +171,7 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
     """Run the driver in this process (``python=None``; ``on_time(t_s)``: libcosim's own
     time as it goes, see ``libcosim_driver.run``) or in another interpreter."""
     if python is None:
-        from ..engine.fmu_instance import count_instances
+        from ..cosim.fmu_instance import count_instances
 
         count_instances(len(spec.get("fmus", ())) or 3)  # pythonfmu FMUs in this process
         sys.path.insert(0, str(DRIVER.parent))
@@ -219,7 +219,7 @@ def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, 
     ``peak_rows`` come from every step (as railcosim's :class:`Recorder` keeps them)
     and the columns keep every ``decimation``-th step, each mode change and the end.
     """
-    from ..engine.statistics import ModeChange, Statistics
+    from ..cosim.statistics import ModeChange, Statistics
     from ..report.results import Result, summarize
 
     system = source if isinstance(source, SystemDescription) else source.system
@@ -258,7 +258,7 @@ def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, 
     cols: dict[str, np.ndarray] = {"t_s": t[keep], "h_s": np.full(int(keep.sum()), h)}
     cols.update({name: y[keep] for name, y in full.items()})
     error = str(out.get("error") or "") or None
-    from ..engine.column_units import system_columns
+    from ..cosim.column_units import system_columns
 
     result = Result(scenario=scenario, columns=cols, stats=stats, peaks=peaks,
                     complete=error is None, error=error,

@@ -20,8 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..engine.step_policies import to_ns
-from ..engine.system import SystemDescription
+from ..cosim.step_policies import to_ns
+from ..cosim.system import SystemDescription
 from ..errors import CoSimulationError
 from ..report.results import Result
 from ..study.scenario import Scenario
@@ -64,7 +64,7 @@ def preload_models(system: SystemDescription) -> None:
     ``build/fmus/.<FMU>.<content hash>/``, where the cache is kept) makes libcosim's
     instances run that module and its cached machine code.
     """
-    from ..engine.fmu_instance import FmuInstance
+    from ..cosim.fmu_instance import FmuInstance
 
     for role, comp in system.components.items():
         with FmuInstance(Path(comp.path), f"{role}_preload"):

@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from ..engine.connections import Connection
-from ..engine.fmu_instance import Row, rows_of
+from ..cosim.connections import Connection
+from ..cosim.fmu_instance import Row, rows_of
 from ..errors import CoSimulationError
 
 

@@ -7,9 +7,9 @@ its model hooks (docs/interfaces.md; ``fmus/common/slave_base.py``):
 ``configure``, ``step``, ``update_outputs``, ``update_state_outputs``,
 ``model_state`` and ``restore_model_state``. Values move between the slaves'
 variable arrays (``slave.v``) by direct numpy copies in the order of the
-master's transfer plan (:func:`~railcosim.orchestrator.engine.transfer_plan.transfer_plan`),
+master's transfer plan (:func:`~railcosim.orchestrator.cosim.transfer_plan.transfer_plan`),
 and the steps are taken by the master's own algorithm
-(:class:`~railcosim.orchestrator.engine.algorithm.StepAlgorithm`: the same step
+(:class:`~railcosim.orchestrator.cosim.algorithm.StepAlgorithm`: the same step
 policy, mode-change rejection and bisection). What is left out is the FMI
 layer (C runtime, fmpy, ctypes) and the slave base's per-call bookkeeping
 (value-reference plans, checks, lists): the outputs are brought up to date
@@ -33,15 +33,15 @@ from typing import Any
 
 import numpy as np
 
-from ..engine.algorithm import StepAlgorithm
-from ..engine.execution import Snapshot, fmi_seconds
-from ..engine.fmu_instance import Row, rows_of
-from ..engine.fmu_unpack import shared_unpack
-from ..engine.manipulators import JacobianParams
-from ..engine.statistics import ModeChange, Rejection, Statistics
-from ..engine.step_policies import PaperPolicy, StepPolicy, SwitchLocator, to_ns, to_s
-from ..engine.system import SystemDescription
-from ..engine.transfer_plan import Copy, Read, Write, feedthrough_of, transfer_plan
+from ..cosim.algorithm import StepAlgorithm
+from ..cosim.execution import Snapshot, fmi_seconds
+from ..cosim.fmu_instance import Row, rows_of
+from ..cosim.fmu_unpack import shared_unpack
+from ..cosim.manipulators import JacobianParams
+from ..cosim.statistics import ModeChange, Rejection, Statistics
+from ..cosim.step_policies import PaperPolicy, StepPolicy, SwitchLocator, to_ns, to_s
+from ..cosim.system import SystemDescription
+from ..cosim.transfer_plan import Copy, Read, Write, feedthrough_of, transfer_plan
 from ..errors import CoSimulationError
 
 _TYPES = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -230,7 +230,7 @@ class MonolithicEngine:
     """The system's models in one process, stepped by the master's algorithm.
 
     The observers get ``on_start``, ``on_step``, ``on_mode_change`` and ``on_end``
-    (a :class:`~railcosim.orchestrator.engine.observers.Recorder` works unchanged).
+    (a :class:`~railcosim.orchestrator.cosim.observers.Recorder` works unchanged).
     """
 
     def __init__(self, system: SystemDescription, *, policy: StepPolicy | None = None,
@@ -335,7 +335,7 @@ class MonolithicEngine:
 
     # ------------------------------------------------------------------ run
     def run(self, t_end_s: float) -> Statistics:
-        """Step to ``t_end_s`` as :meth:`~railcosim.orchestrator.engine.master.Master.run`."""
+        """Step to ``t_end_s`` as :meth:`~railcosim.orchestrator.cosim.master.Master.run`."""
         t_end = to_ns(t_end_s)
         self.stats.t_start_s = self.stats.t_reached_s = to_s(self.t_ns)
         for obs in self.observers:
@@ -360,8 +360,8 @@ def run_monolithic_scenario(scenario: Any, system: SystemDescription | None = No
     """Run ``scenario`` as :func:`~railcosim.orchestrator.study.runner.run_scenario`
     runs engine ``cosim`` (same policy, locator, recorder and summary), on the
     monolithic engine; a :class:`~railcosim.orchestrator.report.results.Result`."""
-    from ..engine.observers import Recorder
-    from ..engine.step_policies import SwitchLocatorParams
+    from ..cosim.observers import Recorder
+    from ..cosim.step_policies import SwitchLocatorParams
     from ..report.results import Result, summarize
     from ..study.runner import PEAK_ROWS, build_system, make_scenario_policy
 

@@ -66,7 +66,7 @@ from railcosim.fmus.wheelrail.parameters import contact_from_values
 from railcosim.fmus.wheelrail.rails import solve_rail_velocity
 
 from .. import interrupt
-from ..engine.system import SystemDescription
+from ..cosim.system import SystemDescription
 from ..errors import CoSimulationError
 
 REPO_ROOT = Path(__file__).resolve().parents[2]

@@ -1,7 +1,7 @@
 """Which time-series columns hold a wheel's lateral force and contact work.
 
 The result columns are named ``role.row[i]`` after the FMUs' variables
-(:class:`~railcosim.orchestrator.engine.observers.Recorder`); the summary
+(:class:`~railcosim.orchestrator.cosim.observers.Recorder`); the summary
 (:mod:`~railcosim.orchestrator.report.results`), the plots and the report's
 figures find the leading outer wheel's force and work through these names
 (docs/orchestrator.md, "Results", definitions).

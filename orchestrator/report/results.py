@@ -73,7 +73,7 @@ class Result:
     summary: dict = field(default_factory=dict)
     #: the run stopped early because of a Ctrl-C (:mod:`~railcosim.orchestrator.interrupt`)
     interrupted: bool = False
-    #: column -> (unit, description) (:mod:`..engine.column_units`); written into the Parquet
+    #: column -> (unit, description) (:mod:`..cosim.column_units`); written into the Parquet
     #: schema and the summary's ``timeseries_units``
     column_info: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 

@@ -17,11 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from .. import interrupt
-from ..engine.interface_check import fmu_file_problems
-from ..engine.master import Master
-from ..engine.observers import Recorder
-from ..engine.step_policies import StepPolicy, SwitchLocator, SwitchLocatorParams, make_policy
-from ..engine.system import DEFAULT_FMU_FILES, SystemDescription, default_system
+from ..cosim.interface_check import fmu_file_problems
+from ..cosim.master import Master
+from ..cosim.observers import Recorder
+from ..cosim.step_policies import StepPolicy, SwitchLocator, SwitchLocatorParams, make_policy
+from ..cosim.system import DEFAULT_FMU_FILES, SystemDescription, default_system
 from ..errors import CoSimulationError, InterfaceError, RailcosimError
 from ..report.results import Result, summarize
 from .locations import default_fmu_dir
@@ -131,8 +131,8 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
     with an ``on_time(t_s)`` method are called after every step (progress lines);
     a Ctrl-C stops the run after the current step, as in :func:`run_scenario`.
     """
-    from ..engine.column_units import system_columns
-    from ..engine.statistics import ModeChange, Statistics
+    from ..cosim.column_units import system_columns
+    from ..cosim.statistics import ModeChange, Statistics
     from ..engines.reference_solver import ReferenceParams, run_reference
 
     system = build_system(scenario, fmu_dir)

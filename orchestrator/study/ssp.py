@@ -40,9 +40,9 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from ..engine.connections import Connection
-from ..engine.interface_check import fmu_file_problems
-from ..engine.system import ROLES, Component, SystemDescription
+from ..cosim.connections import Connection
+from ..cosim.interface_check import fmu_file_problems
+from ..cosim.system import ROLES, Component, SystemDescription
 from ..errors import ScenarioError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"

@@ -43,7 +43,7 @@ from railcosim.fmus.vehicle.eom import (
 )
 from railcosim.fmus.vehicle.parameter_set import VehicleParams
 
-from ..engine.system import SystemDescription
+from ..cosim.system import SystemDescription
 from ..engines.reference_solver import N_RAIL, N_WS, N_X, ReferenceModel
 from ..errors import RailcosimError
 

@@ -28,7 +28,7 @@ from railcosim.fmus.vehicle.eom import (
 )
 from railcosim.fmus.wheelrail.contact_procedure import ContactInputError
 
-from ..engine.system import SystemDescription
+from ..cosim.system import SystemDescription
 from ..engines.reference_solver import N_WS, N_X
 from .stability import TangentModel
 

@@ -22,8 +22,8 @@ import numpy as np
 
 from railcosim.fmus.common.units import MPH
 
-from ..engine.interface_check import fmu_file_problems
-from ..engine.system import SystemDescription
+from ..cosim.interface_check import fmu_file_problems
+from ..cosim.system import SystemDescription
 from .scenario import Scenario, ureg
 from .stability import (
     DAMPER_READINGS,

@@ -217,7 +217,7 @@ def inputs_digest(scenario_path: Path | str, overrides: Mapping[str, str]) -> st
 
     A kept result whose digest differs (scenario edited, FMUs rebuilt) is run again.
     """
-    from ..engine.system import DEFAULT_FMU_FILES
+    from ..cosim.system import DEFAULT_FMU_FILES
     from .locations import default_fmu_dir
     from .scenario import load_scenario
 

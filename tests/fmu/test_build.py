@@ -8,7 +8,7 @@ from pathlib import Path
 
 from railcosim.fmus.buildtools.fmu_build import build_fmu
 from railcosim.fmus.buildtools.registry import spec
-from railcosim.orchestrator.engine.interfaces_doc import render
+from railcosim.orchestrator.cosim.interfaces_doc import render
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -45,7 +45,7 @@ def test_two_builds_of_one_fmu_run_side_by_side_in_one_process(tmp_path, monkeyp
     cache cannot hand it the first build's classes (they would look for their contact
     tables in the removed folder)."""
     import railcosim.fmus.buildtools.fmu_build as fb
-    from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+    from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
 
     first = build_fmu(spec("WheelRail"), tmp_path / "first")
     real = fb.runtime_package

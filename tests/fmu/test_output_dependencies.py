@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.46e8, 1.46e5
 

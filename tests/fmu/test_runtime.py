@@ -133,7 +133,7 @@ def test_archive_without_resources_is_a_logged_error(host_exe, fmu_path, tmp_pat
 
 
 def test_archive_without_resources_in_the_master(fmu_path, tmp_path):
-    from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+    from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
     from railcosim.orchestrator.errors import CoSimulationError
 
     bad = _malformed(fmu_path("Track"), tmp_path, "resources/")
@@ -343,7 +343,7 @@ def test_stock_binary_exits_cleanly_with_the_host_step(host_exe, stock_track, tm
 def test_master_with_the_stock_binary_exits_normally(stock_track, tmp_path):
     """FmuInstance.close calls the stock binary's finalizePythonInterpreter(); the
     process then ends by the interpreter's own teardown, exit code 0."""
-    code = ("import sys; from railcosim.orchestrator.engine.fmu_instance import FmuInstance\n"
+    code = ("import sys; from railcosim.orchestrator.cosim.fmu_instance import FmuInstance\n"
             "with FmuInstance(sys.argv[1], 'track') as inst:\n"
             "    inst.setup({})\n"
             "    for k in range(50):\n"
@@ -360,7 +360,7 @@ def test_stock_binary_sets_gets_and_restores_on_the_python_path(stock_track, tmp
     """pythonfmu's binary calls the slave's get_real/set_real/_get_fmu_state (no shared
     memory): values, a serialised state's restore and a refusal still work there."""
     code = ("import sys, numpy as np\n"
-            "from railcosim.orchestrator.engine.fmu_instance import FmuInstance\n"
+            "from railcosim.orchestrator.cosim.fmu_instance import FmuInstance\n"
             "from railcosim.orchestrator.errors import CoSimulationError\n"
             "s = np.array([40.0, 38.0, 25.0, 23.0, 39.0, 24.0, 31.5])\n"
             "with FmuInstance(sys.argv[1], 'track') as inst:\n"

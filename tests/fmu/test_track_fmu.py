@@ -9,7 +9,7 @@ import pytest
 
 from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.track.geometry import TrackLayout, radius_from_degrees
-from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 

@@ -10,8 +10,8 @@ import pytest
 
 from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.track.irregularity import RunIn, csv_irregularity, psd_irregularity
-from railcosim.orchestrator.engine.fmu_instance import FmuInstance, rows_of
-from railcosim.orchestrator.engine.interface_check import check_interface, role_interface
+from railcosim.orchestrator.cosim.fmu_instance import FmuInstance, rows_of
+from railcosim.orchestrator.cosim.interface_check import check_interface, role_interface
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 
@@ -233,7 +233,7 @@ def test_loads_after_a_freed_track_fmu_in_the_same_process(fmu_path):
 
     script = (
         "import sys\n"
-        "from railcosim.orchestrator.engine.fmu_instance import FmuInstance\n"
+        "from railcosim.orchestrator.cosim.fmu_instance import FmuInstance\n"
         "for path in sys.argv[1:]:\n"
         "    with FmuInstance(path, 'x') as inst:\n"
         "        inst.setup({})\n"

@@ -12,7 +12,7 @@ from railcosim.fmus.common import jit
 from railcosim.fmus.vehicle.eom import VehicleInputs, initial_state
 from railcosim.fmus.vehicle.integrator import rk4_advance
 from railcosim.fmus.vehicle.parameter_set import load_design
-from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 

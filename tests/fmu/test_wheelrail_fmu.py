@@ -11,7 +11,7 @@ from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.wheelrail.contact_procedure import ContactParams, Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
-from railcosim.orchestrator.engine.fmu_instance import FmuInstance
+from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 

@@ -150,7 +150,7 @@ def test_container_exposes_the_scenario_and_validates(container):
     import json
     import zipfile
 
-    from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS
+    from railcosim.orchestrator.cosim.connections import DEFAULT_CONNECTIONS
 
     with zipfile.ZipFile(fmu) as zf:
         conf = json.loads(zf.read("resources/container.json"))

@@ -5,16 +5,16 @@ from __future__ import annotations
 import pytest
 from conftest import SWITCH_TIMES
 
-from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS
-from railcosim.orchestrator.engine.master import Master
-from railcosim.orchestrator.engine.step_policies import (
+from railcosim.orchestrator.cosim.connections import DEFAULT_CONNECTIONS
+from railcosim.orchestrator.cosim.master import Master
+from railcosim.orchestrator.cosim.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
     SwitchLocator,
     SwitchLocatorParams,
 )
-from railcosim.orchestrator.engine.system import ROLES, default_system
-from railcosim.orchestrator.engine.transfer_plan import Copy, Read, Write, jacobi_plan
+from railcosim.orchestrator.cosim.system import ROLES, default_system
+from railcosim.orchestrator.cosim.transfer_plan import Copy, Read, Write, jacobi_plan
 
 PARAMS = {"track": {"curve_degrees": 10.0, "tangent_length": 50.0}, "vehicle": {}}
 H = 0.5e-3

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from railcosim.orchestrator.engine.fmu_instance import rows_of
-from railcosim.orchestrator.engine.interface_check import (
+from railcosim.orchestrator.cosim.fmu_instance import rows_of
+from railcosim.orchestrator.cosim.interface_check import (
     check_interface,
     interface_problems,
     role_interface,
 )
-from railcosim.orchestrator.engine.master import Master
-from railcosim.orchestrator.engine.system import default_system
+from railcosim.orchestrator.cosim.master import Master
+from railcosim.orchestrator.cosim.system import default_system
 from railcosim.orchestrator.errors import InterfaceError
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from conftest import SWITCH_TIMES
 
-from railcosim.orchestrator.engine.master import Master
-from railcosim.orchestrator.engine.observers import Recorder
-from railcosim.orchestrator.engine.step_policies import SwitchLocator, SwitchLocatorParams
-from railcosim.orchestrator.engine.system import default_system
+from railcosim.orchestrator.cosim.master import Master
+from railcosim.orchestrator.cosim.observers import Recorder
+from railcosim.orchestrator.cosim.step_policies import SwitchLocator, SwitchLocatorParams
+from railcosim.orchestrator.cosim.system import default_system
 from railcosim.orchestrator.engines.monolithic import MonolithicEngine
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from conftest import SWITCH_TIMES
 
-from railcosim.orchestrator.engine.master import Master
-from railcosim.orchestrator.engine.observers import Log, Observer, Recorder
-from railcosim.orchestrator.engine.step_policies import (
+from railcosim.orchestrator.cosim.master import Master
+from railcosim.orchestrator.cosim.observers import Log, Observer, Recorder
+from railcosim.orchestrator.cosim.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
     StepDoublingParams,
@@ -16,7 +16,7 @@ from railcosim.orchestrator.engine.step_policies import (
     SwitchLocator,
     SwitchLocatorParams,
 )
-from railcosim.orchestrator.engine.system import default_system
+from railcosim.orchestrator.cosim.system import default_system
 from railcosim.orchestrator.errors import CoSimulationError, InterfaceError
 
 PARAMS = {"track": {"curve_degrees": 10.0, "tangent_length": 50.0}, "vehicle": {}}
@@ -240,9 +240,9 @@ DERIVATIVES = ("dFy_dvy_ws", "dFy_dy_ws", "dMz_ddpsi_ws", "dTspin_domega_ws")
 
 
 def test_contact_derivatives_estimated_when_the_contact_does_not_give_them(fake_fmus):
-    from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS
-    from railcosim.orchestrator.engine.manipulators import JacobianParams
-    from railcosim.orchestrator.engine.system import SystemDescription
+    from railcosim.orchestrator.cosim.connections import DEFAULT_CONNECTIONS
+    from railcosim.orchestrator.cosim.manipulators import JacobianParams
+    from railcosim.orchestrator.cosim.system import SystemDescription
 
     params = {**PARAMS, "wheelrail": {"c_fy": 3.0e5, "c_t": 2.0e4}}
     base = default_system(paths=fake_fmus, parameters=params)
@@ -285,8 +285,8 @@ def test_the_built_fmus_pass_their_role_checks_and_take_the_scenario(fmu_path):
 
 
 def test_contact_derivatives_from_the_contact_fmu_are_not_estimated(fake_fmus):
-    from railcosim.orchestrator.engine.connections import Connection
-    from railcosim.orchestrator.engine.system import SystemDescription
+    from railcosim.orchestrator.cosim.connections import Connection
+    from railcosim.orchestrator.cosim.system import SystemDescription
 
     params = {**PARAMS, "wheelrail": {"c_fy": 3.0e5, "c_t": 2.0e4}}
     base = default_system(paths=fake_fmus, parameters=params)

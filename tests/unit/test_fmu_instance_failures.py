@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from railcosim.orchestrator.engine.fmu_instance import FmuInstance, Row, ValueBlock
+from railcosim.orchestrator.cosim.fmu_instance import FmuInstance, Row, ValueBlock
 from railcosim.orchestrator.errors import CoSimulationError
 
 STATUS_ERROR = 3

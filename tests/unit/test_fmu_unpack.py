@@ -1,4 +1,4 @@
-"""Persistent unpacked FMU folders (orchestrator/engine/fmu_unpack.py), keyed by content."""
+"""Persistent unpacked FMU folders (orchestrator/cosim/fmu_unpack.py), keyed by content."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from railcosim.orchestrator.engine.fmu_unpack import (
+from railcosim.orchestrator.cosim.fmu_unpack import (
     remove_stale_unpacked,
     shared_unpack,
     unpack_folder,
@@ -76,5 +76,5 @@ def test_unwritable_folder_falls_back_to_none(tmp_path, monkeypatch):
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied", str(tmp_path))
 
-    monkeypatch.setattr("railcosim.orchestrator.engine.fmu_unpack.tempfile.mkdtemp", refuse)
+    monkeypatch.setattr("railcosim.orchestrator.cosim.fmu_unpack.tempfile.mkdtemp", refuse)
     assert shared_unpack(fmu) is None

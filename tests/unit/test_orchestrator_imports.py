@@ -7,7 +7,7 @@ is still a dependency). The checks:
   through their imports);
 - no private name (``_x``) of one railcosim module imported into, or read as an
   attribute of an imported module by, another;
-- the layers: ``engine/`` imports nothing of ``engines/``, ``study/``, ``report/``
+- the layers: ``cosim/`` imports nothing of ``engines/``, ``study/``, ``report/``
   or ``cli/``; nothing but ``entry.py`` and ``cli/`` itself imports ``cli/``;
 
 The graph builder is checked on a small package written for the purpose.
@@ -155,7 +155,7 @@ def private_imports(mods: dict[str, Path]) -> list[str]:
 
 
 LAYERS = {  # sub-package -> sub-packages it must not import
-    "engine": ("engines", "study", "report", "cli"),
+    "cosim": ("engines", "study", "report", "cli"),
 }
 
 
@@ -207,22 +207,22 @@ def test_the_engine_imports_no_layer_above_it_and_only_entry_uses_the_cli(mods):
 # ---------------------------------------------------------------------- the checker
 def test_the_checks_find_a_circle_a_private_import_and_a_layer_breach(tmp_path):
     pkg = tmp_path / "orch"
-    for folder in (pkg, pkg / "engine", pkg / "cli"):
+    for folder in (pkg, pkg / "cosim", pkg / "cli"):
         folder.mkdir()
         (folder / "__init__.py").write_text("")
     (pkg / "a.py").write_text("from . import b\n")
     (pkg / "b.py").write_text("def f():\n    from .c import g  # lazy: still an edge\n")
-    (pkg / "c.py").write_text("from .a import x\nfrom .engine.m import _hidden\n")
-    (pkg / "engine" / "m.py").write_text("from ..cli import run\n_hidden = 1\n")
-    (pkg / "engine" / "n.py").write_text("from . import m\nm._hidden\n")
-    (pkg / "cli" / "run.py").write_text("from ..engine import m\n")
+    (pkg / "c.py").write_text("from .a import x\nfrom .cosim.m import _hidden\n")
+    (pkg / "cosim" / "m.py").write_text("from ..cli import run\n_hidden = 1\n")
+    (pkg / "cosim" / "n.py").write_text("from . import m\nm._hidden\n")
+    (pkg / "cli" / "run.py").write_text("from ..cosim import m\n")
     mods = modules_of(pkg, PACKAGE)
     graph = module_graph(mods)
     assert sorted(circles(graph)) == [[f"{PACKAGE}.{x}" for x in ("a", "b", "c")],
-                                      [f"{PACKAGE}.cli.run", f"{PACKAGE}.engine.m"]]
+                                      [f"{PACKAGE}.cli.run", f"{PACKAGE}.cosim.m"]]
     problems = private_imports(mods)
     assert len(problems) == 2
-    assert "imports _hidden from railcosim.orchestrator.engine.m" in problems[0]
+    assert "imports _hidden from railcosim.orchestrator.cosim.m" in problems[0]
     assert "reads m._hidden" in problems[1]
-    assert layer_violations(graph) == ["engine.m imports cli.run (engine/ is below cli/)",
-                                       "engine.m imports cli.run (only entry.py uses cli/)"]
+    assert layer_violations(graph) == ["cosim.m imports cli.run (cosim/ is below cli/)",
+                                       "cosim.m imports cli.run (only entry.py uses cli/)"]

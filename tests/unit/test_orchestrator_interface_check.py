@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS
-from railcosim.orchestrator.engine.fmu_instance import Row
-from railcosim.orchestrator.engine.interface_check import (
+from railcosim.orchestrator.cosim.connections import DEFAULT_CONNECTIONS
+from railcosim.orchestrator.cosim.fmu_instance import Row
+from railcosim.orchestrator.cosim.interface_check import (
     check_interface,
     interface_table,
     role_interface,

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.engine.statistics import ModeChange, Statistics
+from railcosim.orchestrator.cosim.statistics import ModeChange, Statistics
 from railcosim.orchestrator.report.columns import outer_side
 from railcosim.orchestrator.report.files import atomic_write
 from railcosim.orchestrator.report.results import (

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.engine.step_policies import (
+from railcosim.orchestrator.cosim.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
     PaperPolicy,
@@ -75,7 +75,7 @@ def test_make_policy_names_the_allowed_ones():
 
 
 def test_coarse_tread_policy_is_the_paper_policy_with_the_measured_tread_step():
-    from railcosim.orchestrator.engine.step_policies import COARSE_TREAD_STEP_S
+    from railcosim.orchestrator.cosim.step_policies import COARSE_TREAD_STEP_S
 
     p = make_policy("coarse_tread", {"flange_step_s": 0.4e-3})
     assert p.name == "coarse_tread"

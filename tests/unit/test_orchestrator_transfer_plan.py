@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from railcosim.orchestrator.engine.connections import DEFAULT_CONNECTIONS, Connection
-from railcosim.orchestrator.engine.transfer_plan import (
+from railcosim.orchestrator.cosim.connections import DEFAULT_CONNECTIONS, Connection
+from railcosim.orchestrator.cosim.transfer_plan import (
     Copy,
     Read,
     Write,

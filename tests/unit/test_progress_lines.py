@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from railcosim.orchestrator.engine.observers import ProgressLines
+from railcosim.orchestrator.cosim.observers import ProgressLines
 
 
 def test_one_line_per_tenth_whatever_the_step():

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.orchestrator.engine.statistics import Statistics
+from railcosim.orchestrator.cosim.statistics import Statistics
 from railcosim.orchestrator.report.results import (
     Result,
     summarize,

@@ -1,7 +1,7 @@
 """The transfer plan: in which order the master reads outputs, copies them and sets inputs.
 
 A plan is a sequence of three kinds of operation (no FMU is touched here; the
-execution, :mod:`~railcosim.orchestrator.engine.execution`, compiles a plan into FMI
+execution, :mod:`~railcosim.orchestrator.cosim.execution`, compiles a plan into FMI
 calls on preallocated buffers):
 
 - :class:`Read`: get ``rows`` of one FMU (one FMI get per value type);

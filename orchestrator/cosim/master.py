@@ -3,21 +3,21 @@
 The master is cut along libcosim's lines (docs/orchestrator.md, "One
 communication step"; docs/model.md §4), each part in its own module:
 
-- the transfer plan (:mod:`~railcosim.orchestrator.engine.transfer_plan`): the order of
+- the transfer plan (:mod:`~railcosim.orchestrator.cosim.transfer_plan`): the order of
   reads, copies and writes from the connections and the FMUs' direct
   feedthrough, and the algebraic-loop check of a wiring;
-- the execution (:mod:`~railcosim.orchestrator.engine.execution`): the FMU instances,
+- the execution (:mod:`~railcosim.orchestrator.cosim.execution`): the FMU instances,
   the compiled transfer, snapshots and stepping;
-- the algorithm (:mod:`~railcosim.orchestrator.engine.algorithm`): step, locate a
+- the algorithm (:mod:`~railcosim.orchestrator.cosim.algorithm`): step, locate a
   contact-mode switch by bisection, step doubling, with the step policies and
-  the switch locator (:mod:`~railcosim.orchestrator.engine.step_policies`);
-- manipulators (:mod:`~railcosim.orchestrator.engine.manipulators`): the contact
+  the switch locator (:mod:`~railcosim.orchestrator.cosim.step_policies`);
+- manipulators (:mod:`~railcosim.orchestrator.cosim.manipulators`): the contact
   derivatives estimated for the Vehicle before a step.
 
 This module ties them together: :meth:`Master.setup` loads and checks every FMU,
 refuses a looped wiring, initialises and transfers the initial point;
 :meth:`Master.run` is the step loop. The master keeps the time, the statistics
-and the observers (:mod:`~railcosim.orchestrator.engine.observers`), which are called with
+and the observers (:mod:`~railcosim.orchestrator.cosim.observers`), which are called with
 ``on_start(master)``, ``on_step(master, t_ns, h_ns)`` after every accepted step,
 ``on_reject(master, rejection)``, ``on_restore(master, t_ns)``,
 ``on_mode_change(master, changes)`` and ``on_end(master, error)``. The master
@@ -241,7 +241,7 @@ class Master:
     # ------------------------------------------------------------------ state
     @property
     def plan(self) -> TransferPlan:
-        """The transfer plan in use (:mod:`~railcosim.orchestrator.engine.transfer_plan`)."""
+        """The transfer plan in use (:mod:`~railcosim.orchestrator.cosim.transfer_plan`)."""
         assert self.execution is not None, "master: not set up"
         return self.execution.plan
 

@@ -3,7 +3,7 @@
 Roles are fixed names (``track``, ``wheelrail``, ``vehicle``); each maps to one
 FMU file and a dict of start values for its parameters (SI, table base names).
 The default system is the three FMUs built into ``build/fmus/`` wired by
-:data:`~railcosim.orchestrator.engine.connections.DEFAULT_CONNECTIONS`; a scenario can
+:data:`~railcosim.orchestrator.cosim.connections.DEFAULT_CONNECTIONS`; a scenario can
 replace any FMU path and add parameters (``[fmu.<role>]``).
 """
 

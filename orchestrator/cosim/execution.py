@@ -1,14 +1,14 @@
 """The execution: the FMU instances of a system, their transfer, snapshots and stepping.
 
 :class:`Execution` owns the loaded FMU instances and a transfer plan
-(:mod:`~railcosim.orchestrator.engine.transfer_plan`) compiled into FMI calls on
+(:mod:`~railcosim.orchestrator.cosim.transfer_plan`) compiled into FMI calls on
 preallocated buffers (:class:`~.fmu_instance.ValueBlock`): :meth:`Execution.transfer`
 moves every connection's values at the current instant and reads the contact
 modes, :meth:`Execution.step` steps every FMU over ``[t, t+h]`` and transfers,
 :meth:`Execution.save` / :meth:`Execution.restore` / :meth:`Execution.free`
 handle snapshots (every FMU's ``fmi2GetFMUstate`` plus copies of the transfer
 buffers). It decides nothing: which step to take, and whether to keep it, is the
-algorithm's (:mod:`~railcosim.orchestrator.engine.algorithm`; docs/orchestrator.md,
+algorithm's (:mod:`~railcosim.orchestrator.cosim.algorithm`; docs/orchestrator.md,
 "One communication step").
 
 Time is integer nanoseconds; seconds only at the FMI call.
