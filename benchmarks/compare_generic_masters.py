@@ -41,8 +41,8 @@ def run_container(sc, workdir: Path):
     """Export, ``fmpy simulate`` in a fresh interpreter, and summarise the record."""
     import csv
 
-    from railcosim.orchestrator.engines.container_export import STEP_S, export_container
     from railcosim.orchestrator.engines.libcosim_cosim import as_result
+    from railcosim.orchestrator.exchange.container_export import STEP_S, export_container
     from railcosim.orchestrator.study.runner import PEAK_ROWS, build_system
 
     fmu = export_container(sc, workdir / "system.fmu")

@@ -83,8 +83,8 @@ def run_host(host: str, sc, work: Path, step_s: float = STEP_S):
     """``(Result, wall time)`` of ``host`` on scenario ``sc`` (module docstring);
     ``step_s``: the ecos hosts' fixed step (the containers' is 0.5 ms)."""
     from railcosim.orchestrator.engines.libcosim_cosim import as_result
+    from railcosim.orchestrator.exchange.ssp import export_ssp, parameter_set_name
     from railcosim.orchestrator.study.runner import PEAK_ROWS, build_system, run_scenario
-    from railcosim.orchestrator.study.ssp import export_ssp, parameter_set_name
 
     wall0 = time.perf_counter()
     if host == "master":
@@ -96,7 +96,7 @@ def run_host(host: str, sc, work: Path, step_s: float = STEP_S):
     names = [f"{role}.{row}[{i + 1}]" for role, row, i in columns]
     system = build_system(sc)
     if host == "fmpy-container":
-        from railcosim.orchestrator.engines.container_export import export_container
+        from railcosim.orchestrator.exchange.container_export import export_container
 
         fmu = export_container(sc, work / "system.fmu")
         wall = _fmpy_simulate(fmu, sc.t_end_s, work / "container.csv", names)
@@ -144,9 +144,9 @@ def _exit_only(host: str, t_end: float) -> list[subprocess.CompletedProcess]:
     sys.path.insert(0, str(HOST_DIR))
     import host_setup
 
+    from railcosim.orchestrator.exchange.ssp import export_ssp, parameter_set_name
     from railcosim.orchestrator.study.runner import build_system
     from railcosim.orchestrator.study.scenario import load_scenario
-    from railcosim.orchestrator.study.ssp import export_ssp, parameter_set_name
 
     sc = load_scenario(SCENARIO, {"run.t_end": f'"{t_end} s"'})
     system = build_system(sc)

@@ -23,8 +23,8 @@ def export_fmu_cmd(
 
     Run it with `fmpy simulate system.fmu`; its parameters are the scenario's
     values under `<role>.<name>`, its outputs every FMU output as `<role>.<name>`."""
-    from ..engines.container_export import STEP_S, export_container, exposed_names
     from ..errors import RailcosimError
+    from ..exchange.container_export import STEP_S, export_container, exposed_names
     from ..study.scenario import load_scenario
     from .common import fail, parse_sets
     from .output_check import output_file

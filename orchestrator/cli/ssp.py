@@ -1,4 +1,4 @@
-"""``railcosim export-ssp``: a scenario's system as an SSP 1.0 package (study/ssp.py)."""
+"""``railcosim export-ssp``: a scenario's system as an SSP 1.0 package (exchange/ssp.py)."""
 
 from __future__ import annotations
 
@@ -22,9 +22,9 @@ def export_ssp_cmd(
 
     `railcosim run system.ssp --out DIR` runs it with railcosim's master."""
     from ..errors import RailcosimError
+    from ..exchange.ssp import export_ssp, parameter_set_name, validate_ssp
     from ..study.runner import build_system
     from ..study.scenario import load_scenario
-    from ..study.ssp import export_ssp, parameter_set_name, validate_ssp
     from .common import fail, parse_sets
     from .output_check import output_file
 

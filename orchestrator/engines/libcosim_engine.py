@@ -1,7 +1,7 @@
 """Engine ``libcosim``: a scenario run under libcosim's own master, from its SSP package.
 
 ``railcosim run SCENARIO --engine libcosim`` exports the scenario's system as an
-SSP package (:func:`~railcosim.orchestrator.study.ssp.export_ssp`; an ``.ssp`` given to
+SSP package (:func:`~railcosim.orchestrator.exchange.ssp.export_ssp`; an ``.ssp`` given to
 ``run`` is used as it is), lets libcosim build the execution from that package
 alone (``CosimExecution.from_ssp_file``: FMUs, parameter sets, connections),
 initialise it and step it at a fixed step with its Jacobi algorithm
@@ -80,7 +80,7 @@ def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
     with ``engine = "libcosim"`` come here.
 
     ``from_ssp``: ``system`` was read from the ``.ssp`` the scenario came from
-    (``scenario.source``, :func:`~railcosim.orchestrator.study.ssp.load_ssp_run`) and
+    (``scenario.source``, :func:`~railcosim.orchestrator.exchange.ssp.load_ssp_run`) and
     that package is run as it is; else ``system`` is exported to a temporary one.
     ``peak_rows``: the rows whose peaks the summary takes from every step.
     ``python``: run the driver in that interpreter (it needs only libcosimpy and
@@ -88,7 +88,7 @@ def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
     (progress) get libcosim's own simulation time as the run goes (in this process).
     """
     from .. import interrupt
-    from ..study.ssp import export_ssp
+    from ..exchange.ssp import export_ssp
     from .libcosim_cosim import as_result, output_columns, run_libcosim
 
     tmp = Path(tempfile.mkdtemp(prefix="railcosim_libcosim_"))

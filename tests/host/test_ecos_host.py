@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from railcosim.orchestrator.exchange.ssp import export_ssp, parameter_set_name
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.ssp import export_ssp, parameter_set_name
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))

@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from railcosim.orchestrator.exchange.ssp import export_ssp
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.ssp import export_ssp
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))

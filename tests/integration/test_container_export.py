@@ -111,7 +111,7 @@ def test_container_declares_only_the_platforms_its_nested_fmus_have(fake_contain
     the host only for the platforms every nested FMU has a binary for."""
     import zipfile
 
-    from railcosim.orchestrator.engines.container_export import nested_platforms
+    from railcosim.orchestrator.exchange.container_export import nested_platforms
 
     with zipfile.ZipFile(fake_container) as zf:
         names = zf.namelist()

@@ -119,7 +119,7 @@ LEAD_OUTPUTS = ["wheelrail.Y_L[1]", "wheelrail.Y_R[1]", "wheelrail.mode[1]",
 
 @pytest.fixture(scope="module")
 def container(fmu_path, tmp_path_factory):
-    from railcosim.orchestrator.engines.container_export import export_container
+    from railcosim.orchestrator.exchange.container_export import export_container
 
     sc = _scenario(fmu_path, **{"run.t_end": '"0.5 s"'})
     fmu = export_container(sc, tmp_path_factory.mktemp("container") / "system.fmu")
@@ -199,7 +199,7 @@ def test_tangent_track_stays_centred_under_libcosim(fmu_path):
 
 
 def test_tangent_track_stays_centred_in_the_container(fmu_path, tmp_path):
-    from railcosim.orchestrator.engines.container_export import export_container
+    from railcosim.orchestrator.exchange.container_export import export_container
 
     sc = _scenario(fmu_path, **{"track.layout": '"tangent"', "run.t_end": '"0.5 s"'})
     fmu = export_container(sc, tmp_path / "tangent.fmu")

@@ -10,15 +10,15 @@ import pytest
 from typer.testing import CliRunner
 
 from railcosim.orchestrator.cli import app
-from railcosim.orchestrator.study.runner import build_system, run_scenario
-from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.ssp import (
+from railcosim.orchestrator.exchange.ssp import (
     SspError,
     export_ssp,
     load_ssp,
     load_ssp_run,
     validate_ssp,
 )
+from railcosim.orchestrator.study.runner import build_system, run_scenario
+from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios/paper/conventional_new_aar.toml"

@@ -449,7 +449,7 @@ def load_ssp_run(path: Path, overrides: Mapping[str, Any], workdir: Path) -> tup
     """(scenario, system) for ``railcosim run system.ssp``: the system from the SSD/SSVs,
     the run settings from the embedded scenario file with ``overrides`` ([run], [step],
     [output] only: the model values are the parameter sets')."""
-    from .scenario import load_scenario
+    from ..study.scenario import load_scenario
 
     bad = [k for k in overrides if k.split(".", 1)[0] in MODEL_SECTIONS]
     if bad:

@@ -39,7 +39,7 @@ from ..cosim.interface_check import fmu_file_problems
 from ..cosim.system import ROLES, SystemDescription
 from ..errors import ScenarioError
 from ..study.scenario import Scenario
-from ..study.ssp import value_text
+from .ssp import value_text
 
 #: The container's fixed internal step and the DefaultExperiment's step [s].
 STEP_S = 0.5e-3
