@@ -108,7 +108,7 @@ def docs_interfaces(
                               help="document to update"),
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
-    from ..cosim.interfaces_doc import update
+    from railcosim.fmus.buildtools.interfaces_doc import update
     from ..errors import RailcosimError
     from .output_check import output_file
 
