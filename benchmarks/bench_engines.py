@@ -7,7 +7,7 @@ peak memory):
 a      co-simulation with rollback, paper policy (:func:`run_scenario`)
 m      the floor: the same FMUs' model code in one process, no FMI layer and no
        slave bookkeeping, the same steps, policy, rejection and bisection
-       (:mod:`railcosim.orchestrator.engines.monolithic`); its figures must equal (a)'s
+       (:mod:`monolithic_engine`); its figures must equal (a)'s
 a0     as a with the FMUs on their numpy paths (``RAILCOSIM_JIT=0``: no compiled
        kernels, what a host without numba runs)
 b      co-simulation at a fixed 0.5 ms, no rollback (switch locator ``locate=False``),
@@ -166,7 +166,8 @@ def run_engine(engine: str, t_end: float, profile: bool = False,
             out["profile"] = profile_groups(window.prof)
         return out
     if engine == "m":
-        from railcosim.orchestrator.engines.monolithic import run_monolithic_scenario
+        from monolithic_engine import run_monolithic_scenario
+
         from railcosim.orchestrator.study.runner import build_system
 
         sc = _scenario(t_end)
@@ -174,7 +175,7 @@ def run_engine(engine: str, t_end: float, profile: bool = False,
     if engine in ("b", "bj"):
         return _fixed_master(t_end, transfer="jacobi" if engine == "bj" else "ordered")
     if engine == "c":
-        from railcosim.orchestrator.engines.reference_solver import ReferenceParams, run_reference
+        from railcosim.analysis.reference_solver import ReferenceParams, run_reference
         from railcosim.orchestrator.study.runner import build_system
 
         ref = run_reference(build_system(_scenario(t_end)), t_end, ReferenceParams())

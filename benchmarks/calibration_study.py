@@ -84,6 +84,7 @@ def _import_path(name: str, path: Path) -> ModuleType:
 TSC = _import_path("test_steady_curving", REPO / "tests" / "integration"
                    / "test_steady_curving.py")
 
+from railcosim.analysis.reference_solver import ReferenceModel  # noqa: E402
 from railcosim.fmus.vehicle import eom, terms  # noqa: E402
 from railcosim.fmus.vehicle.eom import N_STATES, SL_OMEGA  # noqa: E402
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable  # noqa: E402
@@ -95,7 +96,6 @@ from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
     new_aar_wheel,
     worn_rail,
 )
-from railcosim.orchestrator.engines.reference_solver import ReferenceModel  # noqa: E402
 from railcosim.orchestrator.study.runner import build_system  # noqa: E402
 from railcosim.orchestrator.study.scenario import load_scenario  # noqa: E402
 

@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
+from railcosim.analysis.reference_solver import ReferenceParams, run_reference
 from railcosim.orchestrator.cosim.step_policies import make_policy
-from railcosim.orchestrator.engines.reference_solver import ReferenceParams, run_reference
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 

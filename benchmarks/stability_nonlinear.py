@@ -1,7 +1,7 @@
 """Nonlinear critical speed of a paper vehicle on tangent track (model.md §5.8).
 
 Constant-speed runs of the reference model from a lateral disturbance of every
-wheelset (``orchestrator/study/stability_nonlinear.py``); prints the peak wheelset
+wheelset (``analysis/stability_nonlinear.py``); prints the peak wheelset
 lateral displacement per 0.5 s window and whether the motion is sustained.
 
 Run: ``.venv/bin/python benchmarks/stability_nonlinear.py conventional_new_aar 55 60 65
@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import time
 
+from railcosim.analysis.stability_nonlinear import response
 from railcosim.orchestrator.study.locations import paper_dir
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.stability_nonlinear import response
 
 
 def main() -> None:

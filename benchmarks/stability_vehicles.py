@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 import time
 
+from railcosim.analysis.stability import DAMPER_READINGS
 from railcosim.orchestrator.study.locations import paper_dir
 from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.stability import DAMPER_READINGS
 from railcosim.orchestrator.study.stability_run import MPH, run_stability, speed_grid
 
 FT_LB_PER_RAD = 1.3558179483314004  #: N·m/rad per ft·lb/rad

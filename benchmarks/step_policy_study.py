@@ -9,7 +9,7 @@ and steady and peak contact work with the reference solver's
 (``railcosim run ... --engine reference``, model.md §4.3). The criterion is 0.5 %
 on each of the four.
 
-The runs use the monolithic engine (:mod:`railcosim.orchestrator.engines.monolithic`),
+The runs use the monolithic engine (:mod:`monolithic_engine`),
 whose results are bit-identical to the co-simulation master's
 (tests/integration/test_monolithic_engine.py), unless ``--engine cosim``.
 
@@ -47,7 +47,7 @@ def run(tread_ms: float, engine: str, t_end: float | None,
 
         res = run_scenario(sc)
     else:
-        from railcosim.orchestrator.engines.monolithic import run_monolithic_scenario
+        from monolithic_engine import run_monolithic_scenario
 
         res = run_monolithic_scenario(sc)
     if res.error:

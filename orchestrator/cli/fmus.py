@@ -109,6 +109,7 @@ def docs_interfaces(
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
     from railcosim.fmus.buildtools.interfaces_doc import update
+
     from ..errors import RailcosimError
     from .output_check import output_file
 

@@ -131,9 +131,10 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
     with an ``on_time(t_s)`` method are called after every step (progress lines);
     a Ctrl-C stops the run after the current step, as in :func:`run_scenario`.
     """
+    from railcosim.analysis.reference_solver import ReferenceParams, run_reference
+
     from ..cosim.column_units import system_columns
     from ..cosim.statistics import ModeChange, Statistics
-    from ..engines.reference_solver import ReferenceParams, run_reference
 
     system = build_system(scenario, fmu_dir)
     params = params or ReferenceParams(h=float(scenario.policy_params.get("reference_step",

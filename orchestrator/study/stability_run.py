@@ -20,12 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from railcosim.fmus.common.units import MPH
-
-from ..cosim.interface_check import fmu_file_problems
-from ..cosim.system import SystemDescription
-from .scenario import Scenario, ureg
-from .stability import (
+from railcosim.analysis.stability import (
     DAMPER_READINGS,
     SpeedScan,
     StabilityError,
@@ -34,6 +29,11 @@ from .stability import (
     scan_to_json,
     speed_grid,
 )
+from railcosim.fmus.common.units import MPH
+
+from ..cosim.interface_check import fmu_file_problems
+from ..cosim.system import SystemDescription
+from .scenario import Scenario, ureg
 
 _RANGE = re.compile(r"^\s*([-+0-9.eE]+)\s*\.\.\s*([-+0-9.eE]+)\s*(.*)$")
 

@@ -221,7 +221,8 @@ def build_stability_grid(scenario: Path | str, vary: Sequence[str], out_dir: Pat
     Scenario keys are checked and combined by :func:`sweep.build_grid`; the speed and
     the vehicle keys here. All problems are raised together as one :class:`SweepError`.
     """
-    from .stability import StabilityError
+    from railcosim.analysis.stability import StabilityError
+
     from .stability_run import tangent_system
 
     study = study or make_study()
@@ -320,10 +321,10 @@ def stability_point(scenario: Scenario, out_dir: Path, *, study: StabilityStudy,
     ``speed_m_s`` (the task's ``run_args``, text of a float): the point's speed; without
     it the study's speed range is scanned for the critical speed.
     """
+    from railcosim.analysis.stability import DAMPER_READINGS, StabilityError
     from railcosim.fmus.common.slave_base import FmuInputError
 
     from ..report.results import write_json
-    from .stability import DAMPER_READINGS, StabilityError
     from .stability_run import run_stability, write_outputs
 
     out = Path(out_dir)
@@ -374,7 +375,7 @@ def _cell(v: Any, fmt: str) -> str:
 
 def table_lines(records: Sequence[Mapping[str, Any]]) -> list[str]:
     """A plain-text table of the sweep's results, one line per point."""
-    from .stability import DAMPER_READINGS
+    from railcosim.analysis.stability import DAMPER_READINGS
 
     rows = result_rows(records)
     if not rows:

@@ -7,8 +7,8 @@ import zipfile
 from pathlib import Path
 
 from railcosim.fmus.buildtools.fmu_build import build_fmu
-from railcosim.fmus.buildtools.registry import spec
 from railcosim.fmus.buildtools.interfaces_doc import render
+from railcosim.fmus.buildtools.registry import spec
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -7,6 +7,7 @@ bit-identical to the master's (docs/orchestrator.md, "The floor").
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,10 @@ from railcosim.orchestrator.cosim.master import Master
 from railcosim.orchestrator.cosim.observers import Recorder
 from railcosim.orchestrator.cosim.step_policies import SwitchLocator, SwitchLocatorParams
 from railcosim.orchestrator.cosim.system import default_system
-from railcosim.orchestrator.engines.monolithic import MonolithicEngine
+
+# the floor engine of the speed figures lives with the benchmarks (benchmarks/bench_engines.py)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+from monolithic_engine import MonolithicEngine  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAMS = {"track": {"curve_degrees": 10.0, "tangent_length": 50.0}, "vehicle": {}}
@@ -48,7 +52,8 @@ def test_fake_system_bit_identical_to_the_master_across_every_switch(fake_fmus):
 
 
 def test_demo_summary_bit_identical_to_the_master_through_the_first_flange_contact():
-    from railcosim.orchestrator.engines.monolithic import run_monolithic_scenario
+    from monolithic_engine import run_monolithic_scenario
+
     from railcosim.orchestrator.study.runner import default_fmu_dir, run_scenario
     from railcosim.orchestrator.study.scenario import load_scenario
 

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from railcosim.analysis.reference_solver import ReferenceParams, run_reference
 from railcosim.orchestrator.cli import app
 from railcosim.orchestrator.cosim.step_policies import make_policy
-from railcosim.orchestrator.engines.reference_solver import ReferenceParams, run_reference
 from railcosim.orchestrator.report.results import validate_summary
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario

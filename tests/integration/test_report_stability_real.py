@@ -12,12 +12,12 @@ import json
 
 import pytest
 
+from railcosim.analysis.stability import StabilityModel
 from railcosim.orchestrator.report.document import write_report
 from railcosim.orchestrator.study import reproduce
 from railcosim.orchestrator.study.locations import paper_dir
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.stability import StabilityModel
 
 MPH = 0.44704
 

@@ -18,16 +18,16 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from railcosim.orchestrator.cli import app
-from railcosim.orchestrator.study.runner import build_system
-from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.stability import LINEAR_MU, StabilityModel
-from railcosim.orchestrator.study.stability_checks import (
+from railcosim.analysis.stability import LINEAR_MU, StabilityModel
+from railcosim.analysis.stability_checks import (
     contact_centre,
     free_wheelset_model,
     growth_rate_check,
     klingel_frequency,
 )
+from railcosim.orchestrator.cli import app
+from railcosim.orchestrator.study.runner import build_system
+from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "scenarios" / "paper"
@@ -126,7 +126,7 @@ def test_bad_input_exits_2_without_traceback(args, message, tmp_path):
 def test_large_disturbance_decays_below_and_grows_above_the_nonlinear_critical_speed(fmu_dir):
     """From 5 mm the demo vehicle settles at 50 m/s and hunts at 62.5 m/s (model.md §5.8);
     the linear in-band critical speed, 60.88 m/s, lies between."""
-    from railcosim.orchestrator.study.stability_nonlinear import response
+    from railcosim.analysis.stability_nonlinear import response
 
     system = _system(fmu_dir)
     low, high = response(system, 50.0, t_end=2.0), response(system, 62.5, t_end=2.0)

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from railcosim.analysis.reference_solver import N_X, ReferenceModel
 from railcosim.fmus.vehicle.eom import N_POS, N_STATES, SL_OMEGA
-from railcosim.orchestrator.engines.reference_solver import N_X, ReferenceModel
 from railcosim.orchestrator.report.results import steady_mean
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario

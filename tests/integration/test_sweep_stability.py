@@ -24,11 +24,11 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
+from railcosim.analysis.stability import DAMPER_READINGS, StabilityModel
 from railcosim.orchestrator.cli import app
 from railcosim.orchestrator.report.results import KIND_SCHEMAS, load_schema, validate_summary
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.stability import DAMPER_READINGS, StabilityModel
 from railcosim.orchestrator.study.sweep_stability import (
     POINTS,
     TABLE,

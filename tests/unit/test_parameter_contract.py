@@ -18,13 +18,13 @@ from typing import Any
 
 import pytest
 
+from railcosim.analysis.reference_solver import _cached_table
 from railcosim.fmus.common.parameters import Bounds
 from railcosim.fmus.common.profiles import PROFILES
 from railcosim.fmus.common.slave_base import FmuInputError
 from railcosim.fmus.track.slave import TrackSlave
 from railcosim.fmus.vehicle.slave import VehicleSlave
 from railcosim.fmus.wheelrail.slave import WheelRailSlave
-from railcosim.orchestrator.engines.reference_solver import _cached_table
 from railcosim.orchestrator.errors import ScenarioError
 from railcosim.orchestrator.study import parameter_binding as binding
 from railcosim.orchestrator.study.scenario import SCHEMA, scenario_from_dict

@@ -1,7 +1,7 @@
 """The stability analysis against closed forms (model.md §5.5).
 
 The linearisation (central differences), the eigen-analysis and the critical-speed
-search of ``orchestrator/study/stability.py`` applied to wheelset 1 of the vehicle model
+search of ``analysis/stability.py`` applied to wheelset 1 of the vehicle model
 on its primary springs to a fixed truck, with the linear stand-in contact
 (Kalker linear creep, a cone, no gravitational stiffness): Wickens' restrained
 wheelset and Klingel's free wheelset are exact closed forms of that system.
@@ -14,14 +14,14 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.vehicle.parameter_set import load_design
-from railcosim.fmus.vehicle.vehicle_analysis import LinearContact
-from railcosim.orchestrator.study.stability import StabilityError, scan, speed_grid
-from railcosim.orchestrator.study.stability_checks import (
+from railcosim.analysis.stability import StabilityError, scan, speed_grid
+from railcosim.analysis.stability_checks import (
     RestrainedWheelset,
     klingel_frequency,
     wickens_restrained,
 )
+from railcosim.analysis.vehicle_standalone import LinearContact
+from railcosim.fmus.vehicle.parameter_set import load_design
 
 P0 = load_design("conventional", "new_aar")
 K_Y, K_PSI = 1.0e6, 1.0e6  # N/m, N·m/rad: a boundary inside 20-250 mph

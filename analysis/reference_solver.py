@@ -64,10 +64,9 @@ from railcosim.fmus.wheelrail.geometry_table import DATA_DIR
 from railcosim.fmus.wheelrail.parameters import PARAMETERS as WHEELRAIL_PARAMETERS
 from railcosim.fmus.wheelrail.parameters import contact_from_values
 from railcosim.fmus.wheelrail.rails import solve_rail_velocity
-
-from .. import interrupt
-from ..cosim.system import SystemDescription
-from ..errors import CoSimulationError
+from railcosim.orchestrator import interrupt
+from railcosim.orchestrator.cosim.system import SystemDescription
+from railcosim.orchestrator.errors import CoSimulationError
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 

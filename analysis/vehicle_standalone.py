@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .eom import VehicleInputs, initial_state, station_positions
-from .integrator import rk4_advance
-from .layout import N_WS, ST_WS, STATE
-from .parameter_set import G0, VehicleParams
+from railcosim.fmus.vehicle.eom import VehicleInputs, initial_state, station_positions
+from railcosim.fmus.vehicle.integrator import rk4_advance
+from railcosim.fmus.vehicle.layout import N_WS, ST_WS, STATE
+from railcosim.fmus.vehicle.parameter_set import G0, VehicleParams
 
 _Y, _PSI, _VY, _DPSI, _OMEGA = (STATE[n] for n in ("y_ws", "psi_ws", "vy_ws", "dpsi_ws",
                                                    "omega_ws"))

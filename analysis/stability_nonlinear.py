@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railcosim.analysis.reference_solver import N_WS, N_X
 from railcosim.fmus.vehicle.eom import (
     N_STATES,
     SL_YW,
@@ -27,9 +28,8 @@ from railcosim.fmus.vehicle.eom import (
     initial_state,
 )
 from railcosim.fmus.wheelrail.contact_procedure import ContactInputError
+from railcosim.orchestrator.cosim.system import SystemDescription
 
-from ..cosim.system import SystemDescription
-from ..engines.reference_solver import N_WS, N_X
 from .stability import TangentModel
 
 

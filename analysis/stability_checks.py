@@ -21,11 +21,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import linalg
 
+from railcosim.analysis.reference_solver import N_WS
+from railcosim.analysis.vehicle_standalone import LinearContact
 from railcosim.fmus.vehicle.eom import N_STATES, VehicleInputs, derivatives, initial_state
 from railcosim.fmus.vehicle.parameter_set import VehicleParams
-from railcosim.fmus.vehicle.vehicle_analysis import LinearContact
 
-from ..engines.reference_solver import N_WS
 from .stability import (
     DEFAULT_EPS,
     STATE_SCALE,

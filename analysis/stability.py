@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from scipy import linalg, optimize
 
+from railcosim.analysis.reference_solver import N_RAIL, N_WS, N_X, ReferenceModel
 from railcosim.fmus.common.units import MPH
 from railcosim.fmus.vehicle.eom import (
     N_STATES,
@@ -42,10 +43,8 @@ from railcosim.fmus.vehicle.eom import (
     initial_state,
 )
 from railcosim.fmus.vehicle.parameter_set import VehicleParams
-
-from ..cosim.system import SystemDescription
-from ..engines.reference_solver import N_RAIL, N_WS, N_X, ReferenceModel
-from ..errors import RailcosimError
+from railcosim.orchestrator.cosim.system import SystemDescription
+from railcosim.orchestrator.errors import RailcosimError
 
 #: Friction coefficient that makes the creep law linear at small creepages.
 LINEAR_MU = 1.0e12

@@ -33,16 +33,28 @@ from typing import Any
 
 import numpy as np
 
-from ..cosim.algorithm import StepAlgorithm
-from ..cosim.execution import Snapshot, fmi_seconds
-from ..cosim.fmu_instance import Row, rows_of
-from ..cosim.fmu_unpack import shared_unpack
-from ..cosim.manipulators import JacobianParams
-from ..cosim.statistics import ModeChange, Rejection, Statistics
-from ..cosim.step_policies import PaperPolicy, StepPolicy, SwitchLocator, to_ns, to_s
-from ..cosim.system import SystemDescription
-from ..cosim.transfer_plan import Copy, Read, Write, feedthrough_of, transfer_plan
-from ..errors import CoSimulationError
+from railcosim.orchestrator.cosim.algorithm import StepAlgorithm
+from railcosim.orchestrator.cosim.execution import Snapshot, fmi_seconds
+from railcosim.orchestrator.cosim.fmu_instance import Row, rows_of
+from railcosim.orchestrator.cosim.fmu_unpack import shared_unpack
+from railcosim.orchestrator.cosim.manipulators import JacobianParams
+from railcosim.orchestrator.cosim.statistics import ModeChange, Rejection, Statistics
+from railcosim.orchestrator.cosim.step_policies import (
+    PaperPolicy,
+    StepPolicy,
+    SwitchLocator,
+    to_ns,
+    to_s,
+)
+from railcosim.orchestrator.cosim.system import SystemDescription
+from railcosim.orchestrator.cosim.transfer_plan import (
+    Copy,
+    Read,
+    Write,
+    feedthrough_of,
+    transfer_plan,
+)
+from railcosim.orchestrator.errors import CoSimulationError
 
 _TYPES = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
@@ -360,10 +372,10 @@ def run_monolithic_scenario(scenario: Any, system: SystemDescription | None = No
     """Run ``scenario`` as :func:`~railcosim.orchestrator.study.runner.run_scenario`
     runs engine ``cosim`` (same policy, locator, recorder and summary), on the
     monolithic engine; a :class:`~railcosim.orchestrator.report.results.Result`."""
-    from ..cosim.observers import Recorder
-    from ..cosim.step_policies import SwitchLocatorParams
-    from ..report.results import Result, summarize
-    from ..study.runner import PEAK_ROWS, build_system, make_scenario_policy
+    from railcosim.orchestrator.cosim.observers import Recorder
+    from railcosim.orchestrator.cosim.step_policies import SwitchLocatorParams
+    from railcosim.orchestrator.report.results import Result, summarize
+    from railcosim.orchestrator.study.runner import PEAK_ROWS, build_system, make_scenario_policy
 
     system = system if system is not None else build_system(scenario)
     locator = SwitchLocator(SwitchLocatorParams(scenario.switch_tolerance_s,
