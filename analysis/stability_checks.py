@@ -93,7 +93,7 @@ def _embed(sub: np.ndarray, n: int) -> np.ndarray:
 
 class RestrainedWheelset:
     """Wheelset 1 of the vehicle model on its primary springs to a fixed truck frame,
-    with the linear stand-in contact (``vehicle_analysis.LinearContact``).
+    with the linear stand-in contact (``vehicle_standalone.LinearContact``).
 
     The trucks and car body are held centred (not perturbed), so the primary lateral
     and yaw springs restrain the wheelset with ``k_y = 2 k_py``, ``k_ψ = 2 k_px d_p²``

@@ -13,7 +13,7 @@ between two trees is the model code. The inputs:
   wheelsets swept across both flange onsets with noise, so single- and two-point
   contact alternate, steps of 0.5 and 0.75 ms;
 * Vehicle (conventional truck): a ramp spiral and the linear-creep stand-in of
-  ``vehicle_analysis`` as contact forces.
+  ``analysis/vehicle_standalone`` as contact forces.
 
 Every measurement is a child process per tree and path (``RAILCOSIM_JIT=1``:
 compiled kernels, ``0``: numpy paths), the trees alternated ``--repeat`` times;
@@ -117,7 +117,7 @@ def measure(fmu: str, steps: int, root: Path) -> tuple[float, float]:
             for name, sd in (("vy_ws", 2e-3), ("dpsi_ws", 2e-3), ("psi_ws", 1e-3)):
                 s.set_real(vrs[name], list(rng.normal(0.0, sd, 4)))
     else:
-        from railcosim.fmus.vehicle import vehicle_analysis as analysis
+        from railcosim.analysis import vehicle_standalone as analysis
         from railcosim.fmus.vehicle.eom import station_positions
         from railcosim.fmus.vehicle.slave import VehicleSlave
 

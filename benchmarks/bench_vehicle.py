@@ -6,7 +6,7 @@ derivative evaluations per step):
 
 1. one derivative evaluation (``derivatives_prepared``),
 2. pure model: spiral entry with the linear-creep stand-in of
-   ``vehicle_analysis.run`` (numpy functions; inputs exchanged every step as a
+   ``vehicle_standalone.run`` (numpy functions; inputs exchanged every step as a
    master does; the stand-in's own cost is included and is small),
 3. the Vehicle slave in this process, numpy path (``RAILCOSIM_JIT=0``) and compiled
    kernels (``kernels.py``) side by side: the vehicle's own cost per step
@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from railcosim.fmus.vehicle import vehicle_analysis as A
+from railcosim.analysis import vehicle_standalone as A
 from railcosim.fmus.vehicle.affine import affine_step
 from railcosim.fmus.vehicle.eom import (
     VehicleInputs,
@@ -181,7 +181,7 @@ def main() -> None:
     ev, ev_aff = bench_eval(args.design)
     print(f"derivative evaluation: element rows {ev * 1e6:.1f} us, affine form of the step "
           f"{ev_aff * 1e6:.1f} us (numpy)")
-    print(f"vehicle model alone, numpy functions (vehicle_analysis.run, h = {H * 1e3:g} ms, "
+    print(f"vehicle model alone, numpy functions (vehicle_standalone.run, h = {H * 1e3:g} ms, "
           f"h_sub = {H_SUB * 1e3:g} ms): {bench_model(args.design):.3f} s wall per simulated s")
     slave = {name: bench_slave(args.design, env) for name, env in PATHS}
     print(f"kernels' first step (compile, or load from numba's disk cache): "

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from railcosim.fmus.vehicle import vehicle_analysis as A
+from railcosim.analysis import vehicle_standalone as A
 from railcosim.fmus.vehicle.band import band_step_limit
 from railcosim.fmus.vehicle.eom import STATE_NAMES, VehicleDivergenceError
 from railcosim.fmus.vehicle.parameter_set import load_design

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from test_vehicle_affine import V, _clipped_rk4, _inputs, _state_in_regimes
 
+from railcosim.analysis import vehicle_standalone as analysis
 from railcosim.fmus.common import jit
 from railcosim.fmus.common.slave_base import FmuInputError
 from railcosim.fmus.vehicle import kernels as K
-from railcosim.fmus.vehicle import vehicle_analysis as analysis
 from railcosim.fmus.vehicle.affine import affine_step
 from railcosim.fmus.vehicle.eom import (
     N_STATES,
