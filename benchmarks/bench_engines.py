@@ -19,14 +19,15 @@ d      libcosim (libcosimpy, its own C++ master), the same three FMUs, fixed 0.5
 Wall time counts the stepping only (not loading the FMUs). Prints the ratios
 (a)/(m), (b)/(m), (d)/(m) (over the floor), (a)/(c), (b)/(d) and (a)/(a0); whether
 (m)'s leading-outer-wheel figures equal (a)'s; the FMI calls per accepted step
-(counted in a separate run at fmpy's ``_call``, through which it makes every FMI
-call); and for (a) where the time goes (cProfile own time grouped by layer, then
-per accepted step as physics, FMU layer, FMI calls and master, bench_split.py,
-beside the floor (m) per step). The quality columns compare the fixed-step and
-Jacobi runs (b, bj, d) with the rollback run: the leading wheelset's position and
-outer-wheel rail force at ``t_end``, and the rms step-to-step change of the rail
-velocity (jitter; a rail-velocity loop across an FMU boundary, as in the first
-cut, made it alternate from step to step).
+(counted in a separate run at fmpy's ``_call`` and at the FMI functions the
+master calls directly); and for (a) where the time goes (own time grouped by
+layer, then per accepted step as physics, FMU layer, FMI calls and master, by
+cProfile and by sampling, bench_split.py, beside the floor (m) per step). The
+quality columns compare the fixed-step and Jacobi runs (b, bj, d) with the
+rollback run: the leading wheelset's position and outer-wheel rail force at
+``t_end``, and the rms step-to-step change of the rail velocity (jitter; a
+rail-velocity loop across an FMU boundary, as in the first cut, made it
+alternate from step to step).
 
 ``--baseline DIR`` (another checkout with its own ``.venv`` and built FMUs, e.g.
 ``git worktree add DIR <commit>`` and ``make build`` there): with ``--engines a``
@@ -58,6 +59,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # run by path or through runpy
 from bench_split import (  # noqa: E402
     COUNTING_CHILD,
+    SamplingProfile,
     SteppingProfile,
     print_calls,
     print_split,
@@ -151,19 +153,23 @@ def _scenario_result(res) -> dict:
     return out
 
 
-def run_engine(engine: str, t_end: float, profile: bool = False,
+def run_engine(engine: str, t_end: float, profile: str = "",
                fmu_dir: Path | None = None) -> dict:
     """One engine, in this process; returns its figures (``fmu_dir``: engine m only,
-    the FMUs whose model code it runs; default this tree's)."""
+    the FMUs whose model code it runs; default this tree's; ``profile``: engine a
+    only, ``"cprofile"`` or ``"sample"``, bench_split.py)."""
     if engine in ("a", "a0"):
         from railcosim.orchestrator.study.runner import run_scenario
 
         sc = _scenario(t_end)
-        window = SteppingProfile() if profile else None
-        res = run_scenario(sc, observers=[window] if window else [])
+        window = {"cprofile": SteppingProfile, "sample": SamplingProfile}.get(profile)
+        observer = window() if window else None
+        res = run_scenario(sc, observers=[observer] if observer else [])
         out = _scenario_result(res)
-        if window is not None:
-            out["profile"] = profile_groups(window.prof)
+        if isinstance(observer, SteppingProfile):
+            out["profile"] = profile_groups(observer.prof)
+        elif isinstance(observer, SamplingProfile):
+            out["sampled"] = observer.result()
         return out
     if engine == "m":
         from railcosim.orchestrator.engines.monolithic import run_monolithic_scenario
@@ -244,9 +250,15 @@ def _count_calls(python: str, root: Path, t_end: float) -> tuple[dict, int]:
     return r["calls"], r["steps"]
 
 
-def _profile(python: str, root: Path, t_end: float) -> dict | None:
-    r, _tail = _run_child(python, root, ["--child", "a", "--t-end", str(t_end), "--profile"])
-    return None if r is None else r.get("profile")
+def _profile(python: str, root: Path, t_end: float) -> tuple[dict | None, dict | None]:
+    """The cProfile and the sampled split of (a), each from its own run."""
+    found = []
+    for how in ("cprofile", "sample"):
+        r, _tail = _run_child(python, root, ["--child", "a", "--t-end", str(t_end),
+                                             "--profile", how])
+        found.append(None if r is None else r.get("profile" if how == "cprofile"
+                                                  else "sampled"))
+    return found[0], found[1]
 
 
 def compare_with_baseline(baseline: Path, t_end: float, repeat: int) -> None:
@@ -282,15 +294,15 @@ def compare_with_baseline(baseline: Path, t_end: float, repeat: int) -> None:
               f"steps (a) {ra['steps']} (m) {rm['steps']}; peak RSS (a) {ra['maxrss_MB']:.0f} MB")
     print_calls({name: _count_calls(py, rt, t_end) for name, (py, rt) in trees.items()})
     for name, (python, root) in trees.items():
-        prof = _profile(python, root, t_end)
+        prof, sampled = _profile(python, root, t_end)
         if prof is not None:
             r = last[(name, "a")]
             print_split(name, prof, r["steps"], med[(name, "a")] * r["t_reached_s"],
                         med[(name, "m")] * last[(name, "m")]["t_reached_s"]
-                        / last[(name, "m")]["steps"])
+                        / last[(name, "m")]["steps"], sampled)
 
 
-def _child(engine: str, t_end: float, profile: bool, fmu_dir: Path | None) -> None:
+def _child(engine: str, t_end: float, profile: str, fmu_dir: Path | None) -> None:
     t0 = time.perf_counter()
     out = run_engine(engine, t_end, profile, fmu_dir)
     out["total_s"] = time.perf_counter() - t0
@@ -340,7 +352,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--t-end", type=float, default=2.0, help="simulated time [s] (default 2)")
     ap.add_argument("--engines", default=",".join(ENGINES))
     ap.add_argument("--child", help=argparse.SUPPRESS)
-    ap.add_argument("--profile", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--profile", choices=("cprofile", "sample"), default="",
+                    help=argparse.SUPPRESS)
     ap.add_argument("--fmu-dir", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--no-profile", action="store_true", help="skip the profile of (a)")
     ap.add_argument("--baseline", type=Path, help="another checkout: (a) and (m) side by side")
@@ -369,10 +382,11 @@ def main(argv: list[str] | None = None) -> int:
         print()
         print_calls({"this tree": _count_calls(sys.executable, ROOT, args.t_end)})
     if "a" in results and not args.no_profile:
-        prof = _profile(sys.executable, ROOT, args.t_end)
+        prof, sampled = _profile(sys.executable, ROOT, args.t_end)
         if prof is not None:
             floor = (results["m"]["wall_s"] / results["m"]["steps"]) if "m" in results else None
-            print_split("this tree", prof, results["a"]["steps"], results["a"]["wall_s"], floor)
+            print_split("this tree", prof, results["a"]["steps"], results["a"]["wall_s"], floor,
+                        sampled)
     if args.baseline:
         base = args.baseline.resolve()
         old = [e for e in engines if e != "m"]

@@ -58,7 +58,7 @@ from pythonfmu.variables import Boolean, Integer, Real, String
 
 from . import jit
 from . import slave_memory as mem
-from .slave_memory import StateArray, Volatile
+from .slave_memory import CONFIGURED, DIRTY, FAILED, IN_INIT, STATE_STALE, StateArray, Volatile
 from .slave_snapshot import PythonSnapshots
 from .variables import ScalarView, Var, check_table, expand
 
@@ -388,20 +388,25 @@ class ModelSlave(mem.SharedFlags, PythonSnapshots, Fmi2Slave):
             self._fail(f"{what} failed: {type(exc).__name__}: {exc}")
         return False
 
+    # The per-step entries below (_ensure_*, do_step) read and write the flags
+    # through ``self._flags`` directly (slave_memory.py): the same state as the
+    # properties (``_outputs_dirty`` ...), without a property call per test.
     def _refresh_outputs(self) -> None:
         self.update_outputs()
-        self._outputs_dirty = self._state_outputs_stale = False
+        flags = self._flags
+        flags[DIRTY] = flags[STATE_STALE] = 0
 
     def _refresh_state_outputs(self) -> None:
         self.update_state_outputs()
-        self._state_outputs_stale = False
+        self._flags[STATE_STALE] = 0
 
     def _ensure_state_outputs(self) -> None:
         """Bring the outputs without feedthrough up to date (see ``update_state_outputs``)."""
-        if self.update_state_outputs is None or self._in_init:
+        flags = self._flags
+        if self.update_state_outputs is None or flags[IN_INIT]:
             self._ensure_outputs()
-        elif (self._configured and not self._failed and self._state_outputs_stale
-              and self._outputs_dirty):
+        elif (flags[CONFIGURED] and not flags[FAILED] and flags[STATE_STALE]
+              and flags[DIRTY]):
             self._guarded("update outputs", self._refresh_state_outputs)
 
     def _ensure_outputs(self) -> None:
@@ -414,9 +419,10 @@ class ModelSlave(mem.SharedFlags, PythonSnapshots, Fmi2Slave):
         is only a warning (inputs may not be consistent yet, e.g. zero wheel
         loads); the final configuration happens on exit.
         """
-        if self._failed:
+        flags = self._flags
+        if flags[FAILED]:
             return
-        if self._in_init:
+        if flags[IN_INIT]:
             try:
                 if not self._configured:
                     self.configure()
@@ -429,7 +435,7 @@ class ModelSlave(mem.SharedFlags, PythonSnapshots, Fmi2Slave):
                          f"({type(exc).__name__}: {exc}); start values returned",
                          Fmi2Status.warning)
             return
-        if self._configured and self._outputs_dirty:
+        if flags[CONFIGURED] and flags[DIRTY]:
             self._guarded("update outputs", self._refresh_outputs)
 
     def enter_initialization_mode(self) -> None:
@@ -448,17 +454,24 @@ class ModelSlave(mem.SharedFlags, PythonSnapshots, Fmi2Slave):
                      Fmi2Status.warning if note[1] else Fmi2Status.ok)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        flags = self._flags
+        if (flags[CONFIGURED] and not flags[FAILED] and 0.0 < step_size < math.inf
+                and self._guarded("do_step", self.step, float(current_time),
+                                  float(step_size))):
+            flags[DIRTY] = flags[STATE_STALE] = 1
+            # A contact-mode change or any event is signalled through outputs, never by
+            # returning False (pythonfmu would mark the instance terminated for good).
+            return True
+        return self._refuse_step(step_size)
+
+    def _refuse_step(self, step_size: float) -> bool:
+        """A step :meth:`do_step` cannot take: the first error names why (not
+        initialised, a step size that is not finite and positive, or the step's own
+        failure, already logged), then the refusal is logged; False (fmi2Discard)."""
         if self._failed is None and not self._configured:
             self._fail("do_step called before a successful exit_initialization_mode")
         if self._failed is None and not (math.isfinite(step_size) and step_size > 0.0):
             self._fail(f"communication step size {step_size!r} s; allowed: finite and > 0")
-        if self._failed is None:
-            self._guarded("do_step", self.step, float(current_time), float(step_size))
-        if self._failed is not None:
-            self.log(f"{self.instance_name}: refusing to step after an error: {self._failed}",
-                     Fmi2Status.error)
-            return False  # fmi2Discard: the instance is terminated (pythonfmu semantics)
-        self._outputs_dirty = self._state_outputs_stale = True
-        # A contact-mode change or any event is signalled through outputs, never by
-        # returning False (pythonfmu would mark the instance terminated for good).
-        return True
+        self.log(f"{self.instance_name}: refusing to step after an error: {self._failed}",
+                 Fmi2Status.error)
+        return False  # fmi2Discard: the instance is terminated (pythonfmu semantics)

@@ -122,6 +122,8 @@ static const char HELPER_SOURCE[] =
 static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
 static PyObject *g_load;     /* helper load(resources) -> class */
 static PyObject *g_describe; /* helper describe(exc) -> str */
+/* the slave methods of the per-step path, as interned names (call_method) */
+static PyObject *g_do_step, *g_ensure_outputs, *g_ensure_state_outputs;
 
 /* ------------------------------------------------------------------ instance */
 
@@ -423,7 +425,11 @@ static int load_helper(char *why, size_t size) {
     Py_XINCREF(g_load);
     Py_XINCREF(g_describe);
     Py_DECREF(globals);
-    return g_load != NULL && g_describe != NULL;
+    g_do_step = PyUnicode_InternFromString("do_step");
+    g_ensure_outputs = PyUnicode_InternFromString("_ensure_outputs");
+    g_ensure_state_outputs = PyUnicode_InternFromString("_ensure_state_outputs");
+    return g_load != NULL && g_describe != NULL && g_do_step != NULL &&
+           g_ensure_outputs != NULL && g_ensure_state_outputs != NULL;
 error:
     snprintf(why, size, "cannot set up the FMU runtime's Python helper");
     PyErr_Clear();
@@ -645,12 +651,30 @@ FMI2_EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingO
     return fmi2OK;
 }
 
+/* The end of a slave call: if it raised (``out`` NULL), the error of ``fmi_name
+ * (method)`` with ``context``; else the slave's log forwarded and the result (new
+ * reference) handed to ``*result`` when asked for, else released. */
+static fmi2Status finish_call(Instance *in, const char *fmi_name, const char *method,
+                              PyObject *out, PyObject **result, const char *context) {
+    fmi2Status status;
+    if (out == NULL) {
+        char what[128];
+        snprintf(what, sizeof what, "%s (%s)", fmi_name, method);
+        return fail(in, what, context);
+    }
+    status = drain_log(in);
+    if (result != NULL)
+        *result = out;
+    else
+        Py_DECREF(out);
+    return status;
+}
+
 /* Call a slave method: ``method(*args)`` built from ``format``; the result (new
  * reference) goes to ``*result`` when asked for, else is released. */
 static fmi2Status call(Instance *in, const char *fmi_name, const char *method, PyObject **result,
                        const char *context, const char *format, ...) {
     PyObject *fn, *args = NULL, *out = NULL;
-    fmi2Status status;
     va_list ap;
     if (in == NULL)
         return fmi2Error;
@@ -674,17 +698,30 @@ static fmi2Status call(Instance *in, const char *fmi_name, const char *method, P
     }
     Py_XDECREF(fn);
     Py_XDECREF(args);
-    if (out == NULL) {
-        char what[128];
-        snprintf(what, sizeof what, "%s (%s)", fmi_name, method);
-        return fail(in, what, context);
+    return finish_call(in, fmi_name, method, out, result, context);
+}
+
+/* What a failed call was given, for its message: formatted only when it failed. */
+typedef void (*describe_fn)(char *out, size_t size, const void *arg);
+
+/* The per-step calls: ``slave.<name>(*args[1:nargs])`` by vectorcall (``args[0]`` is
+ * set to the slave; no bound method, no argument tuple), as call() otherwise: the
+ * same checks, the same message on failure, whose context ``describe(arg)`` gives. */
+static fmi2Status call_method(Instance *in, const char *fmi_name, const char *method,
+                              PyObject *name, PyObject **args, size_t nargs, PyObject **result,
+                              describe_fn describe, const void *arg) {
+    PyObject *out;
+    char context[512];
+    in->calling = fmi_name;
+    if (in->slave == NULL) {
+        say(in, fmi2Error, "%s: %s on an instance without a slave", in->name, fmi_name);
+        return fmi2Error;
     }
-    status = drain_log(in);
-    if (result != NULL)
-        *result = out;
-    else
-        Py_DECREF(out);
-    return status;
+    args[0] = in->slave;
+    out = PyObject_VectorcallMethod(name, args, nargs, NULL);
+    if (out == NULL)
+        describe(context, sizeof context, arg);
+    return finish_call(in, fmi_name, method, out, result, out == NULL ? context : NULL);
 }
 
 /* Take the GIL on whatever thread the host calls from. On a thread the host made
@@ -916,6 +953,17 @@ static void describe_vrs(char *out, size_t size, const fmi2ValueReference vr[], 
         snprintf(out + used, size - used, ", ...");
 }
 
+/* describe_vrs of a VrList, as a describe_fn (call_method). */
+typedef struct {
+    const fmi2ValueReference *vr;
+    size_t n;
+} VrList;
+
+static void describe_vr_list(char *out, size_t size, const void *arg) {
+    const VrList *list = arg;
+    describe_vrs(out, size, list->vr, list->n);
+}
+
 /* Get values: call ``method(vrs)`` and convert each element with ``convert``. */
 typedef int (*convert_fn)(PyObject *item, void *values, size_t i);
 
@@ -992,11 +1040,13 @@ static int fast_get(Instance *in, int kind, const char *fmi_name, const fmi2Valu
     }
     *status = fmi2OK;
     if (outputs && refresh_due(t->flags, feedthrough)) {
-        char context[512];
-        describe_vrs(context, sizeof context, vr, nvr);
+        PyObject *args[1];
+        const VrList read = {vr, nvr};
         GIL_ENTER;
-        *status = call(in, fmi_name, feedthrough ? "_ensure_outputs" : "_ensure_state_outputs",
-                       NULL, context, "()");
+        *status = call_method(in, fmi_name,
+                              feedthrough ? "_ensure_outputs" : "_ensure_state_outputs",
+                              feedthrough ? g_ensure_outputs : g_ensure_state_outputs, args, 1,
+                              NULL, describe_vr_list, &read);
         GIL_LEAVE;
     }
     if (kind == RC_REAL) {
@@ -1231,27 +1281,42 @@ FMI2_EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference v
 
 /* ------------------------------------------------------------------ stepping */
 
+/* "t = ..., h = ..." of a failed step (a describe_fn; ``arg``: the two doubles). */
+static void describe_step(char *out, size_t size, const void *arg) {
+    const double *th = arg;
+    snprintf(out, size, "t = %.17g s, h = %.17g s", th[0], th[1]);
+}
+
 FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                                   fmi2Real communicationStepSize,
                                   fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Instance *in = c;
-    PyObject *out = NULL;
+    PyObject *out = NULL, *args[3];
     fmi2Status s;
-    char context[128];
+    const double th[2] = {currentCommunicationPoint, communicationStepSize};
     (void)noSetFMUStatePriorToCurrentPoint;
     if (in == NULL)
         return fmi2Error;
     GIL_ENTER;
-    snprintf(context, sizeof context, "t = %.17g s, h = %.17g s", currentCommunicationPoint,
-             communicationStepSize);
-    s = call(in, "fmi2DoStep", "do_step", &out, context, "(dd)", currentCommunicationPoint,
-             communicationStepSize);
+    args[1] = PyFloat_FromDouble(currentCommunicationPoint);
+    args[2] = PyFloat_FromDouble(communicationStepSize);
+    if (args[1] == NULL || args[2] == NULL) {
+        in->calling = "fmi2DoStep";
+        s = fail(in, "fmi2DoStep (do_step)", "the step's times");
+    } else {
+        s = call_method(in, "fmi2DoStep", "do_step", g_do_step, args, 3, &out, describe_step,
+                        th);
+    }
+    Py_XDECREF(args[1]);
+    Py_XDECREF(args[2]);
     if (out != NULL) {
         int ok = PyObject_IsTrue(out);
         Py_DECREF(out);
-        if (ok < 0)
+        if (ok < 0) {
+            char context[128];
+            describe_step(context, sizeof context, th);
             s = worse(s, fail(in, "fmi2DoStep (the result of do_step)", context));
-        else if (ok == 0) {
+        } else if (ok == 0) {
             in->terminated = 1; /* pythonfmu semantics: False ends the simulation */
             s = worse(s, fmi2Discard);
         } else {

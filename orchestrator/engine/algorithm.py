@@ -85,6 +85,7 @@ class StepAlgorithm:
         self.committed = committed
         self.outcome = outcome
         self._policy_at: dict[int, Any] = {}  # slot -> policy state at its snapshot
+        self._compared: tuple[Any, memoryview, memoryview] | None = None  # _switched's
 
     def step(self, t: int, h: int) -> None:
         """Advance from ``t`` by at most ``h`` (less when a switch is located)."""
@@ -182,8 +183,15 @@ class StepAlgorithm:
 
     # ------------------------------------------------------------------ primitives
     def _switched(self) -> bool:
-        """Any wheelset's mode after the last step differs from the committed one."""
-        return not np.array_equal(self.execution.modes, self.committed)
+        """Any wheelset's mode after the last step differs from the committed one
+        (compared through memoryviews of both, made once per modes buffer)."""
+        modes = self.execution.modes
+        cmp = self._compared
+        if cmp is None or cmp[0] is not modes:
+            if modes.shape != self.committed.shape or modes.dtype != self.committed.dtype:
+                return not np.array_equal(modes, self.committed)
+            cmp = self._compared = (modes, memoryview(modes), memoryview(self.committed))
+        return cmp[1] != cmp[2]
 
     def _save(self, slot: int, t: int) -> Snapshot:
         snap = self.execution.save(slot, t)

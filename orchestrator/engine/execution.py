@@ -83,8 +83,29 @@ class Snapshot:
         self.valid = False
 
 
-def _copier(pairs: Sequence[tuple[np.ndarray, np.ndarray]]) -> Callable[[], None]:
-    """One :class:`~.transfer_plan.Copy` of the plan: ``dst[...] = src`` for each view pair."""
+#: one copy of the transfer: ``(destination block, start, source block, start, length)``
+Piece = tuple[ValueBlock, int, ValueBlock, int, int]
+
+
+def merged_pieces(pieces: Sequence[Piece]) -> list[Piece]:
+    """``pieces`` with each run that continues the previous one in both blocks (the
+    next rows of the same destination and the same source) joined into one copy."""
+    out: list[Piece] = []
+    for piece in pieces:
+        if out:
+            dst, d0, src, s0, n = out[-1]
+            if piece[0] is dst and piece[2] is src and piece[1] == d0 + n and piece[3] == s0 + n:
+                out[-1] = (dst, d0, src, s0, n + piece[4])
+                continue
+        out.append(piece)
+    return out
+
+
+def _copier(pieces: Sequence[Piece]) -> Callable[[], None]:
+    """One :class:`~.transfer_plan.Copy` of the plan: ``dst[...] = src`` for each view
+    pair, adjacent rows joined (:func:`merged_pieces`)."""
+    pairs = [(dst.values[d0:d0 + n], src.values[s0:s0 + n])
+             for dst, d0, src, s0, n in merged_pieces(pieces)]
 
     def copy() -> None:
         for dst, src in pairs:
@@ -131,7 +152,7 @@ class Execution:
         self.plan: TransferPlan = tuple(plan)
         ops: list[Callable[[], Any]] = []
         get_blocks: list[ValueBlock] = []
-        latest: dict[tuple[str, str], np.ndarray] = {}  # (role, row) -> view of last read
+        latest: dict[tuple[str, str], ValueBlock] = {}  # (role, row) -> block of last read
         # resolve the write blocks first (copies write into them)
         writes = {k: (op.role, self.instances[op.role].block(op.rows, "set"))
                   for k, op in enumerate(self.plan) if isinstance(op, Write)}
@@ -140,22 +161,22 @@ class Execution:
                 blk = self.instances[op.role].block(op.rows, "get")
                 get_blocks.append(blk)
                 for r in op.rows:
-                    latest[(op.role, r)] = blk.view(r)
+                    latest[(op.role, r)] = blk
                 ops.append(blk.get)
             elif isinstance(op, Copy):
-                pairs = []
+                pieces: list[Piece] = []
                 for c in op.connections:
-                    dst_blk = next(b for kk, (role, b) in writes.items() if kk > k
-                                   and role == c.target and c.input in b.slices)
-                    dst = dst_blk.view(c.input)
+                    dst = next(b for kk, (role, b) in writes.items() if kk > k
+                               and role == c.target and c.input in b.slices)
                     src = latest[(c.source, c.output)]
-                    m = min(len(dst), len(src))
-                    pairs.append((dst[:m], src[:m]))
-                ops.append(_copier(pairs))
+                    d, s = dst.slices[c.input], src.slices[c.output]
+                    m = min(d.stop - d.start, s.stop - s.start)
+                    pieces.append((dst, d.start, src, s.start, m))
+                ops.append(_copier(pieces))
             else:
                 ops.append(writes[k][1].set)
         self._ops = ops
-        self._views = latest
+        self._views = {key: blk.view(key[1]) for key, blk in latest.items()}
         role, row = self.mode
         deps = {r: feedthrough(inst) for r, inst in self.instances.items()}
         #: the rows whose buffers hold after the transfer what a get would read then
@@ -168,14 +189,14 @@ class Execution:
             self._mode_block = self.instances[role].block(rows, "get")
             self._mode_fresh = False
             for r in rows:
-                latest[(role, r)] = self._mode_block.view(r)
+                self._views[(role, r)] = self._mode_block.view(r)
                 self._final.add((role, r))
         self.modes = self._mode_block.view(row)  # a view, refreshed by every transfer
         #: what a snapshot copies: every read buffer and the modes
         self.buffers = [b.values for b in get_blocks] + (
             [] if modes_in_plan else [self._mode_block.values])
         self._snaps = [Snapshot(slot, self.buffers) for slot in range(self.slots)]
-        self._err_views = [latest[r] for r in self.error_rows if r in latest]
+        self._err_views = [self._views[r] for r in self.error_rows if r in self._views]
 
     # ------------------------------------------------------------------ transfer
     def transfer(self) -> np.ndarray:

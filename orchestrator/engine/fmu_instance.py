@@ -4,6 +4,15 @@ Variables are addressed by their table base names; a vector row (``y_ws``) is
 read and written as a numpy array in one FMI call. Every failed FMI call becomes
 a :class:`~railcosim.orchestrator.errors.CoSimulationError` naming the instance,
 the FMI function, the time and the step, with the FMU's own log messages.
+
+fmpy loads the FMU, binds its FMI functions (ctypes, with fmpy's argument and
+result types) and makes every call outside the step loop. The calls of the step
+loop (``fmi2GetReal``/``SetReal``/``GetInteger``, ``fmi2DoStep``,
+``fmi2Get``/``SetFMUstate``) go to those same ctypes functions directly
+(:func:`fmi_function`), on value-reference and value arrays allocated once, and
+check the status here: a status above warning raises fmpy's own
+``FMICallException`` (the same message as through fmpy's wrapper, which would
+build a log line, look the function up by name and check the status per call).
 """
 
 from __future__ import annotations
@@ -24,6 +33,39 @@ from .fmu_unpack import shared_unpack
 
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")
 _CREATED = [0]  #: FMU instances created in this process
+_WARNING = 1  #: fmi2Warning: a status above it fails the call (as fmpy's wrapper has it)
+#: when not None, :func:`fmi_function` counts every call of the functions it binds
+#: (``benchmarks/bench_split.py`` sets it to count the FMI calls per step)
+CALL_COUNTS: dict[str, int] | None = None
+
+
+def fmi_function(fmu: Any, name: str) -> Callable[..., int]:
+    """FMI function ``name`` of fmpy's ``fmu`` for the step loop: the ctypes function
+    fmpy bound (its argument and result types), which returns the status and raises
+    nothing; the caller checks the status (:func:`status_error`). fmpy's own wrapper
+    (which raises on a status above warning, and returns the status otherwise) where
+    it logs the calls (``fmiCallLogger``) or the object is not fmpy's."""
+    functions = getattr(fmu, "_functions", None)
+    if (not isinstance(functions, dict) or name not in functions
+            or getattr(fmu, "fmiCallLogger", None) is not None):
+        return getattr(fmu, name)  # fmpy's wrapper (counted at its _call)
+    fn = functions[name]
+    counts = CALL_COUNTS
+    if counts is None:
+        return fn
+
+    def counted(*args: Any) -> int:
+        counts[name] = counts.get(name, 0) + 1
+        return fn(*args)
+
+    return counted
+
+
+def status_error(function: str, status: int) -> Exception:
+    """What fmpy raises for FMI function ``function`` returning ``status`` above warning."""
+    from fmpy.fmi1 import FMICallException
+
+    return FMICallException(function=function, status=status)
 
 
 def instances_created() -> int:
@@ -143,6 +185,15 @@ class FmuInstance:
         #: fmi2GetFMUstate overwrites a given state in place (the railcosim runtime
         #: does; pythonfmu's stock binary would leak it)
         self._overwrites_states = hasattr(self._fmu.dll, "railcosimRuntimeInfo")
+        self._bind()
+
+    def _bind(self) -> None:
+        """The step loop's FMI functions (:func:`fmi_function`) and the component."""
+        fmu = self._fmu
+        self._component = fmu.component
+        self._do_step_fn = fmi_function(fmu, "fmi2DoStep")
+        self._get_state_fn = fmi_function(fmu, "fmi2GetFMUstate")
+        self._set_state_fn = fmi_function(fmu, "fmi2SetFMUstate")
 
     # ------------------------------------------------------------------ logging
     def _make_callbacks(self) -> Any:
@@ -259,9 +310,30 @@ class FmuInstance:
         """Every output row, in modelDescription order."""
         return [r for r in self.rows.values() if r.causality == "output"]
 
+    def _checked(self, function: str, fn: Callable[..., int], *args: Any,
+                 t: float | None = None, h: float | None = None) -> None:
+        """Call a step-loop FMI function (:func:`fmi_function`): a status above warning,
+        an exception or an error the FMU logged during the call raises, as :meth:`_call`.
+
+        No error list is cleared first: one that an FMU logged always fails its call
+        and the instance, and a failed instance is not called again.
+        """
+        if self.failed:
+            raise CoSimulationError(f"{self.name}: {function}: instance failed earlier; "
+                                    "not called again")
+        try:
+            status = fn(*args)
+        except Exception as exc:
+            raise self.failure(function, exc, t=t, h=h) from exc
+        if status > _WARNING:
+            exc = status_error(function, status)
+            raise self.failure(function, exc, t=t, h=h) from exc
+        if self._errors:
+            raise self.failure(function, None, t=t, h=h)
+
     def do_step(self, t: float, h: float) -> None:
-        """``fmi2DoStep`` allowing a later rollback to ``t`` (fmpy: no state set before)."""
-        self._call("fmi2DoStep", self._fmu.doStep, t, h, False, t=t, h=h)
+        """``fmi2DoStep`` allowing a later rollback to ``t`` (no state set before: fmi2False)."""
+        self._checked("fmi2DoStep", self._do_step_fn, self._component, t, h, 0, t=t, h=h)
         self.time = t + h
 
     def get_state(self, into: Any = None) -> Any:
@@ -273,12 +345,12 @@ class FmuInstance:
         if not self._overwrites_states:
             self.free_state(into)
             return self.get_state()
-        self._call("fmi2GetFMUstate", self._fmu.fmi2GetFMUstate, self._fmu.component,
-                   ctypes.byref(into), t=self.time)
+        self._checked("fmi2GetFMUstate", self._get_state_fn, self._component,
+                      ctypes.byref(into), t=self.time)
         return into
 
     def set_state(self, state: Any, time: float) -> None:
-        self._call("fmi2SetFMUstate", self._fmu.setFMUState, state, t=time)
+        self._checked("fmi2SetFMUstate", self._set_state_fn, self._component, state, t=time)
         self.time = time
 
     def free_state(self, state: Any) -> None:
@@ -349,26 +421,30 @@ class ValueBlock:
         for r in rows:
             self.slices[r.name] = slice(pos, pos + len(r.vrs))
             pos += len(r.vrs)
-        fmu = inst._fmu
-        suffix = self.type
-        self._fn = getattr(fmu, f"fmi2{'Get' if kind == 'get' else 'Set'}{suffix}")
-        self._component = fmu.component
-        self._what = f"fmi2{'Get' if kind == 'get' else 'Set'}{suffix}({', '.join(names)})"
+        function = f"fmi2{'Get' if kind == 'get' else 'Set'}{self.type}"
+        self._fn = fmi_function(inst._fmu, function)
+        self._function = function
+        self._component = inst._fmu.component
+        self._what = f"{function}({', '.join(names)})"
 
     def view(self, name: str) -> np.ndarray:
         """The slice of :attr:`values` holding row ``name`` (a view)."""
         return self.values[self.slices[name]]
 
     def _transfer(self) -> None:
-        """The FMI call; a failed one (status above warning, or an error the FMU logged)
-        raises :class:`CoSimulationError` and marks the instance failed."""
+        """The FMI call (:func:`fmi_function`); a failed one (status above warning, or
+        an error the FMU logged) raises :class:`CoSimulationError` naming the rows and
+        marks the instance failed."""
         inst = self.inst
         if inst.failed:
             raise CoSimulationError(f"{inst.name}: {self._what}: instance failed earlier; "
                                     "not called again")
         try:
-            self._fn(self._component, self._vr, self.n, self._val)
+            status = self._fn(self._component, self._vr, self.n, self._val)
         except Exception as exc:
+            raise inst.failure(self._what, exc, t=inst.time) from exc
+        if status > _WARNING:
+            exc = status_error(self._function, status)
             raise inst.failure(self._what, exc, t=inst.time) from exc
         if inst._errors:
             raise inst.failure(self._what, None, t=inst.time)

@@ -193,6 +193,7 @@ class Recorder(Observer):
         self._peak_now = np.zeros(n)
         self._peak_best = np.zeros(n)
         self._peak_when = np.zeros(n)
+        self._peak_better = np.zeros(n, dtype=bool)
 
     def _record(self, master: Any, t_ns: int, h_ns: int) -> None:
         for blk in self._blocks:
@@ -215,9 +216,9 @@ class Recorder(Observer):
         now = self._peak_now
         np.concatenate(self._peak_views, out=now)
         np.abs(now, out=now)
-        better = now > self._peak_best
+        better = np.greater(now, self._peak_best, out=self._peak_better)
         if better.any():
-            self._peak_best[better] = now[better]
+            np.copyto(self._peak_best, now, where=better)
             self._peak_when[better] = to_s(t_ns)
 
     def on_step(self, master: Any, t_ns: int, h_ns: int) -> None:

@@ -174,9 +174,12 @@ def test_a_state_of_another_fmu_is_refused(fmu_path, tmp_path):
 
 
 def _slave(name: str):
-    """The Python slave object of the instance ``name`` (fmpy runs it in this process)."""
+    """The Python slave object of the instance ``name`` (fmpy runs it in this process;
+    the slaves of earlier tests are collected first: a freed slave waits in a
+    reference cycle until the cyclic collector runs)."""
     import gc
 
+    gc.collect()
     found = [o for o in gc.get_objects()
              if any(c.__name__ == "TrackSlave" for c in type(o).__mro__)
              and getattr(o, "instance_name", None) == name]
