@@ -184,7 +184,7 @@ def print_split(name: str, prof: dict, steps: int, wall_s: float,
     if sampled and sampled.get("samples"):
         n = sampled["samples"]
         by_samp = {p: c / n for p, c in parts(sampled["groups"]).items()}
-        print(f"sampled ({n} samples every {1e3 * sampled['interval_s']:.2f} ms of CPU "
+        print(f"sampled ({n} samples every {1e3 * sampled['interval_s']:.2f} ms of wall "
               "time, innermost non-numpy Python frame): "
               + "; ".join(f"{g} {100 * c / n:.1f} %" for g, c in sampled["groups"].items()))
     print(f"per accepted step ({steps} steps; each share of the unprofiled wall time "

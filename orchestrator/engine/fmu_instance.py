@@ -40,16 +40,22 @@ CALL_COUNTS: dict[str, int] | None = None
 
 
 def fmi_function(fmu: Any, name: str) -> Callable[..., int]:
-    """FMI function ``name`` of fmpy's ``fmu`` for the step loop: the ctypes function
-    fmpy bound (its argument and result types), which returns the status and raises
+    """FMI function ``name`` of fmpy's ``fmu`` for the step loop, called with ctypes
+    objects of the C types (``c_void_p`` component, ``c_size_t`` counts, ``c_double``
+    times, ctypes arrays): the function fmpy bound, as a pointer without argument
+    types (ctypes then converts nothing), which returns the status and raises
     nothing; the caller checks the status (:func:`status_error`). fmpy's own wrapper
-    (which raises on a status above warning, and returns the status otherwise) where
-    it logs the calls (``fmiCallLogger``) or the object is not fmpy's."""
+    (which raises on a status above warning, returns the status otherwise and takes
+    the same arguments) where it logs the calls (``fmiCallLogger``) or the object is
+    not fmpy's."""
     functions = getattr(fmu, "_functions", None)
     if (not isinstance(functions, dict) or name not in functions
             or getattr(fmu, "fmiCallLogger", None) is not None):
         return getattr(fmu, name)  # fmpy's wrapper (counted at its _call)
     fn = functions[name]
+    if isinstance(fn, ctypes._CFuncPtr):  # the same C function, its result an int status
+        fn = type(fn)(ctypes.cast(fn, ctypes.c_void_p).value)
+        fn.restype = ctypes.c_int
     counts = CALL_COUNTS
     if counts is None:
         return fn
@@ -190,7 +196,8 @@ class FmuInstance:
     def _bind(self) -> None:
         """The step loop's FMI functions (:func:`fmi_function`) and the component."""
         fmu = self._fmu
-        self._component = fmu.component
+        self._component = ctypes.c_void_p(fmu.component)
+        self._false = ctypes.c_int(0)  # fmi2False
         self._do_step_fn = fmi_function(fmu, "fmi2DoStep")
         self._get_state_fn = fmi_function(fmu, "fmi2GetFMUstate")
         self._set_state_fn = fmi_function(fmu, "fmi2SetFMUstate")
@@ -333,7 +340,8 @@ class FmuInstance:
 
     def do_step(self, t: float, h: float) -> None:
         """``fmi2DoStep`` allowing a later rollback to ``t`` (no state set before: fmi2False)."""
-        self._checked("fmi2DoStep", self._do_step_fn, self._component, t, h, 0, t=t, h=h)
+        self._checked("fmi2DoStep", self._do_step_fn, self._component, ctypes.c_double(t),
+                      ctypes.c_double(h), self._false, t=t, h=h)
         self.time = t + h
 
     def get_state(self, into: Any = None) -> Any:
@@ -424,7 +432,8 @@ class ValueBlock:
         function = f"fmi2{'Get' if kind == 'get' else 'Set'}{self.type}"
         self._fn = fmi_function(inst._fmu, function)
         self._function = function
-        self._component = inst._fmu.component
+        self._component = ctypes.c_void_p(inst._fmu.component)
+        self._n = ctypes.c_size_t(self.n)
         self._what = f"{function}({', '.join(names)})"
 
     def view(self, name: str) -> np.ndarray:
@@ -440,7 +449,7 @@ class ValueBlock:
             raise CoSimulationError(f"{inst.name}: {self._what}: instance failed earlier; "
                                     "not called again")
         try:
-            status = self._fn(self._component, self._vr, self.n, self._val)
+            status = self._fn(self._component, self._vr, self._n, self._val)
         except Exception as exc:
             raise inst.failure(self._what, exc, t=inst.time) from exc
         if status > _WARNING:

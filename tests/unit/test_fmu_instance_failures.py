@@ -22,7 +22,7 @@ STATUS_ERROR = 3
 class FailingFmu:
     """fmi2GetReal fails with fmi2Error; fmi2SetReal logs an error and returns OK."""
 
-    component = object()
+    component = 1234  # an address, as fmpy keeps it
 
     def __init__(self, inst: FmuInstance) -> None:
         self.inst = inst
@@ -75,7 +75,7 @@ class StatusFmu:
     """fmpy-shaped: its ctypes functions (``_functions``) return ``status``; fmpy's own
     wrappers (the methods) raise ``FMICallException`` above warning, as fmpy's do."""
 
-    component = object()
+    component = 1234  # an address, as fmpy keeps it
     fmiCallLogger = None  # noqa: N815 - fmpy's name
 
     def __init__(self, status: int) -> None:
