@@ -219,8 +219,7 @@ def counting_call(self, fname, *args):
     counts[fname] += 1
     return call(self, fname, *args)
 f1._FMU._call = counting_call
-for mod in ("railcosim.orchestrator.engine.fmu_instance",
-            "railcosim.orchestrator.cosim.fmu_instance"):
+for mod in ("railcosim.orchestrator.cosim.fmu_instance",):
     try:
         m = importlib.import_module(mod)
     except ImportError:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from railcosim.orchestrator.engine.execution import _copier, merged_pieces
+from railcosim.orchestrator.cosim.execution import _copier, merged_pieces
 
 
 class Block:
