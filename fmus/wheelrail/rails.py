@@ -16,10 +16,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from ..common.jit import jitable
+
+R = TypeVar("R")
 
 
 def rail_decay(k: np.ndarray, c: np.ndarray, h: float,
@@ -150,3 +153,28 @@ def solve_rail_velocity(force: Callable[[np.ndarray], np.ndarray], y: np.ndarray
         worst = float(err.max())
         iterations += 1
     return RailSolution(v, slope, iterations, worst)
+
+
+def solve_rails(contact: Callable[[np.ndarray], tuple[R, np.ndarray]], y: np.ndarray,
+                k: np.ndarray, c: np.ndarray, v0: np.ndarray, slope0: np.ndarray, *,
+                atol: float, max_iterations: int) -> tuple[R, np.ndarray, RailSolution]:
+    """The massless rails with the contact (T-17), warm-started from ``v0``, ``slope0``.
+
+    ``contact(v)`` evaluates the contact at the elastic rail velocities ``v`` and
+    returns ``(result, force of each wheel on its rail [N])``. Returns the result and
+    the force of the evaluation at the solution (the last one made) and the
+    :class:`RailSolution` of :func:`solve_rail_velocity`, whose ``v`` and ``slope``
+    are the caller's next warm start or the base of its own. WheelRail.fmu
+    (``slave.py``) and the reference solver (``railcosim.analysis``) both step their
+    rails through this function.
+    """
+    last: list[tuple[R, np.ndarray]] = []
+
+    def force(v: np.ndarray) -> np.ndarray:
+        last[:] = [contact(v)]
+        return last[0][1]
+
+    sol = solve_rail_velocity(force, y, k, c, v0, slope0, atol=atol,
+                              max_iterations=max_iterations)
+    result, f_rail = last[0]
+    return result, f_rail, sol

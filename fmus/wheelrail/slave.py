@@ -3,7 +3,7 @@
 Continuous state: the elastic lateral displacements of the eight massless rails
 (model.md §1.2), integrated over each step with the force of the step's start
 held (T-8). At every evaluation the rail velocities solve ``c v + k y = F(v)``
-together with the contact (T-17, :func:`~.rails.solve_rail_velocity`),
+together with the contact (T-17, :func:`~.rails.solve_rails`),
 so the rail-velocity loop closes inside this FMU (model.md §4.1). Discrete
 state: the committed contact mode of each wheelset (hysteresis of the two-point
 logic) and the out-of-range flags used to log a warning once per excursion.
@@ -33,7 +33,7 @@ from .rails import (
     rail_decay,
     rail_step,
     rail_velocity,
-    solve_rail_velocity,
+    solve_rails,
 )
 
 #: the outputs that are the rails' state and velocity, not a contact result
@@ -210,20 +210,14 @@ class WheelRailSlave(ModelSlave):
         v["y_rail_L"][...] = self.y_el[:w] + v["y_irr_L"]
         v["y_rail_R"][...] = self.y_el[w:] + v["y_irr_R"]
         k, c = self._rail_properties()
-        last: list[Any] = [None, None]
-
-        def force(v_el: np.ndarray) -> np.ndarray:
-            last[0], last[1] = self._contact(v_el)
-            return last[1]
-
-        sol = solve_rail_velocity(force, self.y_el, k, c, self.v_guess, self.slope_guess,
-                                  atol=RAIL_ATOL, max_iterations=RAIL_MAX_ITERATIONS)
+        res, f_rail, sol = solve_rails(self._contact, self.y_el, k, c, self.v_guess,
+                                       self.slope_guess, atol=RAIL_ATOL,
+                                       max_iterations=RAIL_MAX_ITERATIONS)
         self.rail_iterations += sol.iterations
         if not sol.converged:
             self._warn_rails(sol.iterations)
-        res = last[0]
         oor = res.oor if self._compiled is not None else res.out_of_range
-        return res, oor, last[1].copy(), sol, k, c
+        return res, oor, f_rail.copy(), sol, k, c
 
     def _evaluate_compiled(self, log_excursion: bool) -> bool:
         """Rails, contact and every output in one compiled call (``rail_kernels``);
