@@ -93,7 +93,7 @@ class _Constant:
 _CONSTANT: dict[int, tuple[VehicleParams, _Constant]] = {}
 
 
-def _constant_part(p: VehicleParams) -> _Constant:
+def constant_part(p: VehicleParams) -> _Constant:
     """State matrix of the linear element laws, W and B of one parameter set (cached)."""
     hit = _CONSTANT.get(id(p))
     if hit is not None and hit[0] is p:
@@ -126,7 +126,7 @@ def affine_step(fr: FrameTerms, p: VehicleParams) -> AffineStep:
     st = structure(p)
     if st.hardening:
         raise ValueError("affine_step: the hardening primary springs are not affine")
-    const = _constant_part(p)
+    const = constant_part(p)
     none = np.zeros(N_POS)
     j_in = none if fr.j_in is None else fr.j_in
     j_pos = none if fr.j_pos is None else fr.j_pos
