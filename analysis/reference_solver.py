@@ -44,12 +44,6 @@ from railcosim.fmus.common.parameters import Param, check, defaults
 from railcosim.fmus.track.geometry import layout_from_values
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.eom import (
-    N_STATES,
-    SL_OMEGA,
-    SL_PT,
-    SL_PW,
-    SL_YT,
-    SL_YW,
     VehicleInputs,
     check_state,
     derivatives,
@@ -57,22 +51,26 @@ from railcosim.fmus.vehicle.eom import (
     station_positions,
     wheel_loads,
 )
+from railcosim.fmus.vehicle.layout import N_STATES, N_WS, Q_FC, Q_PC, Q_YC, STATE, X_OMEGA
 from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
 from railcosim.fmus.vehicle.parameters import vehicle_from_values
 from railcosim.fmus.wheelrail.contact_procedure import Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.geometry_table import DATA_DIR
 from railcosim.fmus.wheelrail.parameters import PARAMETERS as WHEELRAIL_PARAMETERS
 from railcosim.fmus.wheelrail.parameters import contact_from_values
-from railcosim.fmus.wheelrail.rails import solve_rail_velocity
-from railcosim.orchestrator import interrupt
-from railcosim.orchestrator.cosim.system import SystemDescription
-from railcosim.orchestrator.errors import CoSimulationError
+from railcosim.fmus.wheelrail.rails import solve_rails
+
+from .errors import ReferenceInputError
+from .inputs import ModelInputs
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
-N_WS = 4
 N_RAIL = 2 * N_WS
 N_X = N_STATES + N_RAIL
+#: the rail displacements in ``X``: the left rails of wheelsets 1..4, then the right
+RAIL_L = slice(N_STATES, N_STATES + N_WS)
+RAIL_R = slice(N_STATES + N_WS, N_X)
+RAILS = slice(N_STATES, N_X)
 
 
 def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
@@ -112,7 +110,7 @@ def _values(name: str, table: tuple[Param, ...], params: Mapping[str, Any]) -> d
     values = defaults(table)
     for key, value in params.items():
         if key not in values:
-            raise CoSimulationError(f"reference solver: {name} has no parameter {key!r}")
+            raise ReferenceInputError(f"reference solver: {name} has no parameter {key!r}")
         values[key] = value
     return values
 
@@ -143,18 +141,16 @@ class ReferenceResult:
 class ReferenceModel:
     """The 42-state curve-entry system assembled from the pure model functions."""
 
-    def __init__(self, system: SystemDescription) -> None:
-        comps = system.components
-        track = _values("track", TRACK_PARAMETERS, comps["track"].parameters)
+    def __init__(self, inputs: ModelInputs) -> None:
+        track = _values("track", TRACK_PARAMETERS, inputs.track)
         check(TRACK_PARAMETERS, track)
         self.layout = layout_from_values(track)
         self.k = np.full(N_RAIL, float(track["k_rail"]))  # [L1..L4, R1..R4]
         self.c = np.full(N_RAIL, float(track["c_rail"]))
-        vehicle = vehicle_from_values(_values("vehicle", VEHICLE_PARAMETERS,
-                                              comps["vehicle"].parameters))
+        vehicle = vehicle_from_values(_values("vehicle", VEHICLE_PARAMETERS, inputs.vehicle))
         self.contact = contact_from_values(
-            _values("wheelrail", WHEELRAIL_PARAMETERS,
-                    _cached_table(comps["wheelrail"].parameters)), DATA_DIR)
+            _values("wheelrail", WHEELRAIL_PARAMETERS, _cached_table(inputs.wheelrail)),
+            DATA_DIR)
         self.p = vehicle.params
         self.V = vehicle.speed
         self.s0 = vehicle.s0
@@ -185,8 +181,9 @@ class ReferenceModel:
                     Q: tuple[np.ndarray, np.ndarray], kappa: np.ndarray) -> Kinematics:
         w = N_WS
         return Kinematics(
-            V=np.full(w, self.V), y=x[SL_YW], vy=x[15:19], psi=x[SL_PW], dpsi=x[19:23],
-            omega=x[SL_OMEGA], Q_L=Q[0], Q_R=Q[1], y_rail_L=y_rail[:w], y_rail_R=y_rail[w:],
+            V=np.full(w, self.V), y=x[STATE["y_ws"]], vy=x[STATE["vy_ws"]],
+            psi=x[STATE["psi_ws"]], dpsi=x[STATE["dpsi_ws"]], omega=x[X_OMEGA], Q_L=Q[0],
+            Q_R=Q[1], y_rail_L=y_rail[:w], y_rail_R=y_rail[w:],
             v_rail_L=v_rail[:w], v_rail_R=v_rail[w:], k_rail_L=self.k[:w],
             k_rail_R=self.k[w:], c_rail_L=self.c[:w], c_rail_R=self.c[w:],
             kappa=kappa[:w])
@@ -204,26 +201,25 @@ class ReferenceModel:
         return out
 
     def _evaluate(self, t: float, X: np.ndarray, modes: np.ndarray) -> tuple[np.ndarray, Any]:
-        x, y_rail = X[:N_STATES], X[N_STATES:]
+        x, y_rail = X[:N_STATES], X[RAILS]
         u = self._inputs(t)
         Q = wheel_loads(x, u, self.p)
         table, cparams = self.contact.table, self.contact.params
 
-        last: list[Any] = [None]
-
-        def rail_force(v: np.ndarray) -> np.ndarray:
+        def contact(v: np.ndarray) -> tuple[Any, np.ndarray]:
             self.evaluations += 1
-            last[0] = self.evaluate_contact(table, cparams,
-                                            self._kinematics(x, y_rail, v, Q, u.kappa),
-                                            modes, check=False)
-            return self._force(last[0])
+            res = self.evaluate_contact(table, cparams,
+                                        self._kinematics(x, y_rail, v, Q, u.kappa),
+                                        modes, check=False)
+            return res, self._force(res)
 
-        # (T-17) the massless rails with the contact: c v + k y = F(v), per rail
-        sol = solve_rail_velocity(rail_force, y_rail, self.k, self.c, self.v_rail,
+        # (T-17) the massless rails with the contact: c v + k y = F(v), per rail, started
+        # from the previous solution (warm start)
+        res, _, sol = solve_rails(contact, y_rail, self.k, self.c, self.v_rail,
                                   self.rail_slope, atol=self.loop_atol,
                                   max_iterations=self.loop_max_iterations)
         self.loop_iterations += sol.iterations
-        res, v = last[0], sol.v
+        v = sol.v
         self.v_rail, self.rail_slope = v, sol.slope
         u.Fy, u.Mz, u.Tspin = res.Fy_ws, res.Mz_ws, res.Tspin_ws
         xdot = np.empty(N_X)
@@ -248,11 +244,9 @@ def _record(t: float, X: np.ndarray, res: Any, modes: np.ndarray,
     """Append one sample, with the co-simulation recorder's column names."""
     out.setdefault("t_s", []).append(t)
     x = X[:N_STATES]
-    rows = {"vehicle.y_ws": x[SL_YW], "vehicle.psi_ws": x[SL_PW], "vehicle.vy_ws": x[15:19],
-            "vehicle.dpsi_ws": x[19:23], "vehicle.omega_ws": x[SL_OMEGA],
-            "vehicle.y_T": x[SL_YT], "vehicle.psi_T": x[SL_PT],
-            "wheelrail.y_rail_L": X[N_STATES:N_STATES + N_WS],
-            "wheelrail.y_rail_R": X[N_STATES + N_WS:],
+    rows = {**{f"vehicle.{name}": x[STATE[name]]
+               for name in ("y_ws", "psi_ws", "vy_ws", "dpsi_ws", "omega_ws", "y_T", "psi_T")},
+            "wheelrail.y_rail_L": X[RAIL_L], "wheelrail.y_rail_R": X[RAIL_R],
             "wheelrail.Y_L": res.Y_L, "wheelrail.Y_R": res.Y_R,
             "wheelrail.F_rail_L": res.F_rail_L, "wheelrail.F_rail_R": res.F_rail_R,
             "wheelrail.W_L": res.work["L1"] + res.work["L2"],
@@ -263,23 +257,24 @@ def _record(t: float, X: np.ndarray, res: Any, modes: np.ndarray,
     for name, arr in rows.items():
         for i, value in enumerate(np.atleast_1d(arr), start=1):
             out.setdefault(f"{name}[{i}]", []).append(float(value))
-    out.setdefault("vehicle.y_c", []).append(float(x[12]))
-    out.setdefault("vehicle.psi_c", []).append(float(x[13]))
-    out.setdefault("vehicle.phi_c", []).append(float(x[14]))
+    for name, k in (("y_c", Q_YC), ("psi_c", Q_PC), ("phi_c", Q_FC)):
+        out.setdefault(f"vehicle.{name}", []).append(float(x[k]))
 
 
-def run_reference(system: SystemDescription, t_end: float,
+def run_reference(inputs: ModelInputs, t_end: float,
                   params: ReferenceParams = ReferenceParams(),
-                  progress: Callable[[float], None] | None = None) -> ReferenceResult:
+                  progress: Callable[[float], None] | None = None,
+                  stop: Callable[[], bool] | None = None) -> ReferenceResult:
     """Integrate the 42-state system from the centred start to ``t_end`` [s].
 
-    ``progress(t)`` is called after every step; a Ctrl-C (:mod:`.interrupt`) ends the
-    run after the current step, that point recorded (``t_s[-1]`` is the time reached).
+    ``progress(t)`` is called after every step; ``stop()`` is asked after every step and
+    a True ends the run there, that point recorded (``t_s[-1]`` is the time reached):
+    the orchestrator passes its Ctrl-C flag.
     """
     if not (math.isfinite(t_end) and t_end > 0):
-        raise CoSimulationError(f"reference solver: t_end = {t_end!r} s; allowed: > 0")
+        raise ReferenceInputError(f"reference solver: t_end = {t_end!r} s; allowed: > 0")
     wall = time.perf_counter()
-    model = ReferenceModel(system)
+    model = ReferenceModel(inputs)
     model.loop_atol = params.loop_atol
     model.loop_max_iterations = params.loop_max_iterations
     X = model.initial_state()
@@ -318,13 +313,13 @@ def run_reference(system: SystemDescription, t_end: float,
             X, t, modes = X_hi, hi, switched.copy()
         steps += 1
         check_state(t, X[:N_STATES])
-        stop = interrupt.requested()
-        if (n + 1) % params.record_every == 0 or n == n_steps - 1 or stop:
+        stopped = stop is not None and stop()
+        if (n + 1) % params.record_every == 0 or n == n_steps - 1 or stopped:
             _, res = model.evaluate(t, X, modes)
             _record(t, X, res, modes, out)
         if progress is not None:
             progress(t)
-        if stop:
+        if stopped:
             break
     cols = {k: np.asarray(v) for k, v in out.items()}
     return ReferenceResult(columns=cols, mode_changes=changes, steps=steps,

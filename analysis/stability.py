@@ -33,39 +33,47 @@ from typing import Any
 import numpy as np
 from scipy import linalg, optimize
 
-from railcosim.analysis.reference_solver import N_RAIL, N_WS, N_X, ReferenceModel
 from railcosim.fmus.common.units import MPH
-from railcosim.fmus.vehicle.eom import (
+from railcosim.fmus.vehicle.eom import N_STATIONS, VehicleInputs, initial_state
+from railcosim.fmus.vehicle.layout import (
+    COORDINATES,
+    N_POS,
     N_STATES,
-    N_STATIONS,
-    STATE_NAMES,
-    VehicleInputs,
-    initial_state,
+    N_TR,
+    N_WS,
+    RATES,
+    STATE,
+    X_OMEGA,
 )
 from railcosim.fmus.vehicle.parameter_set import VehicleParams
-from railcosim.orchestrator.cosim.system import SystemDescription
-from railcosim.orchestrator.errors import RailcosimError
+
+from .errors import StabilityError
+from .inputs import ModelInputs
+from .reference_solver import N_RAIL, N_X, RAILS, ReferenceModel
 
 #: Friction coefficient that makes the creep law linear at small creepages.
 LINEAR_MU = 1.0e12
 #: Perturbation of each state class per unit ``eps`` (positions m or rad, rates
 #: m/s or rad/s, spins rad/s, rails m); the default ``eps`` gives 1 µm, 1 µrad.
-STATE_SCALE = np.concatenate([np.full(15, 1.0), np.full(15, 10.0), np.full(N_WS, 10.0),
-                              np.full(N_RAIL, 0.1)])
+STATE_SCALE = np.concatenate([np.full(N_POS, 1.0), np.full(RATES.stop - RATES.start, 10.0),
+                              np.full(N_WS, 10.0), np.full(N_RAIL, 0.1)])
 DEFAULT_EPS = 1.0e-6
 DAMPER_READINGS = ("damper_in_band", "damper_removed")
-#: Body of each of the 42 states (kinetic-energy shares); rails carry none (massless).
-BODY_OF_STATE = tuple(
-    [f"wheelset {i}" for i in range(1, 5)] * 2 + ["truck 1", "truck 2"] * 2
-    + ["car body"] * 3)
-BODIES = ("wheelset 1", "wheelset 2", "wheelset 3", "wheelset 4", "truck 1", "truck 2",
-          "car body")
-STATE_LABELS = tuple(STATE_NAMES) + tuple(
-    [f"y_rail_L[{i}]" for i in range(1, 5)] + [f"y_rail_R[{i}]" for i in range(1, 5)])
+#: the body of a coordinate by the suffix of its name (``layout.COORDINATES``)
+_BODY_OF_SUFFIX = {"_ws": "wheelset", "_T": "truck", "_c": "car body"}
 
 
-class StabilityError(RailcosimError, ValueError):
-    """A stability analysis that cannot be made as asked (bad range, curved track...)."""
+def _body(name: str, i: int) -> str:
+    body = next(b for suffix, b in _BODY_OF_SUFFIX.items() if name.endswith(suffix))
+    return body if body == "car body" else f"{body} {i}"
+
+
+#: Body of each position coordinate (kinetic-energy shares, in the order of the
+#: positions q); the rails carry none (massless).
+BODY_OF_STATE = tuple(_body(q, i) for q, _ in COORDINATES
+                      for i in range(1, STATE[q].stop - STATE[q].start + 1))
+BODIES = (*(f"wheelset {i}" for i in range(1, N_WS + 1)),
+          *(f"truck {i}" for i in range(1, N_TR + 1)), "car body")
 
 
 # ---------------------------------------------------------------------------- linear algebra
@@ -82,10 +90,12 @@ def jacobian(rhs: Callable[[np.ndarray], np.ndarray], x0: np.ndarray,
 
 
 def mass_weights(p: VehicleParams) -> np.ndarray:
-    """Kinetic-energy weight of each of the 42 states' *rate*: the 15 position rates
-    (rows 15..29 of the state), then the 4 spins (rows 30..33); rails 0."""
-    pos = np.array([p.m_w] * 4 + [p.I_wz] * 4 + [p.m_T] * 2 + [p.I_Tz] * 2
-                   + [p.m_c, p.I_cz, p.I_cx])
+    """Kinetic-energy weight of each body rate: the position rates (``layout.RATES``),
+    then the spins (``layout.X_OMEGA``); the rails have none."""
+    inertia = {"y_ws": p.m_w, "psi_ws": p.I_wz, "y_T": p.m_T, "psi_T": p.I_Tz, "y_c": p.m_c,
+               "psi_c": p.I_cz, "phi_c": p.I_cx}
+    pos = np.array([inertia[q] for q, _ in COORDINATES
+                    for _ in range(STATE[q].stop - STATE[q].start)])
     return np.concatenate([pos, np.full(N_WS, p.I_wy)])
 
 
@@ -112,9 +122,9 @@ class Mode:
 
 def kinetic_shares(vec: np.ndarray, weights: np.ndarray) -> dict[str, float]:
     """Each body's share of a mode's kinetic energy (§5.3): ``m_k |v̇_k|²`` summed per body."""
-    rates = np.concatenate([vec[15:30], vec[30:34]])
+    rates = np.concatenate([vec[RATES], vec[X_OMEGA]])
     energy = weights * np.abs(rates) ** 2
-    bodies = list(BODY_OF_STATE) + [f"wheelset {i}" for i in range(1, 5)]
+    bodies = list(BODY_OF_STATE) + [f"wheelset {i}" for i in range(1, N_WS + 1)]
     total = float(energy.sum())
     out = {b: 0.0 for b in BODIES}
     if total <= 0.0:
@@ -147,8 +157,8 @@ class TangentModel(ReferenceModel):
     each output's range, docs/model.md §2.5), which makes a Jacobian about 5 times cheaper.
     """
 
-    def __init__(self, system: SystemDescription) -> None:
-        super().__init__(system)
+    def __init__(self, inputs: ModelInputs) -> None:
+        super().__init__(inputs)
         from railcosim.fmus.common import jit
 
         if jit.enabled():
@@ -195,13 +205,13 @@ class StabilityModel:
     change (SI, e.g. ``{"k_b2": ...}``) for the readings study.
     """
 
-    def __init__(self, system: SystemDescription, reading: str = "damper_in_band",
+    def __init__(self, inputs: ModelInputs, reading: str = "damper_in_band",
                  overrides: dict[str, float] | None = None, linear_creep: bool = True,
                  eps: float = DEFAULT_EPS) -> None:
         if reading not in DAMPER_READINGS:
             raise StabilityError(f"damper reading {reading!r}; allowed: "
                                  + ", ".join(DAMPER_READINGS))
-        self.model = TangentModel(system)
+        self.model = TangentModel(inputs)
         self.model.T_drive = 0.0
         self.model.loop_atol = 1.0e-14
         self.mu = self.model.contact.params.mu  #: the scenario's friction coefficient
@@ -236,10 +246,10 @@ class StabilityModel:
         self.model.V = V
         X = np.zeros(N_X)
         X[:N_STATES] = initial_state(self.params, V)
-        free = np.r_[30:34, N_STATES:N_X]
+        free = np.r_[X_OMEGA, RAILS]
         if self._shape is not None:  # the rails' spread is independent of V, the spins ∝ V
-            X[30:34] = V * self._shape[:N_WS]
-            X[N_STATES:] = self._shape[N_WS:]
+            X[X_OMEGA] = V * self._shape[:N_WS]
+            X[RAILS] = self._shape[N_WS:]
         steps = self.eps * STATE_SCALE
         for _ in range(6):
             f = self.rhs(X)[free]
@@ -247,7 +257,7 @@ class StabilityModel:
                 break
             J = jacobian(lambda z: self.rhs(_put(X, free, z))[free], X[free], steps[free])
             X[free] -= np.linalg.solve(J, f)
-        self._shape = np.concatenate([X[30:34] / V, X[N_STATES:]])
+        self._shape = np.concatenate([X[X_OMEGA] / V, X[RAILS]])
         return X, float(np.max(np.abs(self.rhs(X))))
 
     def linearise(self, V: float) -> LinearModel:

@@ -21,11 +21,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import linalg
 
-from railcosim.analysis.reference_solver import N_WS
-from railcosim.analysis.vehicle_standalone import LinearContact
-from railcosim.fmus.vehicle.eom import N_STATES, VehicleInputs, derivatives, initial_state
+from railcosim.fmus.vehicle.eom import VehicleInputs, derivatives, initial_state
+from railcosim.fmus.vehicle.layout import N_STATES, N_WS, wheelset_states
 from railcosim.fmus.vehicle.parameter_set import VehicleParams
 
+from .reference_solver import RAIL_L, RAIL_R
 from .stability import (
     DEFAULT_EPS,
     STATE_SCALE,
@@ -36,9 +36,10 @@ from .stability import (
     kinetic_shares,
     mass_weights,
 )
+from .vehicle_standalone import LinearContact
 
 #: Wheelset 1's states in the 34/42-state vector: y, psi, their rates, the spin.
-WHEELSET_1 = np.array([0, 4, 15, 19, 30])
+WHEELSET_1 = np.array(wheelset_states(0))
 
 
 @dataclass(frozen=True)
@@ -153,7 +154,7 @@ def free_wheelset_model(sm: StabilityModel, V: float) -> LinearModel:
     sm.model.p = sm.params.with_values(k_px=0.0, k_py=0.0, c_px=0.0, c_py=0.0, k_b2=0.0,
                                        k_s2=0.0, G=0.0)
     x_eq, _ = sm.equilibrium(V)
-    idx = np.r_[WHEELSET_1, N_STATES, N_STATES + N_WS]
+    idx = np.r_[WHEELSET_1, RAIL_L.start, RAIL_R.start]
 
     def sub(z: np.ndarray) -> np.ndarray:
         X = x_eq.copy()

@@ -8,28 +8,22 @@ its band) and axle torque, the contact modes re-evaluated after every step. The
 response is a limit cycle when the peak wheelset lateral displacement over the
 last ``window`` seconds is above ``threshold`` and no smaller than ``sustain``
 times the peak one second earlier (not decaying); the nonlinear critical
-speed is the lowest speed of the grid with a limit cycle, searched downwards from
-the top.
+speed is the lowest speed with a limit cycle (``benchmarks/stability_nonlinear.py``
+runs a grid of speeds).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from railcosim.analysis.reference_solver import N_WS, N_X
-from railcosim.fmus.vehicle.eom import (
-    N_STATES,
-    SL_YW,
-    VehicleDivergenceError,
-    check_state,
-    initial_state,
-)
+from railcosim.fmus.vehicle.eom import VehicleDivergenceError, check_state, initial_state
+from railcosim.fmus.vehicle.layout import N_STATES, N_WS, Q_YW
 from railcosim.fmus.wheelrail.contact_procedure import ContactInputError
-from railcosim.orchestrator.cosim.system import SystemDescription
 
+from .inputs import ModelInputs
+from .reference_solver import N_X
 from .stability import TangentModel
 
 
@@ -44,15 +38,15 @@ class Response:
     diverged: str | None = None
 
 
-def response(system: SystemDescription, V: float, y0: float = 5.0e-3, t_end: float = 4.0,
+def response(inputs: ModelInputs, V: float, y0: float = 5.0e-3, t_end: float = 4.0,
              window: float = 0.5, threshold: float = 0.5e-3, sustain: float = 0.98,
              h: float = 2.5e-4) -> Response:
     """One constant-speed run on tangent track from the disturbance ``y0`` [m]."""
-    model = TangentModel(system)
+    model = TangentModel(inputs)
     model.V = V
     X = np.zeros(N_X)
     X[:N_STATES] = initial_state(model.p, V)
-    X[SL_YW] = y0
+    X[Q_YW] = y0
     modes = model.modes_at(0.0, X, np.zeros(N_WS, dtype=np.int64)).copy()
     n = int(round(t_end / h))
     first = int(round(window / h))
@@ -66,21 +60,8 @@ def response(system: SystemDescription, V: float, y0: float = 5.0e-3, t_end: flo
             wp = tuple(float(peaks[k:min(k + first, i)].max())
                        for k in range(0, max(i, 1), first) if k < i) or (y0,)
             return Response(V, wp, True, f"t = {(i + 1) * h:.3f} s: {exc}")
-        peaks[i] = np.max(np.abs(X[SL_YW]))
+        peaks[i] = np.max(np.abs(X[Q_YW]))
     wp = tuple(float(peaks[k:k + first].max()) for k in range(0, n - first + 1, first))
     back = min(len(wp) - 1, max(1, int(round(1.0 / window))))
     return Response(V, wp, wp[-1] > threshold and wp[-1] >= sustain * wp[-1 - back])
 
-
-def nonlinear_critical_speed(system: SystemDescription, speeds: Sequence[float],
-                             **kwargs: float) -> tuple[float | None, list[Response]]:
-    """Lowest speed of ``speeds`` (searched from the top down) with a limit cycle."""
-    runs: list[Response] = []
-    lowest = None
-    for V in sorted(speeds, reverse=True):
-        r = response(system, float(V), **kwargs)
-        runs.append(r)
-        if not r.limit_cycle:
-            break
-        lowest = float(V)
-    return lowest, runs

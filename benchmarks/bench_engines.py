@@ -176,9 +176,11 @@ def run_engine(engine: str, t_end: float, profile: bool = False,
         return _fixed_master(t_end, transfer="jacobi" if engine == "bj" else "ordered")
     if engine == "c":
         from railcosim.analysis.reference_solver import ReferenceParams, run_reference
+        from railcosim.orchestrator.engines.reference_system import model_inputs
         from railcosim.orchestrator.study.runner import build_system
 
-        ref = run_reference(build_system(_scenario(t_end)), t_end, ReferenceParams())
+        ref = run_reference(model_inputs(build_system(_scenario(t_end))), t_end,
+                            ReferenceParams())
         cols = ref.columns
         def stack(name):
             return np.column_stack([cols[f"{name}[{i}]"] for i in range(1, 5)]) \

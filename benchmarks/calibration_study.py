@@ -96,6 +96,7 @@ from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
     new_aar_wheel,
     worn_rail,
 )
+from railcosim.orchestrator.engines.reference_system import model_inputs  # noqa: E402
 from railcosim.orchestrator.study.runner import build_system  # noqa: E402
 from railcosim.orchestrator.study.scenario import load_scenario  # noqa: E402
 
@@ -314,7 +315,7 @@ def model_for(v: Variant, work: Path) -> tuple[ReferenceModel, float, dict]:
     path, info = table_for(v, work)
     if path is not None:
         system = system.with_parameters("wheelrail", table_file=str(path))
-    model = ReferenceModel(system)
+    model = ReferenceModel(model_inputs(system))
     # the rail-velocity loop's default tolerance (1e-7 m/s) is above the Newton's
     # residual floor (1e-8 on 1e3*v_rail): tighten it so Newton can converge
     model.loop_atol = 1e-12

@@ -18,6 +18,7 @@ import numpy as np
 
 from railcosim.analysis.reference_solver import ReferenceParams, run_reference
 from railcosim.orchestrator.cosim.step_policies import make_policy
+from railcosim.orchestrator.engines.reference_system import model_inputs
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 
@@ -43,7 +44,7 @@ def main() -> None:
     outer = "R" if sc.track.hand == "left" else "L"
     rows = {}
     t0 = time.perf_counter()
-    ref = run_reference(build_system(sc), args.t_end, ReferenceParams(h=args.ref_step,
+    ref = run_reference(model_inputs(build_system(sc)), args.t_end, ReferenceParams(h=args.ref_step,
                                                                       record_every=1))
     rows["reference"] = (figures(ref.columns, outer, [(c[0], c[1]) for c in ref.mode_changes]),
                          time.perf_counter() - t0)

@@ -14,6 +14,7 @@ import argparse
 import time
 
 from railcosim.analysis.stability_nonlinear import response
+from railcosim.orchestrator.engines.reference_system import model_inputs
 from railcosim.orchestrator.study.locations import paper_dir
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
@@ -26,8 +27,7 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=3.0)
     ap.add_argument("--y0-mm", type=float, default=5.0)
     args = ap.parse_args()
-    system = build_system(load_scenario(paper_dir()
-                                        / f"{args.vehicle}.toml"))
+    system = model_inputs(build_system(load_scenario(paper_dir() / f"{args.vehicle}.toml")))
     for V in args.speeds:
         t0 = time.perf_counter()
         r = response(system, V, y0=args.y0_mm * 1e-3, t_end=args.t_end)

@@ -63,6 +63,15 @@ Q = {q: STATE[q] for q, _ in COORDINATES}  #: slices of q (and of the state)
 Q_YW, Q_PW, Q_YT, Q_PT = Q["y_ws"], Q["psi_ws"], Q["y_T"], Q["psi_T"]
 Q_YC, Q_PC, Q_FC = Q["y_c"].start, Q["psi_c"].start, Q["phi_c"].start
 X_OMEGA = STATE["omega_ws"]
+#: the rates v of the positions (the second block of the state)
+RATES = slice(N_POS, X_OMEGA.start)
+#: a wheelset's own states: lateral displacement, yaw, their rates, the spin
+WHEELSET_STATES = ("y_ws", "psi_ws", "vy_ws", "dpsi_ws", "omega_ws")
+
+
+def wheelset_states(i: int) -> tuple[int, ...]:
+    """The state rows of wheelset ``i`` (0 based) in :data:`WHEELSET_STATES`' order."""
+    return tuple(STATE[name].start + i for name in WHEELSET_STATES)
 #: the state's names: ``y_ws[1]`` ... (the slave writes each to its output)
 STATE_NAMES: tuple[str, ...] = tuple(
     name if n == 1 and _SIZE[name] == 1 else f"{name}[{i}]"

@@ -67,11 +67,10 @@ def stability(
                                  "(default build/fmus; only their parameter names are read)"),
 ) -> None:
     """Linear stability on tangent track: eigenvalues, mode shapes, critical speed."""
-    from railcosim.analysis.stability import DAMPER_READINGS
-
     from ..errors import RailcosimError
     from ..study.scenario import load_scenario
     from ..study.stability_run import (
+        DAMPER_READINGS,
         parse_speed_range,
         run_stability,
         speed_grid,

@@ -131,10 +131,11 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
     with an ``on_time(t_s)`` method are called after every step (progress lines);
     a Ctrl-C stops the run after the current step, as in :func:`run_scenario`.
     """
-    from railcosim.analysis.reference_solver import ReferenceParams, run_reference
+    from railcosim.analysis.reference_solver import ReferenceParams
 
     from ..cosim.column_units import system_columns
     from ..cosim.statistics import ModeChange, Statistics
+    from ..engines.reference_system import run_reference_system
 
     system = build_system(scenario, fmu_dir)
     params = params or ReferenceParams(h=float(scenario.policy_params.get("reference_step",
@@ -148,7 +149,7 @@ def run_reference_scenario(scenario: Scenario, *, fmu_dir: Path | None = None,
             on_time(t_s)
     try:
         with interrupt.SigintGuard():
-            ref = run_reference(system, scenario.t_end_s, params, progress)
+            ref = run_reference_system(system, scenario.t_end_s, params, progress)
     except RailcosimError:
         raise
     except Exception as exc:  # a diverging integration: report, keep nothing silent

@@ -20,20 +20,29 @@ from typing import Any
 
 import numpy as np
 
+from railcosim.analysis import stability as analysis
+from railcosim.analysis.errors import StabilityError as AnalysisStabilityError
 from railcosim.analysis.stability import (
     DAMPER_READINGS,
     SpeedScan,
-    StabilityError,
     StabilityModel,
     scan,
     scan_to_json,
-    speed_grid,
 )
 from railcosim.fmus.common.units import MPH
 
 from ..cosim.interface_check import fmu_file_problems
 from ..cosim.system import SystemDescription
+from ..engines.reference_system import model_inputs
+from ..errors import RailcosimError
 from .scenario import Scenario, ureg
+
+
+class StabilityError(RailcosimError, ValueError):
+    """A stability analysis that cannot be made as asked (bad range, curved track...);
+    the analysis's own :class:`railcosim.analysis.errors.StabilityError` is raised as
+    this one, with its message."""
+
 
 _RANGE = re.compile(r"^\s*([-+0-9.eE]+)\s*\.\.\s*([-+0-9.eE]+)\s*(.*)$")
 
@@ -57,6 +66,14 @@ def parse_speed_range(text: str) -> tuple[float, float]:
         raise StabilityError(f"--speeds {text!r}: the range is empty (the upper end must "
                              "exceed the lower)")
     return lo, hi
+
+
+def speed_grid(v_lo: float, v_hi: float, n: int) -> np.ndarray:
+    """``n`` speeds from ``v_lo`` to ``v_hi`` [m/s], checked (:func:`analysis.speed_grid`)."""
+    try:
+        return analysis.speed_grid(v_lo, v_hi, n)
+    except AnalysisStabilityError as exc:
+        raise StabilityError(str(exc)) from exc
 
 
 def tangent_system(sc: Scenario, use_scenario_track: bool = False,
@@ -102,11 +119,15 @@ def run_stability(sc: Scenario, speeds: Sequence[float], *,
                   fmu_dir: Path | None = None) -> StabilityRun:
     """Scan every damper reading of ``sc``'s vehicle over ``speeds`` [m/s]."""
     wall = time.perf_counter()
-    system = tangent_system(sc, use_scenario_track, fmu_dir)
+    inputs = model_inputs(tangent_system(sc, use_scenario_track, fmu_dir))
     scans = {}
-    for reading in readings:
-        sm = StabilityModel(system, reading, dict(overrides or {}), linear_creep=linear_creep)
-        scans[reading] = scan(sm.linearise, speeds, reading)
+    try:
+        for reading in readings:
+            sm = StabilityModel(inputs, reading, dict(overrides or {}),
+                                linear_creep=linear_creep)
+            scans[reading] = scan(sm.linearise, speeds, reading)
+    except AnalysisStabilityError as exc:
+        raise StabilityError(str(exc)) from exc
     return StabilityRun(scenario=sc.name, speeds=np.asarray(speeds), scans=scans,
                         wall_time_s=time.perf_counter() - wall,
                         overrides=dict(overrides or {}), linear_creep=linear_creep,
@@ -252,5 +273,6 @@ def summary_lines(run: StabilityRun) -> list[str]:
     return lines
 
 
-__all__ = ["MPH", "StabilityRun", "parse_speed_range", "run_stability", "speed_grid",
-           "summary_lines", "tangent_system", "to_json", "write_outputs"]
+__all__ = ["DAMPER_READINGS", "MPH", "StabilityError", "StabilityRun", "parse_speed_range",
+           "run_stability", "speed_grid", "summary_lines", "tangent_system", "to_json",
+           "write_outputs"]

@@ -221,9 +221,7 @@ def build_stability_grid(scenario: Path | str, vary: Sequence[str], out_dir: Pat
     Scenario keys are checked and combined by :func:`sweep.build_grid`; the speed and
     the vehicle keys here. All problems are raised together as one :class:`SweepError`.
     """
-    from railcosim.analysis.stability import StabilityError
-
-    from .stability_run import tangent_system
+    from .stability_run import StabilityError, tangent_system
 
     study = study or make_study()
     path = Path(scenario).resolve()
@@ -321,22 +319,16 @@ def stability_point(scenario: Scenario, out_dir: Path, *, study: StabilityStudy,
     ``speed_m_s`` (the task's ``run_args``, text of a float): the point's speed; without
     it the study's speed range is scanned for the critical speed.
     """
-    from railcosim.analysis.stability import DAMPER_READINGS, StabilityError
-    from railcosim.fmus.common.slave_base import FmuInputError
-
     from ..report.results import write_json
-    from .stability_run import run_stability, write_outputs
+    from .stability_run import DAMPER_READINGS, run_stability, write_outputs
 
     out = Path(out_dir)
     (out / "summary.json").unlink(missing_ok=True)
     speed = None if speed_m_s is None else float(speed_m_s)
     speeds = [speed] if speed is not None else list(study.speeds_m_s)
-    try:
-        run = run_stability(scenario, speeds, readings=DAMPER_READINGS,
-                            linear_creep=study.linear_creep,
-                            fmu_dir=None if study.fmu_dir is None else Path(study.fmu_dir))
-    except FmuInputError as exc:  # a parameter the FMU refuses: the point's input
-        raise StabilityError(f"{scenario.name}: {exc}") from exc
+    run = run_stability(scenario, speeds, readings=DAMPER_READINGS,
+                        linear_creep=study.linear_creep,
+                        fmu_dir=None if study.fmu_dir is None else Path(study.fmu_dir))
     write_outputs(run, out, plots=False)
     summary = point_summary(run, scenario, speed)
     write_json(out / "summary.json", summary)
@@ -375,7 +367,7 @@ def _cell(v: Any, fmt: str) -> str:
 
 def table_lines(records: Sequence[Mapping[str, Any]]) -> list[str]:
     """A plain-text table of the sweep's results, one line per point."""
-    from railcosim.analysis.stability import DAMPER_READINGS
+    from .stability_run import DAMPER_READINGS
 
     rows = result_rows(records)
     if not rows:

@@ -17,6 +17,7 @@ from typer.testing import CliRunner
 from railcosim.analysis.reference_solver import ReferenceParams, run_reference
 from railcosim.orchestrator.cli import app
 from railcosim.orchestrator.cosim.step_policies import make_policy
+from railcosim.orchestrator.engines.reference_system import model_inputs
 from railcosim.orchestrator.report.results import validate_summary
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
@@ -45,7 +46,7 @@ def _tangent(t_end: str = "0.1 s"):
 
 def test_reference_on_tangent_track_nothing_moves(built):
     sc = _tangent()
-    ref = run_reference(build_system(sc, built["Track"].parent), sc.t_end_s,
+    ref = run_reference(model_inputs(build_system(sc, built["Track"].parent)), sc.t_end_s,
                         ReferenceParams(record_every=1))
     for name in LATERAL:
         assert np.max(np.abs(ref.columns[name])) < 1e-12, name
@@ -113,7 +114,7 @@ def test_cosim_converges_to_the_reference_through_the_first_flange_contact(built
     reference samples only every step.)"""
     sc = load_scenario(DEMO, {"run.t_end": "2.0 s", "output.decimation": "1"})
     fmu_dir = built["Track"].parent
-    ref = run_reference(build_system(sc, fmu_dir), sc.t_end_s,
+    ref = run_reference(model_inputs(build_system(sc, fmu_dir)), sc.t_end_s,
                         ReferenceParams(h=2.5e-4, record_every=1))
     t_ref = ref.mode_changes[0][0]
     y_ref = np.max(np.abs(ref.columns["wheelrail.Y_R[1]"]))

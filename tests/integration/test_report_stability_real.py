@@ -13,6 +13,7 @@ import json
 import pytest
 
 from railcosim.analysis.stability import StabilityModel
+from railcosim.orchestrator.engines.reference_system import model_inputs
 from railcosim.orchestrator.report.document import write_report
 from railcosim.orchestrator.study import reproduce
 from railcosim.orchestrator.study.locations import paper_dir
@@ -32,7 +33,7 @@ def test_section_holds_a_critical_speed_where_the_real_part_changes_sign(
     entry = data["vehicles"][name]
     vc = entry["critical_speed_m_s"]
     assert vc is not None and 20 * MPH < vc < 250 * MPH
-    system = build_system(load_scenario(paper_dir() / f"{name}.toml"), fmu_dir)
+    system = model_inputs(build_system(load_scenario(paper_dir() / f"{name}.toml"), fmu_dir))
     below, above = (StabilityModel(system, "damper_removed").linearise(v).least_damped
                     for v in (vc - 0.05, vc + 0.05))
     assert below.eigenvalue.real < 0 < above.eigenvalue.real

@@ -26,6 +26,7 @@ from railcosim.analysis.stability_checks import (
     klingel_frequency,
 )
 from railcosim.orchestrator.cli import app
+from railcosim.orchestrator.engines.reference_system import model_inputs
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
 
@@ -35,7 +36,7 @@ DEMO = PAPER / "conventional_new_aar.toml"
 
 
 def _system(fmu_dir, name="conventional_new_aar"):
-    return build_system(load_scenario(PAPER / f"{name}.toml"), fmu_dir)
+    return model_inputs(build_system(load_scenario(PAPER / f"{name}.toml"), fmu_dir))
 
 
 @pytest.mark.parametrize("name", ["conventional_new_aar", "conventional_heumann"])

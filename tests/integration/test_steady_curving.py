@@ -13,6 +13,7 @@ import pytest
 
 from railcosim.analysis.reference_solver import N_X, ReferenceModel
 from railcosim.fmus.vehicle.eom import N_POS, N_STATES, SL_OMEGA
+from railcosim.orchestrator.engines.reference_system import model_inputs
 from railcosim.orchestrator.report.results import steady_mean
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
@@ -67,7 +68,7 @@ def test_steady_state_matches_an_independent_quasi_static_equilibrium():
     assert res.complete, res.error
     cols = {k: np.asarray(v) for k, v in res.columns.items()}
     t = cols["t_s"]
-    model = ReferenceModel(build_system(sc))
+    model = ReferenceModel(model_inputs(build_system(sc)))
     # Newton's test is 1e-8 on 1e3 * v_rail: the rail velocities must be solved well
     # below it (the solve stops at its tolerance, T-17)
     model.loop_atol = 1e-12

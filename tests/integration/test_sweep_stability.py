@@ -26,6 +26,7 @@ from typer.testing import CliRunner
 
 from railcosim.analysis.stability import DAMPER_READINGS, StabilityModel
 from railcosim.orchestrator.cli import app
+from railcosim.orchestrator.engines.reference_system import model_inputs
 from railcosim.orchestrator.report.results import KIND_SCHEMAS, load_schema, validate_summary
 from railcosim.orchestrator.study.runner import build_system
 from railcosim.orchestrator.study.scenario import load_scenario
@@ -63,7 +64,7 @@ def _sweep(vary, out, fmu_dir, cluster, sets=None, **study):
 
 @pytest.fixture(scope="module")
 def system(fmu_dir):
-    return build_system(load_scenario(DEMO), fmu_dir)
+    return model_inputs(build_system(load_scenario(DEMO), fmu_dir))
 
 
 def _direct(system, reading, V, overrides=None):
