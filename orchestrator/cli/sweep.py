@@ -69,7 +69,7 @@ def sweep(
     import time
 
     from ..errors import RailcosimError
-    from ..study.sweep import build_grid
+    from ..study.sweep_grid import build_grid
     from .output_check import output_dir
 
     check_cluster_options(workers, scheduler)

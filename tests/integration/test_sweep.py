@@ -21,7 +21,8 @@ from typer.testing import CliRunner
 from railcosim.orchestrator.cli import app
 from railcosim.orchestrator.report.results import validate_summary
 from railcosim.orchestrator.study.reproduce import reproduce
-from railcosim.orchestrator.study.sweep import build_grid, execute, run_id
+from railcosim.orchestrator.study.sweep import execute
+from railcosim.orchestrator.study.sweep_grid import build_grid, run_id
 
 REPO = Path(__file__).resolve().parents[2]
 BASE = REPO / "scenarios" / "paper" / "spiral_25ft.toml"

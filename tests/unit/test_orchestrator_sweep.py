@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 
 from railcosim.orchestrator.errors import SweepError
-from railcosim.orchestrator.study.sweep import (
+from railcosim.orchestrator.study.sweep import flatten
+from railcosim.orchestrator.study.sweep_grid import (
     build_grid,
-    flatten,
     parse_vary,
     resolve_key,
     run_id,
@@ -74,7 +74,7 @@ def test_flatten_keeps_scalars_and_wheelsets():
 
 def test_a_range_in_vary_says_ranges_are_not_values():
     from railcosim.orchestrator.errors import SweepError
-    from railcosim.orchestrator.study.sweep import parse_vary
+    from railcosim.orchestrator.study.sweep_grid import parse_vary
 
     with pytest.raises(SweepError) as err:
         parse_vary(["track.spiral=50ft..150ft"])

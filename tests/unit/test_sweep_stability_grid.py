@@ -15,7 +15,7 @@ from railcosim.orchestrator.errors import SweepError
 from railcosim.orchestrator.report.results import KIND_SCHEMAS, load_schema, validate_summary
 from railcosim.orchestrator.study.scenario import load_scenario
 from railcosim.orchestrator.study.stability_run import StabilityRun
-from railcosim.orchestrator.study.sweep import build_grid, run_id
+from railcosim.orchestrator.study.sweep_grid import build_grid, run_id
 from railcosim.orchestrator.study.sweep_stability import (
     POINTS,
     SPEED_KEY,
