@@ -11,12 +11,15 @@ failed run leaves "missing" cells and is named with its error; nothing is filled
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from . import figures as rf
 from . import paper_targets as pt
 from .blocks import Bullets, Code, Document, Figure, Heading, Para, Table, render_markdown
+from .files import atomic_write
+from .html_page import render_html
 from .scoring import (
     MAIN_FOR_SPIRAL,
     SETTLED_DRIFT,
@@ -37,6 +40,8 @@ from .scoring import (
     status,
     target_rows,
 )
+from .stability_section import stability_blocks
+from .wear_section import wear_blocks
 
 
 def _secs(x: Any) -> str:
@@ -49,29 +54,25 @@ RUN_PLOTS = (("lateral.png", "wheelset lateral excursions"),
              ("work.png", "contact work: leading outer wheel, front truck, vehicle"))
 
 
-def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
-                   meta: Mapping[str, Any] | None = None) -> Document:
-    """The report of the runs in ``out_dir`` (figures written to ``out_dir/figures``)."""
-    from . import figures as rf
-
-    out = Path(out_dir)
-    runs = collect_runs(out) if runs is None else runs
+def _load_meta(out: Path, meta: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``meta`` or, when none is given, ``reproduce.json`` of the folder (or nothing)."""
     meta = dict(meta or {})
     if not meta and (out / "reproduce.json").is_file():
         try:
             meta = json.loads((out / "reproduce.json").read_text(encoding="utf-8"))
         except (OSError, ValueError):
             meta = {}
-    doc = Document("railcosim: reproduction of the paper's curve-entry studies")
-    values = main_values(runs)
-    rows = target_rows(values)
+    return meta
+
+
+def _summary(doc: Document, runs: Mapping[str, RunData], meta: Mapping[str, Any],
+             rows: Sequence[Any], checks: Sequence[Any]) -> None:
+    """The summary: targets passed, ordering checks, runs found, the command's wall time,
+    the targets missed."""
     passed, n, misses = score(rows, runs)
-    checks = ordering_checks(values)
     n_hold = sum(c.ours == "holds" for c in checks)
     n_fail = sum(c.ours == "fails" for c in checks)
     failed = [r for r in runs.values() if not r.ok]
-
-    # -- summary
     doc.add(Heading("Summary"))
     csv_status, csv_problems = pt.cross_check_csv()
     csv_text = {"identical": "identical to the project's separate copy of the targets "
@@ -101,7 +102,9 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     if misses:
         doc.add(Para("**Targets missed** (stated plainly; none is hidden):"), Bullets(misses))
 
-    # -- tables 3 and 4
+
+def _tables_3_4(doc: Document, rows: Sequence[Any]) -> None:
+    """Tables 3 and 4, one table per profile, and the misprints' readings."""
     doc.add(Heading("Tables 3 and 4: flanging-wheel lateral force and contact work"))
     doc.add(Para("Flanging wheel = leading outer wheel (wheelset 1, outer rail). 150 ft "
                  "spiral into a 10 deg curve at 45 ft/s. Force in lb, work in ft*lb/ft; ours "
@@ -139,21 +142,17 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                     f"{r.peak:.0f} lb, {r.why}" for r in rs)
         for k, rs in pt.MISPRINT_READINGS.items()]))
 
-    # -- orderings
+
+def _orderings(doc: Document, checks: Sequence[Any]) -> None:
+    """The ordering checks."""
     doc.add(Heading("Ordering checks"))
     doc.add(Table(["check", "ours", "paper (chosen readings)", "our values"],
                   [[c.name, c.ours, c.paper, c.detail] for c in checks],
                   caption="n/a: a run needed for the check is missing or failed."))
 
-    from .stability_section import stability_blocks  # -- linear stability (docs/model.md §5)
 
-    doc.add(*stability_blocks(out))
-
-    from .wear_section import wear_blocks  # -- wear and RCF indices (docs/model.md §2.6)
-
-    doc.add(*wear_blocks(out, runs))
-
-    # -- curvature study
+def _curvature_study(doc: Document, runs: Mapping[str, RunData]) -> None:
+    """The curvature study (no published numbers: figures in the paper)."""
     doc.add(Heading("Curvature study"))
     doc.add(Para("Conventional truck, new AAR wheels, 150 ft spiral, each curve at its "
                  "balance speed (6 in superelevation). Leading outer wheel. The paper gives "
@@ -174,7 +173,9 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     else:
         doc.add(Para("No curvature-study runs found (curvature_*)."))
 
-    # -- spiral study
+
+def _spiral_study(doc: Document, runs: Mapping[str, RunData], out: Path) -> None:
+    """The spiral-length study: its table and the peak force against spiral length."""
     doc.add(Heading("Spiral-length study"))
     srows, pts = [], []
     for ft, r in spiral_rows(runs):
@@ -199,7 +200,9 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     else:
         doc.add(Para("No spiral-length runs found (spiral_*)."))
 
-    # -- comparison panels
+
+def _comparison_panels(doc: Document, runs: Mapping[str, RunData], out: Path) -> None:
+    """The three truck designs compared, one panel per profile."""
     doc.add(Heading("Truck designs compared, per profile"))
     for profile in pt.PROFILES:
         have = {t: runs[f"{t}_{profile}"].path for t in pt.TRUCKS if f"{t}_{profile}" in runs}
@@ -210,7 +213,9 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
             doc.add(Figure(fig.relative_to(out), f"{pt.PROFILE_LABEL[profile]}: conventional, "
                                                  "self-steered and forced-steered trucks"))
 
-    # -- time histories of the main runs
+
+def _time_histories(doc: Document, runs: Mapping[str, RunData], out: Path) -> None:
+    """The plots of each main run, as ``railcosim run`` wrote them."""
     doc.add(Heading("Time histories of the main runs"))
     doc.add(Para("Per run, as written by `railcosim run` (SI, contact-mode changes dotted)."))
     for truck in pt.TRUCKS:
@@ -231,7 +236,10 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
             if not shown:
                 doc.add(Para("no plots were written for this run"))
 
-    # -- run statistics
+
+def _run_statistics(doc: Document, runs: Mapping[str, RunData],
+                    meta: Mapping[str, Any]) -> None:
+    """Steps, wall times, attempts and notes (resumed, worker died, not settled) per run."""
     doc.add(Heading("Run statistics"))
     stat_rows, total_run, total_task = [], 0.0, 0.0
     for rid, r in runs.items():
@@ -267,21 +275,46 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                           f"{total_task:.1f} s (whole task incl. loading and writing)."
                           + (f" Total wall time of the command: {meta['elapsed_s']:.1f} s."
                              if meta.get("elapsed_s") is not None else "")))
+
+
+def _failed_runs(doc: Document, runs: Mapping[str, RunData]) -> None:
+    """Each failed run with its error (nothing when every run completed)."""
+    failed = [r for r in runs.values() if not r.ok]
     if failed:
         doc.add(Heading("Failed runs"))
         for r in failed:
             died = " (its worker died; retried once, then given up)" if (
                 r.record or {}).get("worker_died") else ""
             doc.add(Para(f"**{r.run_id}**{died}:"), Code(r.error or "no error text"))
+
+
+def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
+                   meta: Mapping[str, Any] | None = None) -> Document:
+    """The report of the runs in ``out_dir`` (figures written to ``out_dir/figures``)."""
+    out = Path(out_dir)
+    runs = collect_runs(out) if runs is None else runs
+    meta = _load_meta(out, meta)
+    doc = Document("railcosim: reproduction of the paper's curve-entry studies")
+    values = main_values(runs)
+    rows = target_rows(values)
+    checks = ordering_checks(values)
+    _summary(doc, runs, meta, rows, checks)
+    _tables_3_4(doc, rows)
+    _orderings(doc, checks)
+    doc.add(*stability_blocks(out))  # linear stability (docs/model.md §5)
+    doc.add(*wear_blocks(out, runs))  # wear and RCF indices (docs/model.md §2.6)
+    _curvature_study(doc, runs)
+    _spiral_study(doc, runs, out)
+    _comparison_panels(doc, runs, out)
+    _time_histories(doc, runs, out)
+    _run_statistics(doc, runs, meta)
+    _failed_runs(doc, runs)
     return doc
 
 
 def write_report(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
                  meta: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` into ``out_dir``; returns their paths."""
-    from .files import atomic_write
-    from .html_page import render_html
-
     out = Path(out_dir)
     doc = build_document(out, runs=runs, meta=meta)
     md = render_markdown(doc)
