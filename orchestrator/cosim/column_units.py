@@ -44,8 +44,3 @@ def system_columns(fmu_paths: Mapping[str, Path]) -> dict[str, ColumnInfo]:
             continue
         out.update(fmu_columns(role, md))
     return out
-
-
-def for_columns(names: Any, table: Mapping[str, ColumnInfo]) -> dict[str, ColumnInfo]:
-    """The entries of ``table`` for ``names`` (a column the table lacks: unit ``""``)."""
-    return {n: table.get(n, ("", "")) for n in names}

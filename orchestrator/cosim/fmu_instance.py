@@ -26,11 +26,6 @@ _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")
 _CREATED = [0]  #: FMU instances created in this process
 
 
-def instances_created() -> int:
-    """How many FMU instances this process has created."""
-    return _CREATED[0]
-
-
 def count_instances(n: int) -> None:
     """Count ``n`` FMU instances another host (libcosim in this process) created."""
     _CREATED[0] += n

@@ -14,14 +14,6 @@ from typing import Any
 
 N_WHEELSETS = 4
 
-#: Candidate names of the per-patch contact work rows of the wheelrail role, per
-#: wheel side; the first family whose columns exist is used (summed per wheel).
-WORK_FAMILIES: tuple[tuple[str, ...], ...] = (
-    ("work_tread_{s}", "work_flange_{s}"),
-    ("W_tread_{s}", "W_flange_{s}"),
-    ("work_{s}",),
-    ("W_{s}",),
-)
 #: Per-wheel lateral force rows of the wheelrail role, first present used, with the sign
 #: that makes a flanging force on the outer wheel positive: ``Y_s`` is the force of the
 #: rail on the wheel, positive toward the track centre; ``F_rail_s`` the force of the
@@ -47,9 +39,7 @@ def outer_side(hand: str) -> str:
 
 
 def work_columns(columns: Mapping[str, Any], side: str, ws: int) -> list[str] | None:
-    """The columns whose sum is the contact work of one wheel, or None."""
-    for family in WORK_FAMILIES:
-        names = [f"wheelrail.{pat.format(s=side)}[{ws}]" for pat in family]
-        if all(n in columns for n in names):
-            return names
-    return None
+    """The columns whose sum is the contact work of one wheel (the Wheel-rail FMU's
+    ``W_s``, already the sum of the wheel's patches), or None."""
+    name = f"wheelrail.W_{side}[{ws}]"
+    return [name] if name in columns else None

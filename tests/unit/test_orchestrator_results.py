@@ -40,8 +40,7 @@ def synthetic(hand="left", n=2001):
         cols[f"wheelrail.mode[{i}]"] = np.where(t > 0.5, 2, 0).astype(np.int64)
         for s in ("L", "R"):
             cols[f"wheelrail.F_rail_{s}[{i}]"] = np.zeros(n)
-            cols[f"wheelrail.work_tread_{s}[{i}]"] = np.full(n, 10.0)
-            cols[f"wheelrail.work_flange_{s}[{i}]"] = np.full(n, 1.0 * i)
+            cols[f"wheelrail.W_{s}[{i}]"] = np.full(n, 10.0 + 1.0 * i)  # tread + flange
     # leading outer wheel of a left-hand curve = wheelset 1 right wheel, pushing -y
     f = -2.0e4 * np.minimum(t, 1.0) - 3.0e3 * np.exp(-((t - 1.0) / 0.05) ** 2)
     cols["wheelrail.F_rail_R[1]" if hand == "left" else "wheelrail.F_rail_L[1]"] = (
