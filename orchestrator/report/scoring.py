@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from . import paper_targets as pt
+from .run_folder import read_record, read_summary
 
 FORCE, WORK = pt.QUANTITIES
 MAIN_SPIRAL_FT = 150.0
@@ -73,8 +74,6 @@ class RunData:
 # ---------------------------------------------------------------------- collecting
 def collect_runs(out_dir: Path) -> dict[str, RunData]:
     """Every run folder under ``out_dir/runs``, by id."""
-    from ..study.sweep import read_record, read_summary
-
     runs = {}
     base = Path(out_dir) / "runs"
     if base.is_dir():

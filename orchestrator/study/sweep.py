@@ -29,7 +29,6 @@ The tasks of a grid sweep, their ids and input digests:
 
 from __future__ import annotations
 
-import json
 import math
 import time
 import traceback
@@ -40,10 +39,10 @@ from typing import Any
 
 from .. import interrupt
 from ..errors import RailcosimError, SweepError
+from ..report.run_folder import RUN_RECORD, read_record, read_summary
 from .cluster import make_client
 from .sweep_grid import RunTask
 
-RUN_RECORD = "run.json"
 #: the first columns of the sweep table (an empty table still has them)
 TABLE_COLUMNS = ("run_id", "status", "error", "wall_time_s", "resumed", "attempts",
                  "worker_died")
@@ -148,18 +147,6 @@ def execute_task(task: RunTask, run_fn: RunFn | None = None) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------- reading back
-def read_summary(out: Path) -> dict | None:
-    """The run's summary.json if it exists and is schema-valid, else None."""
-    from ..report.results import validate_summary
-
-    p = Path(out) / "summary.json"
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) and not validate_summary(data) else None
-
-
 def is_complete(out: Path, digest: str = "") -> bool:
     """A finished run to keep on resume: a valid summary.json with ``complete: true``,
     made from the same inputs (``digest``, when both it and the run's record have one)."""
@@ -168,14 +155,6 @@ def is_complete(out: Path, digest: str = "") -> bool:
         return False
     old = (read_record(out) or {}).get("inputs_digest")
     return not (digest and old and old != digest)
-
-
-def read_record(out: Path) -> dict | None:
-    try:
-        data = json.loads((Path(out) / RUN_RECORD).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) else None
 
 
 def resumed_record(task: RunTask) -> dict[str, Any]:
