@@ -56,8 +56,9 @@ NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV}
 SCENARIO_RESOURCE = "resources/railcosim_scenario.toml"
 OVERRIDES_RESOURCE = "resources/railcosim_overrides.json"
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")
-_KIND = {"input": "input", "output": "output", "parameter": "parameter",
-         "calculatedParameter": "calculatedParameter"}
+#: an SSD connector's kind for each FMU variable causality that has one
+CONNECTOR_KIND = {"input": "input", "output": "output", "parameter": "parameter",
+                  "calculatedParameter": "calculatedParameter"}
 _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 for _p, _u in NS.items():
@@ -68,7 +69,7 @@ class SspError(ScenarioError):
     """A bad SSP package (every problem in one message)."""
 
 
-class _Var:
+class FmuScalar:
     """One scalar variable of an FMU."""
 
     def __init__(self, v: Any) -> None:
@@ -83,12 +84,13 @@ class _Var:
         self.vector = m is not None
 
 
-def _variables(path: Path) -> tuple[dict[str, _Var], Any]:
+def fmu_scalars(path: Path) -> tuple[dict[str, FmuScalar], Any]:
+    """The scalar variables of the FMU at ``path`` by name, and its modelDescription."""
     md = read_model_description(str(path), validate=False)
-    return {v.name: _Var(v) for v in md.modelVariables}, md
+    return {v.name: FmuScalar(v) for v in md.modelVariables}, md
 
 
-def _scalar_names(variables: Mapping[str, _Var], row: str) -> list[str]:
+def _scalar_names(variables: Mapping[str, FmuScalar], row: str) -> list[str]:
     items = sorted((v.index, v.name) for v in variables.values() if v.row == row)
     return [n for _i, n in items]
 
@@ -115,7 +117,7 @@ def parameter_set_name(scenario: Any) -> str:
     return str(scenario.name)
 
 
-def _ssv(set_name: str, params: Mapping[str, Any], variables: Mapping[str, _Var],
+def _ssv(set_name: str, params: Mapping[str, Any], variables: Mapping[str, FmuScalar],
          units: dict[str, Any]) -> bytes:
     root = ET.Element(_q("ssv", "ParameterSet"), {"version": "1.0", "name": set_name})
     ps = ET.SubElement(root, _q("ssv", "Parameters"))
@@ -170,10 +172,10 @@ def export_ssp(scenario: Any, system: SystemDescription, out: Path, *,
     problems = fmu_file_problems({role: c.path for role, c in system.components.items()})
     if problems:
         raise SspError("export-ssp: " + "; ".join(problems))
-    variables: dict[str, dict[str, _Var]] = {}
+    variables: dict[str, dict[str, FmuScalar]] = {}
     units: dict[str, Any] = {}
     for role, comp in system.components.items():
-        variables[role], md = _variables(Path(comp.path))
+        variables[role], md = fmu_scalars(Path(comp.path))
         for ud in md.unitDefinitions:
             units.setdefault(ud.name, ud.baseUnit)
     conns = [c for c in system.connections if not c.optional
@@ -193,10 +195,10 @@ def export_ssp(scenario: Any, system: SystemDescription, out: Path, *,
                             "source": src})
         cs = ET.SubElement(el, _q("ssd", "Connectors"))
         for v in sorted(variables[role].values(), key=lambda v: v.vr):
-            if v.causality not in _KIND:
+            if v.causality not in CONNECTOR_KIND:
                 continue
             c = ET.SubElement(cs, _q("ssd", "Connector"), {"name": v.name,
-                                                           "kind": _KIND[v.causality]})
+                                                           "kind": CONNECTOR_KIND[v.causality]})
             attrs = {"unit": v.unit} if v.type == "Real" and v.unit else {}
             ET.SubElement(c, _q("ssc", v.type), attrs)
             if attrs:
@@ -292,7 +294,7 @@ def _system_structure(zf: zipfile.ZipFile, names: set[str],
 
 
 def _extract_fmu(el: ET.Element, zf: zipfile.ZipFile, names: set[str], workdir: Path,
-                 problems: list[str]) -> tuple[Path, dict[str, _Var]] | None:
+                 problems: list[str]) -> tuple[Path, dict[str, FmuScalar]] | None:
     """A component's FMU written to ``workdir/<role>/`` and its variables, or None (the
     problem appended) when it is not in the package or not a readable FMU."""
     role, src = el.get("name", ""), el.get("source", "")
@@ -305,14 +307,14 @@ def _extract_fmu(el: ET.Element, zf: zipfile.ZipFile, names: set[str], workdir: 
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_bytes(zf.read(src))
     try:
-        fvars, _md = _variables(dest)
+        fvars, _md = fmu_scalars(dest)
     except Exception as exc:
         problems.append(f"component {role!r}: {src} is not a readable FMU: {exc}")
         return None
     return dest, fvars
 
 
-def _connectors(el: ET.Element, fvars: Mapping[str, _Var],
+def _connectors(el: ET.Element, fvars: Mapping[str, FmuScalar],
                 problems: list[str]) -> dict[str, tuple[str, str | None]]:
     """A component's connectors (name -> kind, unit), each checked against its FMU
     variable (exists, kind matches the causality, same unit)."""
@@ -328,7 +330,7 @@ def _connectors(el: ET.Element, fvars: Mapping[str, _Var],
             problems.append(f"component {role!r}: connector {cname!r} is not a "
                             f"variable of {Path(src).name}")
             continue
-        if _KIND.get(v.causality) != kind:
+        if CONNECTOR_KIND.get(v.causality) != kind:
             problems.append(f"component {role!r}: connector {cname!r} has kind "
                             f"{kind!r}; the FMU variable's causality is {v.causality!r}")
         if unit is not None and v.unit is not None and unit != v.unit:
@@ -357,7 +359,8 @@ def _parameter_sets(el: ET.Element, zf: zipfile.ZipFile, names: set[str],
 
 
 def _parameter_value(role: str, src: str, sname: str, p: ET.Element,
-                     fvars: Mapping[str, _Var], problems: list[str]) -> tuple[_Var, Any] | None:
+                     fvars: Mapping[str, FmuScalar],
+                     problems: list[str]) -> tuple[FmuScalar, Any] | None:
     """One ``ssv:Parameter`` as (its FMU variable, its value), or None (the problem
     appended): not a parameter of the FMU, no value, another unit, not of the type."""
     pname = p.get("name", "")
@@ -391,7 +394,7 @@ def _parameter_value(role: str, src: str, sname: str, p: ET.Element,
 
 
 def _parameters(el: ET.Element, zf: zipfile.ZipFile, names: set[str],
-                fvars: Mapping[str, _Var], problems: list[str]) -> dict[str, Any]:
+                fvars: Mapping[str, FmuScalar], problems: list[str]) -> dict[str, Any]:
     """A component's parameter values from its parameter sets (vector elements
     ``name[i]`` gathered into lists)."""
     role, src = el.get("name", ""), el.get("source", "")
@@ -412,7 +415,7 @@ def _parameters(el: ET.Element, zf: zipfile.ZipFile, names: set[str],
     return params
 
 
-def _connections(system: ET.Element, variables: Mapping[str, Mapping[str, _Var]],
+def _connections(system: ET.Element, variables: Mapping[str, Mapping[str, FmuScalar]],
                  connectors: Mapping[str, Mapping[str, tuple[str, str | None]]],
                  unloaded: set[str], problems: list[str]) -> list[Connection]:
     """The SSD's connections, scalar by scalar, grouped back into rows (output -> input,
@@ -486,7 +489,7 @@ def load_ssp(path: Path, workdir: Path) -> tuple[SystemDescription, bytes | None
         #: components of the SSD whose FMU is missing or unreadable: reported once, and
         #: their connections are not reported again (one problem per cause)
         unloaded: set[str] = set()
-        variables: dict[str, dict[str, _Var]] = {}
+        variables: dict[str, dict[str, FmuScalar]] = {}
         connectors: dict[str, dict[str, tuple[str, str | None]]] = {}
         workdir = Path(workdir)
         workdir.mkdir(parents=True, exist_ok=True)
