@@ -75,7 +75,8 @@ def run_scenario(scenario: Scenario, *, policy: StepPolicy | None = None,
     """Run ``scenario`` by co-simulation; see the module docstring.
 
     ``system``: run this system instead of :func:`build_system`'s (an SSP package's,
-    :func:`~railcosim.orchestrator.exchange.ssp.load_ssp_run`); the scenario gives the run settings.
+    :func:`~railcosim.orchestrator.exchange.ssp_load.load_ssp_run`); the scenario gives the
+    run settings.
     """
     if scenario.engine == "reference":
         if system is not None:

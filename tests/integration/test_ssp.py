@@ -10,13 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from railcosim.orchestrator.cli import app
-from railcosim.orchestrator.exchange.ssp import (
-    SspError,
-    export_ssp,
-    load_ssp,
-    load_ssp_run,
-    validate_ssp,
-)
+from railcosim.orchestrator.exchange.ssp import SspError, export_ssp, validate_ssp
+from railcosim.orchestrator.exchange.ssp_load import load_ssp, load_ssp_run
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 
