@@ -16,6 +16,8 @@ from .interrupt import EXIT_INTERRUPTED
 def main() -> None:
     """Console-script entry point."""
     try:
+        # deferred: typer and every subcommand module, so that a Ctrl-C while they load
+        # is answered with one line (module docstring)
         from .cli import app
     except KeyboardInterrupt:
         sys.stderr.write("railcosim: interrupted while starting; nothing was done\n")

@@ -50,6 +50,7 @@ app = typer.Typer(
 
 def _version(value: bool) -> None:
     if value:
+        # deferred: importlib.metadata (only --version reads it; it would add to every start-up)
         from importlib.metadata import PackageNotFoundError, version
 
         try:

@@ -6,7 +6,13 @@ from pathlib import Path
 
 import typer
 
+from railcosim.fmus.buildtools.fmu_validate import validate as validate_fmu
+from railcosim.fmus.buildtools.fmu_validate import verdict_text
+
+from ..errors import RailcosimError
 from .app import app
+from .common import fail, parse_sets
+from .output_check import output_file
 
 
 @app.command("export-fmu")
@@ -23,11 +29,9 @@ def export_fmu_cmd(
 
     Run it with `fmpy simulate system.fmu`; its parameters are the scenario's
     values under `<role>.<name>`, its outputs every FMU output as `<role>.<name>`."""
-    from ..errors import RailcosimError
+    # deferred: scipy (container_export and study.scenario import it via fmus/wheelrail)
     from ..exchange.container_export import STEP_S, export_container, exposed_names
     from ..study.scenario import load_scenario
-    from .common import fail, parse_sets
-    from .output_check import output_file
 
     overrides = parse_sets(set_)
     try:
@@ -40,9 +44,6 @@ def export_fmu_cmd(
     typer.echo(f"wrote {path}: {len(params)} parameters, {len(outputs)} outputs; "
                f"fixed step {STEP_S:g} s, stop time {sc.t_end_s:g} s")
     if validate:  # the check `railcosim validate` applies to it
-        from railcosim.fmus.buildtools.fmu_validate import validate as validate_fmu
-        from railcosim.fmus.buildtools.fmu_validate import verdict_text
-
         verdict = validate_fmu(path)
         if not verdict.compliant:
             raise fail(verdict_text(verdict), 1)

@@ -6,8 +6,21 @@ from pathlib import Path
 
 import typer
 
+from railcosim.fmus.buildtools import fmu_build
+from railcosim.fmus.buildtools.fmu_validate import validate as validate_one
+from railcosim.fmus.buildtools.fmu_validate import verdict_text
+from railcosim.fmus.buildtools.interfaces_doc import update
+
+from ..cosim.fmu_instance import rows_of
+from ..cosim.fmu_unpack import remove_stale_unpacked
+from ..cosim.interface_check import connections_made, fmu_file_problems
+from ..cosim.system import default_system
+from ..cosim.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
+from ..errors import RailcosimError
+from ..study import locations
 from .app import app
 from .common import fail
+from .output_check import output_dir, output_file
 
 DEFAULT_FMU_DIR = Path("build/fmus")
 
@@ -20,18 +33,11 @@ def build(
                              help="destination folder"),
 ) -> None:
     """Build the FMUs (Track, TrackIrregular, WheelRail, Vehicle) into build/fmus/."""
-    from railcosim.fmus.buildtools.fmu_build import FmuBuildError, build_all
-
-    from ..errors import RailcosimError
-    from .output_check import output_dir
-
     try:
         output_dir(out, "--out")
-        paths = build_all(out, fmu or None)
-    except (FmuBuildError, RailcosimError) as exc:
+        paths = fmu_build.build_all(out, fmu or None)
+    except (fmu_build.FmuBuildError, RailcosimError) as exc:
         raise fail(str(exc)) from exc
-    from ..cosim.fmu_unpack import remove_stale_unpacked
-
     for p in paths:
         remove_stale_unpacked(p)
         typer.echo(f"built {p} ({p.stat().st_size / 1024:.0f} KiB)")
@@ -47,9 +53,6 @@ def validate(
 ) -> None:
     """Check FMUs with fmpy's validator and railcosim's interface promises, and the
     wiring of a system (the default one, or --scenario's) for algebraic loops."""
-    from railcosim.fmus.buildtools.fmu_validate import validate as validate_one
-    from railcosim.fmus.buildtools.fmu_validate import verdict_text
-
     paths = fmus or sorted(DEFAULT_FMU_DIR.glob("*.fmu"))
     if not paths and scenario is None:
         raise fail(f"no FMU given and none in {DEFAULT_FMU_DIR}/ (run `railcosim build`)")
@@ -67,15 +70,10 @@ def validate(
 def _check_wiring(scenario: Path | None) -> int:
     """Print the verdict on a system's wiring (the default system of build/fmus/ when
     ``scenario`` is None); 1 if it closes an algebraic loop or cannot be read, else 0."""
-    from fmpy import read_model_description
+    from fmpy import read_model_description  # deferred: fmpy (cli/ loads for --help)
 
-    from ..cosim.fmu_instance import rows_of
-    from ..cosim.interface_check import connections_made, fmu_file_problems
-    from ..cosim.system import default_system
-    from ..cosim.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
-    from ..errors import RailcosimError
-    from ..study.runner import build_system
-    from ..study.scenario import load_scenario
+    from ..study.runner import build_system  # deferred: scipy (via study.scenario)
+    from ..study.scenario import load_scenario  # deferred: scipy (via fmus/wheelrail)
 
     try:
         system = (default_system(DEFAULT_FMU_DIR) if scenario is None
@@ -108,11 +106,6 @@ def docs_interfaces(
                               help="document to update"),
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
-    from railcosim.fmus.buildtools.interfaces_doc import update
-
-    from ..errors import RailcosimError
-    from .output_check import output_file
-
     if not path.is_file():
         raise fail(f"--path {path}: no such file (the document whose generated tables are "
                    "updated in place)")
@@ -128,18 +121,13 @@ def build_if_missing() -> None:
     """Build the FMUs into the default folder when it holds none yet (``demo`` and
     ``reproduce`` on first use of an installed railcosim: one line, then the build);
     a build failure exits 2 naming it, as ``railcosim build`` does."""
-    from railcosim.fmus.buildtools.fmu_build import FmuBuildError, build_all
-
-    from ..errors import RailcosimError
-    from ..study.locations import default_fmu_dir
-
-    where = default_fmu_dir()
+    where = locations.default_fmu_dir()
     if any(where.glob("*.fmu")):
         return
     typer.echo(f"no FMUs in {where}/ yet: building them first (`railcosim build`; "
                "a few minutes the first time, the compiled kernels are cached)", err=True)
     try:
-        for p in build_all(where, None):
+        for p in fmu_build.build_all(where, None):
             typer.echo(f"built {p} ({p.stat().st_size / 1024:.0f} KiB)", err=True)
-    except (FmuBuildError, RailcosimError) as exc:
+    except (fmu_build.FmuBuildError, RailcosimError) as exc:
         raise fail(str(exc)) from exc

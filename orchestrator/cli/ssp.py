@@ -6,7 +6,10 @@ from pathlib import Path
 
 import typer
 
+from ..errors import RailcosimError
 from .app import app
+from .common import fail, parse_sets
+from .output_check import output_file
 
 
 @app.command("export-ssp")
@@ -21,12 +24,10 @@ def export_ssp_cmd(
     """Write SystemStructure.ssd, one SSV per FMU and the FMUs into one .ssp (zip).
 
     `railcosim run system.ssp --out DIR` runs it with railcosim's master."""
-    from ..errors import RailcosimError
+    # deferred: fmpy (exchange.ssp), scipy (study.runner, study.scenario: via fmus/wheelrail)
     from ..exchange.ssp import export_ssp, parameter_set_name, validate_ssp
     from ..study.runner import build_system
     from ..study.scenario import load_scenario
-    from .common import fail, parse_sets
-    from .output_check import output_file
 
     overrides = parse_sets(set_)
     try:

@@ -11,14 +11,18 @@ runs that finished; the same command resumes). ``--study stability``
 from __future__ import annotations
 
 import enum
+import time
 from pathlib import Path
 
 import typer
 
+from ..errors import RailcosimError
 from .app import app
 from .batch import check_cluster_options, execute_with_progress, print_totals
 from .common import fail
 from .common import parse_sets as parse_common_sets
+from .output_check import output_dir
+from .sweep_stability import stability_sweep
 
 _fail = fail
 
@@ -66,17 +70,11 @@ def sweep(
 ) -> None:
     """Run a grid of scenario variants on Dask; one row per run in OUT/sweep.parquet/.csv
     (--study stability: one row per point in OUT/stability_sweep.parquet/.csv)."""
-    import time
-
-    from ..errors import RailcosimError
-    from ..study.sweep_grid import build_grid
-    from .output_check import output_dir
+    from ..study.sweep_grid import build_grid  # deferred: scipy (via study.scenario)
 
     check_cluster_options(workers, scheduler)
     sets = parse_sets(set_)
     if study is Study.stability:
-        from .sweep_stability import stability_sweep
-
         stability_sweep(scenario, vary, out, sets, workers=workers, scheduler=scheduler,
                         quiet=quiet, speeds=speeds, n_speeds=n_speeds, saturated=saturated,
                         fmu_dir=fmu_dir)

@@ -12,7 +12,10 @@ from pathlib import Path
 
 import typer
 
+from ..errors import RailcosimError
+from .batch import execute_with_progress, print_totals
 from .common import fail
+from .output_check import output_dir
 
 
 def stability_sweep(scenario: Path, vary: list[str], out: Path, sets: dict[str, str], *,
@@ -20,7 +23,7 @@ def stability_sweep(scenario: Path, vary: list[str], out: Path, sets: dict[str, 
                     speeds: str | None, n_speeds: int | None, saturated: bool,
                     fmu_dir: Path | None) -> None:
     """The command's body for ``--study stability`` (options as ``railcosim sweep``'s)."""
-    from ..errors import RailcosimError
+    # deferred: scipy (study.scenario and the stability study import it)
     from ..study.scenario import load_scenario
     from ..study.sweep_stability import (
         DEFAULT_N_SPEEDS,
@@ -34,8 +37,6 @@ def stability_sweep(scenario: Path, vary: list[str], out: Path, sets: dict[str, 
         table_lines,
         table_paths,
     )
-    from .batch import execute_with_progress, print_totals
-    from .output_check import output_dir
 
     try:
         study = make_study(speeds or DEFAULT_SPEEDS, n_speeds or DEFAULT_N_SPEEDS,

@@ -16,6 +16,8 @@ import typer
 
 from railcosim.fmus.common.units import FT
 
+from ..cosim.fmu_instance import FmuInstance
+from ..errors import RailcosimError
 from .app import app
 from .common import fail
 
@@ -29,12 +31,9 @@ def track_demo(
                              help="Track FMU to drive"),
 ) -> None:
     """Drive Track.fmu at 45 ft/s through the 150 ft spiral into the 10 deg curve."""
-    from rich.console import Console
-    from rich.markup import escape
-    from rich.table import Table
-
-    from ..cosim.fmu_instance import FmuInstance
-    from ..errors import RailcosimError
+    from rich.console import Console  # deferred: rich (not loaded by --help otherwise)
+    from rich.markup import escape  # deferred: rich
+    from rich.table import Table  # deferred: rich
 
     speed, h, t_end = 45.0 * FT, 5.0e-4, 4.0
     params = {"tangent_length": 10.0, "spiral_length": 150 * FT, "curve_degrees": 10.0,

@@ -13,6 +13,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from fmpy import read_model_description
+
 #: (unit, description) of a column.
 ColumnInfo = tuple[str, str]
 
@@ -34,8 +36,6 @@ def fmu_columns(role: str, model_description: Any) -> dict[str, ColumnInfo]:
 
 def system_columns(fmu_paths: Mapping[str, Path]) -> dict[str, ColumnInfo]:
     """The column table of every FMU of a system (role -> FMU file), time columns first."""
-    from fmpy import read_model_description
-
     out = dict(TIME_COLUMNS)
     for role, path in fmu_paths.items():
         try:

@@ -12,9 +12,12 @@ missing or mismatched variable. ``docs/interfaces.md`` lists the same rows
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+
+from railcosim.fmus.buildtools.fmu_validate import archive_problem
 
 from ..errors import InterfaceError
 from .connections import DEFAULT_CONNECTIONS, Connection
@@ -125,8 +128,6 @@ def fmu_file_problems(paths: Mapping[str, Path | str]) -> list[str]:
     """One line per role whose FMU file is missing or not a readable, undamaged FMU
     archive (``fmu_validate.archive_problem``), naming the role, the file and the cause;
     checked before any other check of the system, which would only blame the others."""
-    from railcosim.fmus.buildtools.fmu_validate import archive_problem
-
     problems = []
     for role, path in paths.items():
         if not Path(path).is_file():
@@ -189,8 +190,6 @@ def check_interface(role: str, path: str, rows: Mapping[str, Row],
 def check_parameters(role: str, path: str, rows: Mapping[str, Row],
                      parameters: Iterable[str]) -> list[str]:
     """Problems with parameters the scenario wants to set on ``role``."""
-    import difflib
-
     problems = []
     settable = sorted(n for n, r in rows.items() if r.causality in ("parameter", "input"))
     params = ", ".join(n for n in settable if rows[n].causality == "parameter")

@@ -27,17 +27,34 @@ outputs whose feedthrough inputs are already those of the new time point.
 
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 import uuid
+import zipfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from fmpy import read_model_description
+from fmpy.container_fmu.cli import create_container_fmu
+from fmpy.container_fmu.config import Component, Configuration
+from fmpy.container_fmu.config import Connection as ContainerConnection
+from fmpy.model_description import (
+    BaseUnit,
+    CoSimulation,
+    DefaultExperiment,
+    ModelDescription,
+    ModelVariable,
+    Unit,
+    Unknown,
+)
 
 from ..cosim.connections import Connection
 from ..cosim.interface_check import fmu_file_problems
 from ..cosim.system import ROLES, SystemDescription
 from ..errors import ScenarioError
+from ..study.runner import build_system
 from ..study.scenario import Scenario
 from .ssp import value_text
 
@@ -91,18 +108,6 @@ def ordered_connections(system: SystemDescription,
 def container_configuration(scenario: Scenario, system: SystemDescription,
                             step_s: float = STEP_S) -> Any:
     """fmpy's :class:`~fmpy.container_fmu.config.Configuration` of the container."""
-    from fmpy import read_model_description
-    from fmpy.container_fmu.config import Component, Configuration
-    from fmpy.container_fmu.config import Connection as ContainerConnection
-    from fmpy.model_description import (
-        BaseUnit,
-        CoSimulation,
-        DefaultExperiment,
-        ModelDescription,
-        ModelVariable,
-        Unit,
-        Unknown,
-    )
 
     roles = [r for r in ROLES if r in system.components]
     comps: dict[str, Any] = {}
@@ -198,10 +203,6 @@ def container_configuration(scenario: Scenario, system: SystemDescription,
 def export_container(scenario: Scenario, out: Path, *, fmu_dir: Path | None = None,
                      step_s: float = STEP_S) -> Path:
     """Write the scenario's system as one co-simulation FMU to ``out`` (module docstring)."""
-    from fmpy.container_fmu.cli import create_container_fmu
-
-    from ..study.runner import build_system
-
     system = build_system(scenario, fmu_dir)
     missing = fmu_file_problems({role: c.path for role, c in system.components.items()})
     if missing:
@@ -247,9 +248,6 @@ def _repack(src: Path, dst: Path) -> None:
     have one, so that the archive declared a platform it cannot run on: only the
     platforms every nested FMU has are kept (:func:`nested_platforms`). Entries
     sorted, fixed timestamps."""
-    import json
-    import zipfile
-
     with zipfile.ZipFile(src) as zin:
         names = sorted(n for n in zin.namelist() if n != "Container.zip")
         keep = nested_platforms(names)
@@ -274,7 +272,5 @@ def _repack(src: Path, dst: Path) -> None:
 
 def exposed_names(path: Path, causality: str) -> Sequence[str]:
     """Names of the container's variables of one causality (for reports and tests)."""
-    from fmpy import read_model_description
-
     return [v.name for v in read_model_description(str(path)).modelVariables
             if v.causality == causality]

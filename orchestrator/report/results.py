@@ -55,6 +55,7 @@ import numpy as np
 
 from .columns import N_WHEELSETS, lateral_force_column, outer_side, work_columns
 from .files import atomic_write, write_json
+from .plots import plot_all
 from .wear_results import scenario_coefficients, wear_columns, wear_summary
 
 SCHEMA_PATH = Path(__file__).resolve().parent / "summary.schema.json"
@@ -312,7 +313,7 @@ def timeseries_table(columns: Mapping[str, np.ndarray],
                      column_info: Mapping[str, tuple[str, str]] | None = None) -> Any:
     """The Arrow table of ``columns``, each field with ``unit`` and ``description``
     metadata, the schema with the pandas ``attrs`` (module docstring)."""
-    import pyarrow as pa
+    import pyarrow as pa  # deferred: pyarrow (reading and validating summaries need none)
 
     info = column_info or {}
     fields, arrays = [], []
@@ -330,7 +331,7 @@ def timeseries_table(columns: Mapping[str, np.ndarray],
 
 def write_timeseries(path: Path, columns: Mapping[str, np.ndarray],
                      column_info: Mapping[str, tuple[str, str]] | None = None) -> Path:
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # deferred: pyarrow
 
     table = timeseries_table(columns, column_info)
 
@@ -368,8 +369,6 @@ def write_results(result: Result, out_dir: Path, *, plots: bool = True) -> list[
     }
     written.append(write_json(out / "events.json", events))
     if plots and len(result.columns.get("t_s", ())):
-        from .plots import plot_all
-
         written.extend(plot_all(result, out))
     summary = result.summary or summarize(result)
     result.summary = summary

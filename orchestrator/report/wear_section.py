@@ -97,7 +97,7 @@ def ranking_table(runs: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:
 
 # ---------------------------------------------------------------------- figures
 def _wear_histories(run_dir: Path, side: str) -> dict[str, np.ndarray] | None:
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # deferred: pyarrow
 
     p = Path(run_dir) / "timeseries.parquet"
     if not p.is_file():
@@ -121,10 +121,10 @@ def wear_panel(run_id: str, run_dir: Path, side: str, path: Path) -> Path | None
     h = _wear_histories(run_dir, side)
     if h is None:
         return None
-    import matplotlib
+    import matplotlib  # deferred: matplotlib (Agg backend chosen before pyplot loads)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib
 
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), dpi=100, sharex=True)
     for patch, color in (("tread", "C0"), ("flange", "C3")):

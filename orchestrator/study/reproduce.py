@@ -21,8 +21,8 @@ from typing import Any
 from ..errors import ScenarioError, SweepError
 from .cluster import default_workers
 from .locations import paper_dir
-from .sweep import RunFn, execute
-from .sweep_grid import RunTask, inputs_digest
+from .sweep import RunFn, RunTask, execute
+from .sweep_grid import inputs_digest
 
 TABLE = "runs"
 #: the vehicles of the report's stability section (:func:`write_stability`)

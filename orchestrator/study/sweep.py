@@ -39,9 +39,10 @@ from typing import Any
 
 from .. import interrupt
 from ..errors import RailcosimError, SweepError
+from ..report.files import atomic_write, write_json
+from ..report.results import clear_results, write_results
 from ..report.run_folder import RUN_RECORD, read_record, read_summary
 from .cluster import make_client
-from .sweep_grid import RunTask
 
 #: the first columns of the sweep table (an empty table still has them)
 TABLE_COLUMNS = ("run_id", "status", "error", "wall_time_s", "resumed", "attempts",
@@ -51,6 +52,29 @@ ATTEMPTS_FILE = ".attempts"
 STATUS_OK, STATUS_FAILED = "ok", "failed"
 
 RunFn = Callable[[Any, Path], Mapping[str, Any]]
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One run: ``load_scenario(scenario_path, overrides)`` written into ``out_dir``.
+
+    ``params`` are the values that identify the run in the table (the varied
+    keys of a sweep, empty for a paper run); all fields are plain strings so a
+    task pickles to any worker.
+    """
+
+    run_id: str
+    scenario_path: str
+    out_dir: str
+    overrides: tuple[tuple[str, str], ...] = ()
+    params: tuple[tuple[str, str], ...] = ()
+    inputs_digest: str = ""  #: of the scenario file, overrides and FMU files (resume check)
+    #: keyword arguments of the run function beyond the scenario (a stability point's speed)
+    run_args: tuple[tuple[str, str], ...] = ()
+
+
+
+# ---------------------------------------------------------------------- keys and grid
 
 
 @dataclass
@@ -79,7 +103,8 @@ class RunRecord:
 # ---------------------------------------------------------------------- one run
 def run_and_write(scenario: Any, out_dir: Path) -> Mapping[str, Any]:
     """The default run function: :func:`run_scenario`, then write every result file."""
-    from ..report.results import clear_results, write_results
+    # deferred: scipy and numba (via study.scenario): loaded in the worker's task thread,
+    # not while Dask unpickles the task on the worker's event loop
     from .runner import run_scenario
 
     clear_results(out_dir)
@@ -120,8 +145,7 @@ def execute_task(task: RunTask, run_fn: RunFn | None = None) -> dict[str, Any]:
     is a failed run, returned as a record. Any other exception escapes so that
     Dask retries the task once (``retries=1``).
     """
-    from ..report.files import write_json
-    from .scenario import load_scenario
+    from .scenario import load_scenario  # deferred: scipy and numba (as in run_and_write)
 
     out = Path(task.out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -204,9 +228,7 @@ def table_row(record: Mapping[str, Any]) -> dict[str, Any]:
 
 def write_table(records: Iterable[Mapping[str, Any]], out_dir: Path, name: str) -> list[Path]:
     """``<name>.parquet`` and ``<name>.csv``, one row per run, written atomically."""
-    import pandas as pd
-
-    from ..report.files import atomic_write
+    import pandas as pd  # deferred: pandas (the client writes the table; workers never)
 
     rows = [table_row(r) for r in records]
     df = pd.DataFrame(rows) if rows else pd.DataFrame(columns=list(TABLE_COLUMNS))
@@ -247,13 +269,13 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
     submitted; ``on_record(record, done, total)`` is called as each run finishes (or is
     found complete). The table is rewritten after every finished run.
     """
-    from distributed import as_completed
-    from distributed.client import FutureCancelledError
+    from distributed import as_completed  # deferred: dask/distributed
+    from distributed.client import FutureCancelledError  # deferred: dask/distributed
 
     try:
-        from distributed import KilledWorker
+        from distributed import KilledWorker  # deferred: dask/distributed
     except ImportError:  # pragma: no cover - older distributed
-        from distributed.scheduler import KilledWorker
+        from distributed.scheduler import KilledWorker  # deferred: dask/distributed
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -287,8 +309,6 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
         except Exception as exc:  # escaped the run: recorded, others go on
             rec = _failure_record(task, exc, worker_died=False)
         if rec["status"] == STATUS_FAILED and not read_record(Path(task.out_dir)) == rec:
-            from ..report.files import write_json
-
             write_json(Path(task.out_dir) / RUN_RECORD, rec)
         records[task.run_id] = rec
         write_table(ordered(), out, table)

@@ -1,6 +1,7 @@
 """The grid of a sweep and the identity of a run: keys, values, run ids, input digests.
 
-:func:`build_grid` turns ``--vary key=v1,v2`` options into :class:`RunTask` s,
+:func:`build_grid` turns ``--vary key=v1,v2`` options into
+:class:`~railcosim.orchestrator.study.sweep.RunTask` s,
 validating every key and value (unknown key with the nearest valid one, empty range,
 repeated value, value rejected by the scenario schema) before anything runs. A task's
 :func:`run_id` and :func:`inputs_digest` are what a batch
@@ -15,10 +16,13 @@ import itertools
 import json
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
+from ..cosim.system import DEFAULT_FMU_FILES
 from ..errors import ScenarioError, SweepError
+from .locations import default_fmu_dir
+from .scenario import SCHEMA, load_scenario
+from .sweep import RunTask
 
 #: Shorthands accepted by ``--vary`` besides ``section.key`` and unique bare keys.
 KEY_ALIASES = {
@@ -32,31 +36,8 @@ KEY_ALIASES = {
 }
 
 
-@dataclass(frozen=True)
-class RunTask:
-    """One run: ``load_scenario(scenario_path, overrides)`` written into ``out_dir``.
-
-    ``params`` are the values that identify the run in the table (the varied
-    keys of a sweep, empty for a paper run); all fields are plain strings so a
-    task pickles to any worker.
-    """
-
-    run_id: str
-    scenario_path: str
-    out_dir: str
-    overrides: tuple[tuple[str, str], ...] = ()
-    params: tuple[tuple[str, str], ...] = ()
-    inputs_digest: str = ""  #: of the scenario file, overrides and FMU files (resume check)
-    #: keyword arguments of the run function beyond the scenario (a stability point's speed)
-    run_args: tuple[tuple[str, str], ...] = ()
-
-
-
-# ---------------------------------------------------------------------- keys and grid
 def valid_keys() -> list[str]:
     """Every ``section.key`` a scenario accepts (the ``--set`` keys)."""
-    from .scenario import SCHEMA
-
     return [f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys]
 
 
@@ -161,10 +142,6 @@ def inputs_digest(scenario_path: Path | str, overrides: Mapping[str, str]) -> st
 
     A kept result whose digest differs (scenario edited, FMUs rebuilt) is run again.
     """
-    from ..cosim.system import DEFAULT_FMU_FILES
-    from .locations import default_fmu_dir
-    from .scenario import load_scenario
-
     h = hashlib.sha1()
     path = Path(scenario_path)
     h.update(path.read_bytes())
@@ -189,8 +166,6 @@ def build_grid(scenario: Path | str, vary: Sequence[str], out_dir: Path | str,
     ``--vary`` item), then every grid point is loaded; all problems are raised
     together as one :class:`SweepError` before anything runs.
     """
-    from .scenario import load_scenario
-
     path = Path(scenario).resolve()
     sets = dict(sets or {})
     try:

@@ -40,7 +40,8 @@ from typing import Any
 
 from ..errors import ScenarioError, SweepError
 from .scenario import Scenario, load_scenario, parse_quantity
-from .sweep_grid import RunTask, axis_values, build_grid, inputs_digest, resolve_key, run_id
+from .sweep import RunTask
+from .sweep_grid import axis_values, build_grid, inputs_digest, resolve_key, run_id
 from .vehicle_overrides import vehicle_override, vehicle_problem, with_vehicle_overrides
 
 KIND = "stability"

@@ -20,6 +20,7 @@ import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from railcosim.fmus.common.parameters import ParameterError, defaults
 from railcosim.fmus.vehicle.parameter_set import (
     SCHEMA,
     VehicleParameterError,
@@ -27,10 +28,12 @@ from railcosim.fmus.vehicle.parameter_set import (
     si_spelling,
 )
 from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
+from railcosim.fmus.vehicle.parameters import vehicle_from_values
 
 from ..errors import RailcosimError
 from .parameter_binding import scenario_key
 from .scenario import Scenario
+from .stability_run import tangent_system
 
 #: the ``--set`` key of the Vehicle FMU's overrides text
 VEHICLE_OVERRIDES_KEY = "fmu.vehicle.parameters.overrides"
@@ -108,11 +111,6 @@ def vehicle_problem(sc: Scenario, fmu_dir: str | Path | None) -> str | None:
     The values go through the Vehicle's parameter table and ``vehicle_from_values``,
     the pure functions its ``configure`` runs. The speed is left out: a stability point
     sets it in the linear model, over a range the run's bound does not cover."""
-    from railcosim.fmus.common.parameters import ParameterError, defaults
-    from railcosim.fmus.vehicle.parameters import vehicle_from_values
-
-    from .stability_run import tangent_system
-
     system = tangent_system(sc, fmu_dir=None if fmu_dir is None else Path(fmu_dir))
     values = defaults(VEHICLE_PARAMETERS)
     values.update({k: v for k, v in system.components["vehicle"].parameters.items()
