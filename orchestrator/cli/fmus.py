@@ -6,18 +6,10 @@ from pathlib import Path
 
 import typer
 
-from railcosim.fmus.buildtools import fmu_build
 from railcosim.fmus.buildtools.fmu_validate import validate as validate_one
 from railcosim.fmus.buildtools.fmu_validate import verdict_text
-from railcosim.fmus.buildtools.interfaces_doc import update
 
-from ..cosim.fmu_instance import rows_of
-from ..cosim.fmu_unpack import remove_stale_unpacked
-from ..cosim.interface_check import connections_made, fmu_file_problems
-from ..cosim.system import default_system
-from ..cosim.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
 from ..errors import RailcosimError
-from ..study import locations
 from .app import app
 from .common import fail
 from .output_check import output_dir, output_file
@@ -33,6 +25,12 @@ def build(
                              help="destination folder"),
 ) -> None:
     """Build the FMUs (Track, TrackIrregular, WheelRail, Vehicle) into build/fmus/."""
+    # deferred: the build tools (registry, runtime, XML writer) and the FMU unpacker,
+    # which would add about 0.4 s (load 10) to every start-up, `railcosim --help` too
+    from railcosim.fmus.buildtools import fmu_build
+
+    from ..cosim.fmu_unpack import remove_stale_unpacked
+
     try:
         output_dir(out, "--out")
         paths = fmu_build.build_all(out, fmu or None)
@@ -72,6 +70,11 @@ def _check_wiring(scenario: Path | None) -> int:
     ``scenario`` is None); 1 if it closes an algebraic loop or cannot be read, else 0."""
     from fmpy import read_model_description  # deferred: fmpy (cli/ loads for --help)
 
+    # deferred: the master's modules (as in build), off every start-up
+    from ..cosim.fmu_instance import rows_of
+    from ..cosim.interface_check import connections_made, fmu_file_problems
+    from ..cosim.system import default_system
+    from ..cosim.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
     from ..study.runner import build_system  # deferred: scipy (via study.scenario)
     from ..study.scenario import load_scenario  # deferred: scipy (via fmus/wheelrail)
 
@@ -106,6 +109,8 @@ def docs_interfaces(
                               help="document to update"),
 ) -> None:
     """Regenerate the FMU variable tables in docs/interfaces.md from the code."""
+    from railcosim.fmus.buildtools.interfaces_doc import update  # deferred: as in build
+
     if not path.is_file():
         raise fail(f"--path {path}: no such file (the document whose generated tables are "
                    "updated in place)")
@@ -121,6 +126,10 @@ def build_if_missing() -> None:
     """Build the FMUs into the default folder when it holds none yet (``demo`` and
     ``reproduce`` on first use of an installed railcosim: one line, then the build);
     a build failure exits 2 naming it, as ``railcosim build`` does."""
+    from railcosim.fmus.buildtools import fmu_build  # deferred: as in build
+
+    from ..study import locations  # deferred: importlib.resources, off every start-up
+
     where = locations.default_fmu_dir()
     if any(where.glob("*.fmu")):
         return

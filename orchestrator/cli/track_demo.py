@@ -16,7 +16,6 @@ import typer
 
 from railcosim.fmus.common.units import FT
 
-from ..cosim.fmu_instance import FmuInstance
 from ..errors import RailcosimError
 from .app import app
 from .common import fail
@@ -34,6 +33,8 @@ def track_demo(
     from rich.console import Console  # deferred: rich (not loaded by --help otherwise)
     from rich.markup import escape  # deferred: rich
     from rich.table import Table  # deferred: rich
+
+    from ..cosim.fmu_instance import FmuInstance  # deferred: the master's modules (cli/fmus.py)
 
     speed, h, t_end = 45.0 * FT, 5.0e-4, 4.0
     params = {"tangent_length": 10.0, "spiral_length": 150 * FT, "curve_degrees": 10.0,
