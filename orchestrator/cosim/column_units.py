@@ -13,6 +13,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from fmpy import read_model_description
+
 #: (unit, description) of a column.
 ColumnInfo = tuple[str, str]
 
@@ -34,8 +36,6 @@ def fmu_columns(role: str, model_description: Any) -> dict[str, ColumnInfo]:
 
 def system_columns(fmu_paths: Mapping[str, Path]) -> dict[str, ColumnInfo]:
     """The column table of every FMU of a system (role -> FMU file), time columns first."""
-    from fmpy import read_model_description
-
     out = dict(TIME_COLUMNS)
     for role, path in fmu_paths.items():
         try:
@@ -44,8 +44,3 @@ def system_columns(fmu_paths: Mapping[str, Path]) -> dict[str, ColumnInfo]:
             continue
         out.update(fmu_columns(role, md))
     return out
-
-
-def for_columns(names: Any, table: Mapping[str, ColumnInfo]) -> dict[str, ColumnInfo]:
-    """The entries of ``table`` for ``names`` (a column the table lacks: unit ``""``)."""
-    return {n: table.get(n, ("", "")) for n in names}

@@ -74,11 +74,6 @@ def status_error(function: str, status: int) -> Exception:
     return FMICallException(function=function, status=status)
 
 
-def instances_created() -> int:
-    """How many FMU instances this process has created."""
-    return _CREATED[0]
-
-
 def count_instances(n: int) -> None:
     """Count ``n`` FMU instances another host (libcosim in this process) created."""
     _CREATED[0] += n
