@@ -214,7 +214,6 @@ CONTRACT_NAMES = {
 KNOWN_BREACHES = {
     ("orchestrator.engines", "orchestrator.study"): "engines",
     ("orchestrator.engines", "orchestrator.exchange"): "engines",
-    ("orchestrator.report", "orchestrator.study"): "orchside",
 }
 
 
