@@ -78,20 +78,6 @@ def fra_coefficients(track_class: int) -> tuple[float, float, float, float]:
     return a_v * CM2, a_a * CM2, om_s, om_c
 
 
-def alignment_psd(omega: np.ndarray, track_class: int) -> np.ndarray:
-    """One-sided alignment PSD ``S_a(Ω)`` [m²/(rad/m)] at ``Ω`` [rad/m] (T-9)."""
-    _, a_a, _, om_c = fra_coefficients(track_class)
-    w2 = np.asarray(omega, dtype=float) ** 2
-    return K_FRA * a_a * om_c**2 / (w2 * (w2 + om_c**2))
-
-
-def gauge_psd(omega: np.ndarray, track_class: int) -> np.ndarray:
-    """One-sided gauge-variation PSD ``S_g(Ω)`` [m²/(rad/m)] at ``Ω`` [rad/m] (T-10)."""
-    a_v, _, om_s, om_c = fra_coefficients(track_class)
-    w2 = np.asarray(omega, dtype=float) ** 2
-    return 4.0 * K_FRA * a_v * om_c**2 / ((w2 + om_c**2) * (w2 + om_s**2))
-
-
 def _alignment_primitive(omega: np.ndarray, track_class: int) -> np.ndarray:
     # Ω_c²/(Ω²(Ω²+Ω_c²)) = 1/Ω² − 1/(Ω²+Ω_c²)
     _, a_a, _, om_c = fra_coefficients(track_class)
@@ -107,17 +93,6 @@ def _gauge_primitive(omega: np.ndarray, track_class: int) -> np.ndarray:
     # 1/((Ω²+a²)(Ω²+b²)) = (1/(Ω²+a²) − 1/(Ω²+b²)) / (b² − a²)
     return c * (np.arctan(omega / om_c) / om_c - np.arctan(omega / om_s) / om_s) / (
         om_s**2 - om_c**2)
-
-
-def band_variance(kind: str, track_class: int, wavelength_min: float,
-                  wavelength_max: float) -> float:
-    """Variance [m²] of ``kind`` ('alignment' | 'gauge') over a wavelength band (T-12).
-
-    ``σ² = ∫ S(Ω) dΩ`` from ``Ω = 2π/λ_max`` to ``2π/λ_min`` (one-sided PSD).
-    """
-    prim = {"alignment": _alignment_primitive, "gauge": _gauge_primitive}[kind]
-    lo, hi = 2 * math.pi / wavelength_max, 2 * math.pi / wavelength_min
-    return float(prim(np.array(hi), track_class) - prim(np.array(lo), track_class))
 
 
 # ---------------------------------------------------------------------- run-in

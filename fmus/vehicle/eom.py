@@ -61,7 +61,6 @@ from .layout import (
 from .parameter_set import VehicleParams
 from .steering import steering_offset_gradient, truck_sign
 from .suspension import (
-    hardening_energy,
     spring_damper_force,
     spring_pair_coefficients,
     yaw_spring_pair_moment,
@@ -393,33 +392,6 @@ def wheel_loads(x: np.ndarray, inputs: VehicleInputs,
     """
     f = element_forces(x, inputs, params)
     return f["Q_L"], f["Q_R"]
-
-
-def potential_energy(x: np.ndarray, inputs: VehicleInputs, params: VehicleParams) -> float:
-    """Elastic plus gravitational potential energy [J] (tangent track; for V-21 checks).
-
-    Springs (with hardening), interaxle springs, and the pendulum term
-    ``-m_c a_z h_cs phi_c^2 / 2`` whose gradient is the destabilising roll moment of V-17.
-    """
-    p = params
-    fr = frame_terms(inputs, p)
-    st = structure(p)
-    d = st.D @ x[0:N_POS] + fr.d0
-    e = 2.0 * p.k_py * np.sum(hardening_energy(d[ROW_PY], p.py_breakpoints,
-                                               p.py_slope_ratios))
-    e += 2.0 * p.k_px * np.sum(hardening_energy(p.d_p * d[ROW_PZ], p.px_breakpoints,
-                                                p.px_slope_ratios))
-    lin = slice(ROW_SY.start, N_ROWS)
-    e += 0.5 * np.sum(st.k_el[lin] * d[lin] ** 2)
-    e -= 0.5 * fr.pend * x[I_FC] ** 2
-    return float(e)
-
-
-def kinetic_energy(x: np.ndarray, params: VehicleParams) -> float:
-    """Kinetic energy of the body motions in the track-following frames [J] (V-21)."""
-    v = x[N_POS:2 * N_POS]
-    return float(0.5 * (np.sum(structure(params).mass * v**2)
-                        + params.I_wy * np.sum(x[SL_OMEGA] ** 2)))
 
 
 #: Physical bounds of the states (model.md §3.8): beyond them the integration has diverged.

@@ -47,25 +47,6 @@ def hardening_shape(
     return np.sign(d) * out
 
 
-def hardening_energy(
-    delta: np.ndarray | float,
-    breakpoints: Sequence[float] = (),
-    slope_ratios: Sequence[float] = (),
-) -> np.ndarray:
-    """Strain energy per unit base stiffness of :func:`hardening_shape` [m^2] (V-4).
-
-    ``E(delta) = delta^2/2 + sum_n (r_n - r_{n-1}) * max(|delta| - d_n, 0)^2 / 2``,
-    so that ``dE/d delta = H(delta)``.
-    """
-    d = np.asarray(delta, dtype=float)
-    out = 0.5 * d * d
-    prev = 1.0
-    for dn, rn in zip(breakpoints, slope_ratios, strict=True):
-        out = out + 0.5 * (rn - prev) * np.maximum(np.abs(d) - dn, 0.0) ** 2
-        prev = rn
-    return out
-
-
 def spring_damper_force(
     k: float,
     c: float,

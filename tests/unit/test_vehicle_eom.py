@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy import linalg
 from scipy.integrate import quad
+from vehicle_energy import kinetic_energy, potential_energy
 
 from railcosim.fmus.vehicle.eom import (
     N_STATES,
@@ -21,8 +22,6 @@ from railcosim.fmus.vehicle.eom import (
     derivatives,
     element_forces,
     initial_state,
-    kinetic_energy,
-    potential_energy,
     station_positions,
     wheel_loads,
 )

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from vehicle_energy import hardening_energy
 
 from railcosim.fmus.vehicle.suspension import (
     friction_damper_moment,
-    hardening_energy,
     hardening_shape,
     spring_damper_force,
     yaw_spring_pair_moment,

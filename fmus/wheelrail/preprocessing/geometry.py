@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..geometry_table import POINT_FIELDS, SIDES, ContactTable, columns
+from ..geometry_table import POINT_FIELDS, ContactTable, columns
 from .profiles import IN, Profile, ProfileError, wheel_back_offset
 
 #: gap tolerance below which a second local minimum counts as a contact point [m]
@@ -481,7 +481,3 @@ def centred_pair(wheel: Profile, rail: Profile, r_centred: float = 14.0 * IN,
     s_c = sol.minima(0.0, phi, 1)[0][1]
     dz = float(wheel.z_at(s_c))
     return PairSetup(wheel, rail, r0=r_centred - dz, **setup_kw)
-
-
-def side_names() -> tuple[str, str]:
-    return SIDES
