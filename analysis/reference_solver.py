@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from railcosim.fmus.common.parameters import Param, check, defaults
+from railcosim.fmus.common.stations import N_WHEELSETS as N_WS
 from railcosim.fmus.track.geometry import layout_from_values
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.eom import (
@@ -70,7 +71,6 @@ from railcosim.orchestrator.errors import CoSimulationError
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
-N_WS = 4
 N_RAIL = 2 * N_WS
 N_X = N_STATES + N_RAIL
 

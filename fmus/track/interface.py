@@ -5,8 +5,9 @@ The parameters are the rows of ``parameters.py``.
 
 from __future__ import annotations
 
+from ..common.stations import N_STATIONS, N_WHEELSETS
 from ..common.variables import Var
-from .parameters import N_STATIONS, N_WHEELSETS, PARAMETERS
+from .parameters import PARAMETERS
 
 _W = N_WHEELSETS
 _S = N_STATIONS

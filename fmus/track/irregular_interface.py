@@ -9,8 +9,8 @@ the contact FMU adds to its elastic rail displacements.
 
 from __future__ import annotations
 
+from ..common.stations import N_WHEELSETS
 from ..common.variables import Var
-from .interface import N_WHEELSETS
 from .interface import VARIABLES as TRACK_VARIABLES
 
 _W = N_WHEELSETS

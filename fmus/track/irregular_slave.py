@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.slave_base import FmuInputError, StateArray
-from .interface import N_WHEELSETS
+from ..common.stations import N_WHEELSETS
 from .irregular_interface import VARIABLES
 from .irregularity import (
     Irregularity,

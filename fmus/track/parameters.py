@@ -17,10 +17,8 @@ from __future__ import annotations
 from ..common.operating_point import TANGENT_LENGTH
 from ..common.parameters import Bounds, Param, rows
 from ..common.rails import C_RAIL, K_RAIL
+from ..common.stations import N_STATIONS, N_WHEELSETS
 from ..common.units import FT, IN
-
-N_WHEELSETS = 4  #: wheelsets the built FMU serves (structural: fixed at build)
-N_STATIONS = N_WHEELSETS + 3  #: wheelsets, truck 1, truck 2, carbody
 
 LAYOUTS = ("curve", "tangent")
 HANDS = ("left", "right")

@@ -15,13 +15,14 @@ import numpy as np
 from ..common import jit
 from ..common.parameters import ParameterError, check
 from ..common.slave_base import FmuInputError, ModelSlave, Volatile
+from ..common.stations import N_WHEELSETS
 from .geometry import (
     GEOMETRY_OUTPUTS,
     TrackParameterError,
     layout_from_values,
     station_geometry,
 )
-from .interface import N_WHEELSETS, VARIABLES
+from .interface import VARIABLES
 from .kernels import track_outputs
 from .parameters import PARAMETERS
 

@@ -5,8 +5,9 @@ The parameters are the rows of ``parameters.py``.
 
 from __future__ import annotations
 
+from ..common.stations import N_STATIONS, N_TRUCKS, N_WHEELSETS
 from ..common.variables import Var
-from .parameters import N_STATIONS, N_TRUCKS, N_WHEELSETS, PARAMETERS
+from .parameters import PARAMETERS
 
 _W, _T, _S = N_WHEELSETS, N_TRUCKS, N_STATIONS
 _GEOM = ("kappa", "dkappa_ds", "phi_se", "dphi_se_ds")

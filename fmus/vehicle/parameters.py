@@ -18,6 +18,7 @@ from typing import Any
 from ..common.operating_point import SPEED, TANGENT_LENGTH
 from ..common.parameters import Bounds, Param, ParameterError, check, plain
 from ..common.profiles import PROFILES
+from ..common.stations import N_STATIONS, N_WHEELSETS
 from ..common.units import FT, LBF
 from .band import band_step_limit
 from .parameter_set import (
@@ -28,10 +29,6 @@ from .parameter_set import (
     load_params,
     parse_override,
 )
-
-N_WHEELSETS = 4  #: wheelsets (structural)
-N_TRUCKS = 2
-N_STATIONS = 7  #: wheelsets 1..4, truck 1, truck 2, carbody
 
 PARAMETERS: tuple[Param, ...] = (
     Param("truck_design", type="String", default=TRUCK_DESIGNS[0], choices=TRUCK_DESIGNS,

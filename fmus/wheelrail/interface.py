@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from ..common.operating_point import ROLLING_RADIUS, SPEED, STATIC_WHEEL_LOAD
 from ..common.rails import C_RAIL, K_RAIL
+from ..common.stations import N_WHEELSETS
 from ..common.variables import Var
-from .parameters import N_WHEELSETS, PARAMETERS
+from .parameters import PARAMETERS
 
 _W = N_WHEELSETS
 

@@ -16,10 +16,9 @@ from typing import Any
 
 from ..common.parameters import Bounds, Param, check, plain
 from ..common.profiles import PROFILES
+from ..common.stations import N_WHEELSETS
 from .contact_procedure import CREEP_LAWS, ContactParams
 from .geometry_table import Materials, RuntimeTable, load_table
-
-N_WHEELSETS = 4  #: wheelsets the built FMU serves (structural: fixed at build)
 
 PARAMETERS: tuple[Param, ...] = (
     Param("profile_pair", type="String", default=PROFILES[0], choices=PROFILES,

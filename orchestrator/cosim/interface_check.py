@@ -16,12 +16,11 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from railcosim.fmus.common.stations import N_STATIONS, N_WHEELSETS
+
 from ..errors import InterfaceError
 from .connections import DEFAULT_CONNECTIONS, Connection
 from .fmu_instance import Row
-
-N_WHEELSETS = 4
-N_STATIONS = 7
 
 #: Unit and size of every coupling row (docs/model.md §0; SI).
 ROW_INFO: Mapping[str, tuple[str, int]] = {

@@ -12,8 +12,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-N_WHEELSETS = 4
-
 #: Candidate names of the per-patch contact work rows of the wheelrail role, per
 #: wheel side; the first family whose columns exist is used (summed per wheel).
 WORK_FAMILIES: tuple[tuple[str, ...], ...] = (

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.common import jit
+from railcosim.fmus.common.stations import N_WHEELSETS as N_WS
 from railcosim.fmus.wheelrail.contact_kernels import (
     KIN_FIELDS,
     CompiledContact,
@@ -32,7 +33,6 @@ from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5
-N_WS = 4
 
 
 @pytest.fixture(scope="module", params=["new_aar", "heumann"])
