@@ -79,7 +79,7 @@ class AffineStep:
 
 
 @dataclass(frozen=True)
-class _Constant:
+class ParameterMatrices:
     """The parts of V-24 fixed by the parameter set."""
 
     A_T: np.ndarray  # transposed state matrix of the linear element laws (friction rows
@@ -90,12 +90,12 @@ class _Constant:
     C: np.ndarray  # (18,) linear damping of each row, friction rows zeroed
 
 
-_CONSTANT: dict[int, tuple[VehicleParams, _Constant]] = {}
+_MATRICES: dict[int, tuple[VehicleParams, ParameterMatrices]] = {}
 
 
-def _constant_part(p: VehicleParams) -> _Constant:
+def parameter_matrices(p: VehicleParams) -> ParameterMatrices:
     """State matrix of the linear element laws, W and B of one parameter set (cached)."""
-    hit = _CONSTANT.get(id(p))
+    hit = _MATRICES.get(id(p))
     if hit is not None and hit[0] is p:
         return hit[1]
     st = structure(p)
@@ -111,10 +111,10 @@ def _constant_part(p: VehicleParams) -> _Constant:
     W[:, _V] = st.D[ROW_FZ]
     B = np.zeros((N_STATES, N_TR))
     B[_V] = st.inv_m[:, None] * st.DT_neg[:, ROW_FZ]
-    const = _Constant(A_T=np.ascontiguousarray(A.T), W=W, B=B, K=K, C=C)
-    if len(_CONSTANT) > 64:
-        _CONSTANT.clear()
-    _CONSTANT[id(p)] = (p, const)
+    const = ParameterMatrices(A_T=np.ascontiguousarray(A.T), W=W, B=B, K=K, C=C)
+    if len(_MATRICES) > 64:
+        _MATRICES.clear()
+    _MATRICES[id(p)] = (p, const)
     return const
 
 
@@ -126,7 +126,7 @@ def affine_step(fr: FrameTerms, p: VehicleParams) -> AffineStep:
     st = structure(p)
     if st.hardening:
         raise ValueError("affine_step: the hardening primary springs are not affine")
-    const = _constant_part(p)
+    const = parameter_matrices(p)
     none = np.zeros(N_POS)
     j_in = none if fr.j_in is None else fr.j_in
     j_pos = none if fr.j_pos is None else fr.j_pos

@@ -35,7 +35,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..common.jit import njit
-from .affine import _constant_part
+from .affine import parameter_matrices
 from .eom import STATE_BOUNDS, structure
 from .layout import INPUT_ROWS as INPUT_ROWS  # the slave's and tests' names
 from .layout import N_OUTPUTS as N_OUTPUTS
@@ -102,8 +102,8 @@ class KernelModel:
 
     @classmethod
     def of(cls, p: VehicleParams) -> KernelModel:
-        """From the numpy path's own constant matrices (``structure``, ``_constant_part``)."""
-        st, const = structure(p), _constant_part(p)
+        """From the numpy path's own constant matrices (``structure``, ``parameter_matrices``)."""
+        st, const = structure(p), parameter_matrices(p)
         if st.hardening:
             raise ValueError("vehicle kernels: the hardening primary springs are not affine")
         return cls(A0_T=const.A_T.copy(), W=const.W.copy(), B=const.B.copy(),
