@@ -17,7 +17,7 @@ from __future__ import annotations
 from ..common.operating_point import TANGENT_LENGTH
 from ..common.parameters import Bounds, Param, rows
 from ..common.rails import C_RAIL, K_RAIL
-from ..common.stations import N_STATIONS, N_WHEELSETS
+from ..common.stations import N_STATIONS_PARAM, N_WHEELSETS_PARAM
 from ..common.units import FT, IN
 
 LAYOUTS = ("curve", "tangent")
@@ -25,7 +25,6 @@ HANDS = ("left", "right")
 #: the length of a spiral: > 0 and at most 2000 m (no railway transition comes near;
 #: a larger value is a unit mistake); the layout also bounds it by pi R
 _SPIRAL = Bounds(0.0, 2000.0)
-_STRUCTURAL = "structural size of this build; rebuild with another size"
 
 PARAMETERS: tuple[Param, ...] = (
     Param("layout", type="String", default="curve", choices=LAYOUTS,
@@ -58,12 +57,8 @@ PARAMETERS: tuple[Param, ...] = (
           bounds=Bounds(1.0, 2.0)),
     K_RAIL,
     C_RAIL,
-    Param("n_wheelsets", type="Integer", default=N_WHEELSETS, choices=(N_WHEELSETS,),
-          why=_STRUCTURAL,
-          description=f"number of wheelsets (structural; this build: {N_WHEELSETS})"),
-    Param("n_stations", type="Integer", default=N_STATIONS, choices=(N_STATIONS,),
-          why=_STRUCTURAL,
-          description=f"number of stations (structural; this build: {N_STATIONS})"),
+    N_WHEELSETS_PARAM,
+    N_STATIONS_PARAM,
 )
 
 #: the rows by name

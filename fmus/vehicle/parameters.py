@@ -18,7 +18,7 @@ from typing import Any
 from ..common.operating_point import SPEED, TANGENT_LENGTH
 from ..common.parameters import Bounds, Param, ParameterError, check, plain
 from ..common.profiles import PROFILES
-from ..common.stations import N_STATIONS, N_WHEELSETS
+from ..common.stations import N_STATIONS_PARAM, N_WHEELSETS_PARAM
 from ..common.units import FT, LBF
 from .band import band_step_limit
 from .parameter_set import (
@@ -57,12 +57,8 @@ PARAMETERS: tuple[Param, ...] = (
           "upper estimate of the longitudinal creep coefficient per wheel, used to "
           "stabilise the spin-creep mode when dTspin_domega_ws is not connected (V-19b); "
           "0: hold the spin torque", bounds=Bounds(0.0, low_open=False)),
-    Param("n_wheelsets", type="Integer", default=N_WHEELSETS, choices=(N_WHEELSETS,),
-          why="structural",
-          description=f"number of wheelsets (structural; this build: {N_WHEELSETS})"),
-    Param("n_stations", type="Integer", default=N_STATIONS, choices=(N_STATIONS,),
-          why="structural",
-          description=f"number of stations (structural; this build: {N_STATIONS})"),
+    N_WHEELSETS_PARAM,
+    N_STATIONS_PARAM,
 )
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 from ..common.parameters import Bounds, Param, check, plain
 from ..common.profiles import PROFILES
-from ..common.stations import N_WHEELSETS
+from ..common.stations import N_WHEELSETS_PARAM
 from .contact_procedure import CREEP_LAWS, ContactParams
 from .geometry_table import Materials, RuntimeTable, load_table
 
@@ -38,9 +38,7 @@ PARAMETERS: tuple[Param, ...] = (
           bounds=Bounds(0.0, 0.5, low_open=False)),
     Param("shear", "Pa", Materials.shear, "shear modulus G_m in Kalker's coefficients",
           bounds=Bounds(0.0)),
-    Param("n_wheelsets", type="Integer", default=N_WHEELSETS, choices=(N_WHEELSETS,),
-          why="structural size of this build",
-          description=f"number of wheelsets (structural; this build: {N_WHEELSETS})"),
+    N_WHEELSETS_PARAM,
 )
 
 
