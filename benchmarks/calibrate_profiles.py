@@ -9,7 +9,7 @@ Three numbers are adjusted, each to one published figure of the paper:
 * Heumann ``tread_radius``: equivalent conicity 0.20 at 1 mm amplitude.
 
 Run: ``.venv/bin/python benchmarks/calibrate_profiles.py`` (about 20 s). Prints
-the values; the defaults in ``wheelrail/preprocessing/profiles.py`` are these, rounded.
+the values; the defaults in ``wheelrail/preprocessing/builtin_profiles.py`` are these, rounded.
 """
 
 from __future__ import annotations
@@ -19,14 +19,14 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table, centred_pair
-from railcosim.fmus.wheelrail.preprocessing.profiles import (
-    IN,
+from railcosim.fmus.common.units import IN
+from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import (
     heumann_wheel,
     new_aar_wheel,
-    wheel_back_offset,
     worn_rail,
 )
+from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table, centred_pair
+from railcosim.fmus.wheelrail.preprocessing.profiles import wheel_back_offset
 
 
 def main() -> None:

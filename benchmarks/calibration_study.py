@@ -88,14 +88,14 @@ from railcosim.analysis.reference_solver import ReferenceModel  # noqa: E402
 from railcosim.fmus.vehicle import eom, terms  # noqa: E402
 from railcosim.fmus.vehicle.eom import N_STATES, SL_OMEGA  # noqa: E402
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable  # noqa: E402
-from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair  # noqa: E402
-from railcosim.fmus.wheelrail.preprocessing.prebuild import STEP, Y_MAX  # noqa: E402
-from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
-    ProfileError,
+from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import (  # noqa: E402
     heumann_wheel,
     new_aar_wheel,
     worn_rail,
 )
+from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.prebuild import STEP, Y_MAX  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.profiles import ProfileError  # noqa: E402
 from railcosim.orchestrator.study.runner import build_system  # noqa: E402
 from railcosim.orchestrator.study.scenario import load_scenario  # noqa: E402
 

@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table, centred_pair
-from railcosim.fmus.wheelrail.preprocessing.profiles import (
+from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import (
     heumann_wheel,
     new_aar_wheel,
-    read_simpack,
     worn_rail,
 )
+from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table, centred_pair
+from railcosim.fmus.wheelrail.preprocessing.profile_files import read_simpack
 from railcosim.fmus.wheelrail.preprocessing.yaw import initial_contact, locus
 
 LIMIT = 0.005  #: flange contact-angle error that ends the zero-yaw tables' validity [rad]

@@ -18,19 +18,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from railcosim.fmus.common.units import IN  # noqa: E402
+from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import (  # noqa: E402
+    heumann_wheel,
+    new_aar_wheel,
+    worn_rail,
+)
 from railcosim.fmus.wheelrail.preprocessing.geometry import (  # noqa: E402
     PairSetup,
     build_table,
     centred_pair,
 )
 from railcosim.fmus.wheelrail.preprocessing.plots import plot_table  # noqa: E402
-from railcosim.fmus.wheelrail.preprocessing.profiles import (  # noqa: E402
-    IN,
-    heumann_wheel,
-    new_aar_wheel,
-    read_simpack,
-    worn_rail,
-)
+from railcosim.fmus.wheelrail.preprocessing.profile_files import read_simpack  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "figures"

@@ -58,6 +58,7 @@ def contact_table(
 ) -> None:
     """Tabulate rigid-profile contact geometry versus lateral wheelset shift (model.md §2.2)."""
     from railcosim.fmus.wheelrail.geometry_table import TableError, meta_path
+    from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import worn_rail
     from railcosim.fmus.wheelrail.preprocessing.geometry import (
         GaugeDepthError,
         PairSetup,
@@ -65,12 +66,8 @@ def contact_table(
         centred_pair,
     )
     from railcosim.fmus.wheelrail.preprocessing.plots import plot_table
-    from railcosim.fmus.wheelrail.preprocessing.profiles import (
-        ProfileError,
-        load_profile,
-        rotated,
-        worn_rail,
-    )
+    from railcosim.fmus.wheelrail.preprocessing.profile_files import load_profile
+    from railcosim.fmus.wheelrail.preprocessing.profiles import ProfileError, rotated
 
     from ..errors import RailcosimError
     from .output_check import output_file

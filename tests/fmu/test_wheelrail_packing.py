@@ -30,8 +30,10 @@ def test_the_archive_holds_no_preprocessing_module(fmu_path):
     modules = {n.rsplit("/", 1)[1] for n in names
                if n.startswith(f"resources/{package}/wheelrail/") and n.endswith(".py")}
     assert not [n for n in names if "preprocessing" in n]
-    # the offline modules (profiles, geometry, prebuild, plots, yaw) under any name
-    assert not modules & {"profiles.py", "geometry.py", "prebuild.py", "plots.py", "yaw.py",
+    # the offline modules (profiles, their files and built-ins, geometry, prebuild, plots,
+    # yaw) under any name
+    assert not modules & {"profiles.py", "profile_files.py", "builtin_profiles.py",
+                          "geometry.py", "prebuild.py", "plots.py", "yaw.py",
                           "wheelrail_profiles.py", "wheelrail_geometry.py",
                           "wheelrail_prebuild.py", "wheelrail_plots.py", "wheelrail_yaw.py"}
     assert {"slave.py", "geometry_table.py", "hertz.py",

@@ -40,7 +40,8 @@ def test_contact_table_file_wheel_needs_its_flange_back(tmp_path):
 
     import pandas as pd
 
-    from railcosim.fmus.wheelrail.preprocessing.profiles import new_aar_wheel, write_xy
+    from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import new_aar_wheel
+    from railcosim.fmus.wheelrail.preprocessing.profile_files import write_xy
 
     write_xy(new_aar_wheel(), tmp_path / "w.txt")
     args = ["contact-table", "--wheel", str(tmp_path / "w.txt"), "--rail", "worn_rail",
@@ -106,7 +107,7 @@ def test_tread_conicity_does_not_depend_on_the_table_extent(shared_dir):
         build_table,
         tread_conicity,
     )
-    from railcosim.fmus.wheelrail.preprocessing.profiles import load_profile
+    from railcosim.fmus.wheelrail.preprocessing.profile_files import load_profile
 
     prof = shared_dir / "data" / "profiles"  # model.md §2.2's S1002 / UIC60 command
     setup = PairSetup(load_profile(str(prof / "MBench_S1002_v3.prw"), "wheel"),

@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from railcosim.fmus.common.units import IN
 from railcosim.fmus.wheelrail.geometry_table import ContactTable, TableError, columns
+from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import (
+    heumann_wheel,
+    new_aar_wheel,
+    worn_rail,
+)
 from railcosim.fmus.wheelrail.preprocessing.geometry import (
     PairSetup,
     build_table,
@@ -17,16 +23,8 @@ from railcosim.fmus.wheelrail.preprocessing.geometry import (
     centred_pair,
     equivalent_conicity,
 )
-from railcosim.fmus.wheelrail.preprocessing.profiles import (
-    IN,
-    Profile,
-    heumann_wheel,
-    new_aar_wheel,
-    read_simpack,
-    read_xy,
-    worn_rail,
-    write_xy,
-)
+from railcosim.fmus.wheelrail.preprocessing.profile_files import read_simpack, read_xy, write_xy
+from railcosim.fmus.wheelrail.preprocessing.profiles import Profile
 
 LAM, R_RAIL, R0 = 0.05, 0.3, 0.45
 

@@ -40,7 +40,7 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.wheelrail.preprocessing.geometry import PairSetup, build_table
-from railcosim.fmus.wheelrail.preprocessing.profiles import read_simpack
+from railcosim.fmus.wheelrail.preprocessing.profile_files import read_simpack
 from railcosim.fmus.wheelrail.preprocessing.yaw import initial_contact, locus, weighted_reference
 
 #: (case, y_ws [mm], ROLL [rad], YAW [rad], right wheel, left wheel); per wheel

@@ -14,8 +14,8 @@ from railcosim.fmus.wheelrail.contact_procedure import (
     evaluate_contact,
 )
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
+from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import new_aar_wheel, worn_rail
 from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair
-from railcosim.fmus.wheelrail.preprocessing.profiles import new_aar_wheel, worn_rail
 
 Q, K, C, V, R0 = 40e3, 1.46e8, 1.46e5, 13.7, 0.3556
 FRICTIONLESS = ContactParams(mu=1e-9)

@@ -7,18 +7,19 @@ import math
 import numpy as np
 import pytest
 
-from railcosim.fmus.wheelrail.preprocessing.profiles import (
-    IN,
-    ProfileError,
-    flange_thickness_at,
+from railcosim.fmus.common.units import IN
+from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import (
     heumann_wheel,
-    load_profile,
     new_aar_wheel,
+    worn_rail,
+)
+from railcosim.fmus.wheelrail.preprocessing.profile_files import (
+    load_profile,
     read_simpack,
     read_xy,
-    worn_rail,
     write_xy,
 )
+from railcosim.fmus.wheelrail.preprocessing.profiles import ProfileError, flange_thickness_at
 
 PRW = """header.begin
   version = 1

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from ...common.units import IN
 from ..geometry_table import POINT_FIELDS, ContactTable, columns
-from .profiles import IN, Profile, ProfileError, wheel_back_offset
+from .profiles import Profile, ProfileError, wheel_back_offset
 
 #: gap tolerance below which a second local minimum counts as a contact point [m]
 CONTACT_TOL = 1.0e-6

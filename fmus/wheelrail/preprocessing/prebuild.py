@@ -10,8 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..geometry_table import ContactTable
+from .builtin_profiles import heumann_wheel, new_aar_wheel, worn_rail
 from .geometry import build_table, centred_pair
-from .profiles import heumann_wheel, new_aar_wheel, worn_rail
 
 #: lateral range and step of the built-in tables [m]
 Y_MAX = 0.016
