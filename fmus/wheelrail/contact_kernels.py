@@ -169,7 +169,7 @@ def _creepages(g, cr, V, omega, edot, psi, yaw_abs):
 
 @njit
 def _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw):
-    """Normal and creep forces (C-26..C-29): ``_solve`` of contact_procedure, per element.
+    """Normal and creep forces (C-26..C-29): the numpy ``solve_normal_problem``, per element.
 
     ``law``: index into ``contact_procedure.CREEP_LAWS``. Writes
     ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces ``n_raw``; returns

@@ -232,7 +232,7 @@ class ContactResult:
         return self.work["R1"] + self.work["R2"]
 
 
-_SGN = np.array(SIDE_SIGN)[None, :, None]  # (patch, side, wheelset)
+PATCH_SIDE_SIGN = np.array(SIDE_SIGN)[None, :, None]  # (patch, side, wheelset)
 _SIDE = np.array(SIDE_SIGN)[:, None]       # (side, wheelset)
 
 
@@ -329,7 +329,7 @@ def rate_terms(k11, k22, k23, xi_x, xi_t, phi, N, r, arm, V, mu):
 
 
 # ---------------------------------------------------------------- the numpy evaluation
-def _solve(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParams):
+def solve_normal_problem(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParams):
     """Normal and creep forces of all wheels and patches at once (C-26..C-29).
 
     Arrays are shaped ``(patch, side, wheelset)`` = ``(2, 2, n)``; ``Q``, ``F_two``
@@ -345,7 +345,7 @@ def _solve(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParam
     """
     d = geo["delta"]
     cd, sd = np.cos(d), np.sin(d)
-    sgn_sd = _SGN * sd
+    sgn_sd = PATCH_SIDE_SIGN * sd
     N = np.empty_like(d)
     N[0], n_flange = normal_start(Q, cd[0], cd[1])
     N[1] = np.where(two, n_flange, 0.0)
@@ -463,11 +463,11 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
     geo = {f: garr[k] for k, f in enumerate(RUN_FIELDS)}
 
     def creep_of(g: dict) -> tuple:
-        return creepages(V, kin.omega, g["r"], g["arm"], _SGN, g["delta"], edot[None],
+        return creepages(V, kin.omega, g["r"], g["arm"], PATCH_SIDE_SIGN, g["delta"], edot[None],
                          kin.psi, yaw_abs)
 
     cr = creep_of(geo)
-    forces, n_raw, iters = _solve(Q, F_two, geo, two, cr, params)
+    forces, n_raw, iters = solve_normal_problem(Q, F_two, geo, two, cr, params)
     failed = two & ~((n_raw[0] > 0) & (n_raw[1] > 0))
     tried = two[0] | two[1]
     nmin = np.min(np.where(two[None], n_raw, np.inf), axis=(0, 1))
@@ -479,7 +479,7 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
         geo_fb = {f: np.stack([fb[k], fb[k]]) for k, f in enumerate(RUN_FIELDS)}
         cr_fb = creep_of(geo_fb)
         no_two = np.zeros_like(two)
-        f_fb, _, it2 = _solve(Q, F_two, geo_fb, no_two, cr_fb, params)
+        f_fb, _, it2 = solve_normal_problem(Q, F_two, geo_fb, no_two, cr_fb, params)
         iters = max(iters, it2)
         m = failed[None]
         forces = {k: np.where(m, f_fb[k], v) for k, v in forces.items()}
@@ -491,7 +491,7 @@ def evaluate_contact(table: RuntimeTable, params: ContactParams, kin: Kinematics
     d = geo["delta"]
     N, Fx, Ft, Mn = forces["N"], forces["Fx"], forces["Ft"], forces["Mn"]
     fy, mz, ts = patch_resultants(N, Fx, Ft, Mn, np.cos(d), np.sin(d), geo["r"], geo["arm"],
-                                  _SGN)
+                                  PATCH_SIDE_SIGN)
     fy_wheel = fy.sum(axis=0)                                           # (side, n)
     active = N > 0
     xi = [np.where(active, c, 0.0) for c in cr]
