@@ -8,11 +8,12 @@ The formulas are not restated here: both paths call the same ``jitable`` functio
 (with arrays there, scalars here), for the table interpolation (C-9,
 ``geometry_table``), creepages, Kalker's law and the cubic saturation
 (C-17..C-22, ``creep``) or FASTSIM (C-21a..C-21c, ``fastsim``),
-the normal-force fixed point of single- and two-point contact (C-26..C-29, one
-convergence test over all wheels and patches), the consistency procedure's margins
-and fallbacks (C-33), resultants and rate derivatives (C-30..C-32, C-36,
-``contact_procedure``), work and Nadal (C-34, C-35, ``wear_indices``). What
-stays twice is the procedure around them (loops here, masks there).
+the normal-force fixed point of single- and two-point contact (C-26..C-29,
+``normal_problem``, one convergence test over all wheels and patches), the
+consistency procedure's margins and fallbacks (C-33), resultants and rate
+derivatives (C-30..C-32, C-36, ``contact_procedure``), work and Nadal (C-34,
+C-35, ``wear_indices``). What stays twice is the procedure around them (loops
+here, masks there).
 
 ``tests/unit/test_wheelrail_kernels.py`` compares every output with
 :func:`~.contact_procedure.evaluate_contact` in every mode and fallback. numba keys
@@ -28,30 +29,21 @@ import numpy as np
 
 from ..common.jit import njit
 from .contact_procedure import (
-    CREEP_LAWS,
     DERAIL_NADAL,
     DERAIL_OK,
     DERAIL_RANGE,
     MODE_SINGLE,
     MODE_TWO_LEFT,
     MODE_TWO_RIGHT,
-    N_FLOOR,
     PATCHES,
-    SIDE_SIGN,
-    ContactParams,
     ContactResult,
     Kinematics,
     constrained_rail_force,
     creep_speed,
     entry_margin,
     fallback_excursions,
-    normal_start,
-    patch_balance,
     patch_resultants,
     rate_terms,
-    single_point_normal,
-    two_point_determinant,
-    two_point_normal,
 )
 from .creep import (
     absolute_yaw_rate,
@@ -69,6 +61,17 @@ from .geometry_table import (
     table_interval,
 )
 from .hertz import contact_area
+from .normal_problem import (
+    CREEP_LAWS,
+    N_FLOOR,
+    SIDE_SIGN,
+    ContactParams,
+    normal_start,
+    patch_balance,
+    single_point_normal,
+    two_point_determinant,
+    two_point_normal,
+)
 from .wear_indices import contact_work, wheel_indices
 
 #: rows of the kinematics array the kernel takes: the :class:`Kinematics` fields in order
@@ -171,7 +174,7 @@ def _creepages(g, cr, V, omega, edot, psi, yaw_abs):
 def _solve(Q, F_two, g, two, cr, mu, law, max_iter, tol, forces, n_raw):
     """Normal and creep forces (C-26..C-29): the numpy ``solve_normal_problem``, per element.
 
-    ``law``: index into ``contact_procedure.CREEP_LAWS``. Writes
+    ``law``: index into ``normal_problem.CREEP_LAWS``. Writes
     ``forces[(N, Fx, Ft, Mn), p, s, k]`` and the raw normal forces ``n_raw``; returns
     the iteration count (one convergence test over all elements).
     """

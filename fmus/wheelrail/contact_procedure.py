@@ -1,13 +1,16 @@
-"""Normal forces, two-point contact and the contact-mode logic (model.md §2.5, C-26..C-33).
+"""Two-point contact, the contact-mode logic and the resultants (model.md §2.5, C-27..C-36).
 
 Numpy + ``common/jit.py`` (bundled into WheelRail.fmu). :func:`evaluate_contact` is
 the one entry point the slave and the in-process reference solver call: everything
 is vectorised over the wheelsets (arrays of shape ``(n,)``, per patch
-``(patch, side, wheelset)``); the only loop is the fixed-point iteration on the
-creep-force ratios (a few passes). The formulas of one patch or wheel are
-``jitable`` functions, here and in ``creep``, ``wear_indices`` and
-``geometry_table``: this module calls them with arrays, the compiled kernel
-(``contact_kernels``) with scalars, so each is written once.
+``(patch, side, wheelset)``). The normal and creep forces of the wheels' patches
+(a fixed-point iteration on the creep-force ratios, a few passes) are
+``normal_problem``'s; this module chooses the patches (which wheels enter, keep or
+leave two-point contact, the fallback) and sums the resultants. The formulas of
+one patch or wheel are ``jitable`` functions, here and in ``normal_problem``,
+``creep``, ``wear_indices`` and ``geometry_table``: this module calls them with
+arrays, the compiled kernel (``contact_kernels``) with scalars, so each is written
+once.
 
 Modes per wheelset (``MODE_*``): 0 single-point at both wheels, 1 two-point
 (tread + flange) at the left wheel, 2 two-point at the right wheel.
@@ -24,15 +27,18 @@ from ..common.jit import jitable
 from .creep import (
     absolute_yaw_rate,
     creepages,
-    kalker_cubic,
     kalker_forces,
-    kalker_slopes,
-    kalker_spin_ratio,
     saturation_scale,
 )
-from .fastsim import patch_forces
 from .geometry_table import RUN_FIELDS, RuntimeTable, outside_table
 from .hertz import contact_area
+from .normal_problem import (
+    N_FLOOR,
+    PATCH_SIDE_SIGN,
+    SIDE_SIGN,
+    ContactParams,
+    solve_normal_problem,
+)
 from .wear_indices import contact_work, wheel_indices
 
 MODE_SINGLE, MODE_TWO_LEFT, MODE_TWO_RIGHT = 0, 1, 2
@@ -43,43 +49,10 @@ V_MIN = 0.5
 #: offset past an onset that selects the flange branch of the table [m]
 _PAST = 2.0e-7
 PATCHES = ("L1", "L2", "R1", "R2")
-#: sign of each side (left, right) in the formulas: sigma of model.md §2.4
-SIDE_SIGN = (1.0, -1.0)
-#: the floor of a patch's normal force in the creep law (an unloaded patch) [N]
-N_FLOOR = 1e-9
 
 
 class ContactInputError(ValueError):
     """A kinematic input or load outside its allowed range (names variable and value)."""
-
-
-@dataclass(frozen=True)
-class ContactParams:
-    """Run-time contact parameters: friction coefficient, creep law, iteration control.
-
-    ``creep_law``: one of :data:`CREEP_LAWS`, ``"kalker_cubic"`` (Kalker's linear law
-    with the cubic saturation, C-20..C-22) or ``"fastsim"`` (Kalker's simplified
-    theory, C-21a..C-21c).
-    """
-
-    mu: float = 0.3
-    max_iter: int = 30
-    tol: float = 1e-9
-    creep_law: str = "kalker_cubic"
-
-    def __post_init__(self) -> None:
-        if self.creep_law not in CREEP_LAWS:
-            raise ValueError(f"creep_law = {self.creep_law!r}; allowed: "
-                             + ", ".join(CREEP_LAWS))
-
-    @property
-    def law_index(self) -> int:
-        """The creep law as the compiled kernel's integer (index into CREEP_LAWS)."""
-        return CREEP_LAWS.index(self.creep_law)
-
-
-#: the creep laws, in the compiled kernel's numbering
-CREEP_LAWS = ("kalker_cubic", "fastsim")
 
 
 @dataclass
@@ -232,7 +205,6 @@ class ContactResult:
         return self.work["R1"] + self.work["R2"]
 
 
-PATCH_SIDE_SIGN = np.array(SIDE_SIGN)[None, :, None]  # (patch, side, wheelset)
 _SIDE = np.array(SIDE_SIGN)[:, None]       # (side, wheelset)
 
 
@@ -271,38 +243,6 @@ def fallback_excursions(e, y_fc, side):
 
 
 @jitable
-def normal_start(Q, cos_tread, cos_flange):
-    """First guess of the fixed point (C-26..C-28): ``Q / cos d`` on the tread (or
-    single) patch, half of that on the flange patch of a two-point wheel."""
-    return Q / cos_tread, 0.5 * Q / cos_flange
-
-
-@jitable
-def patch_balance(cos_d, side_sin_d, tau):
-    """Vertical and lateral force of a patch per unit normal force, with its lateral
-    creep force ``Ft = tau N``: ``cos d + s tau sin d``, ``s sin d - tau cos d`` (C-26..C-28)."""
-    return cos_d + tau * side_sin_d, side_sin_d - tau * cos_d
-
-
-@jitable
-def single_point_normal(Q, a1):
-    """Normal force of a single-point wheel (C-26): ``N a1 = Q``."""
-    return Q / a1
-
-
-@jitable
-def two_point_determinant(a1_t, a2_t, a1_f, a2_f):
-    """Determinant of the two-point equations (C-27, C-28) in ``(N_tread, N_flange)``."""
-    return a1_t * a2_f - a1_f * a2_t
-
-
-@jitable
-def two_point_normal(Q, F_rail, a1_t, a2_t, a1_f, a2_f, det):
-    """Tread and flange normal forces of a two-point wheel (C-27, C-28; Cramer's rule)."""
-    return (Q * a2_f - a1_f * F_rail) / det, (a1_t * F_rail - a2_t * Q) / det
-
-
-@jitable
 def patch_resultants(N, Fx, Ft, Mn, cos_d, sin_d, r, arm, side):
     """A patch's share of the resultants on the wheelset (C-30..C-32): lateral force
     ``Ft cos d - s N sin d``, yaw moment ``-s arm Fx + Mn cos d``, spin torque
@@ -329,68 +269,6 @@ def rate_terms(k11, k22, k23, xi_x, xi_t, phi, N, r, arm, V, mu):
 
 
 # ---------------------------------------------------------------- the numpy evaluation
-def solve_normal_problem(Q, F_two, geo: dict, two: np.ndarray, cr: tuple, params: ContactParams):
-    """Normal and creep forces of all wheels and patches at once (C-26..C-29).
-
-    Arrays are shaped ``(patch, side, wheelset)`` = ``(2, 2, n)``; ``Q``, ``F_two``
-    and ``two`` are ``(side, wheelset)``. Single-point (patch 1 only):
-    ``N1 (cos d1 + s tau1 sin d1) = Q``. Two-point: vertical
-    ``sum_k N_k (cos d_k + s tau_k sin d_k) = Q`` and lateral
-    ``sum_k N_k (s sin d_k - tau_k cos d_k) = F_rail`` (the constrained-rail force),
-    with ``s`` = +1 left, -1 right, ``tau_k = Ft_k/N_k`` from the creep law at the
-    current ``N_k``: a fixed-point iteration on ``tau`` (a few passes).
-    Returns per-patch ``N, Fx, Ft, Mn`` (final forces = ratios x N, so the wheel is
-    exactly in equilibrium), the raw ``N`` (sign tells why two-point failed), and
-    the iteration count.
-    """
-    d = geo["delta"]
-    cd, sd = np.cos(d), np.sin(d)
-    sgn_sd = PATCH_SIDE_SIGN * sd
-    N = np.empty_like(d)
-    N[0], n_flange = normal_start(Q, cd[0], cd[1])
-    N[1] = np.where(two, n_flange, 0.0)
-    mu = params.mu
-    slopes = kalker_slopes(geo["k11"], geo["k22"], geo["k23"], *cr)
-    qmax = 1.0 + float(Q.max())
-    it = 0
-    fastsim = params.creep_law == "fastsim"
-    for it in range(1, params.max_iter + 1):  # noqa: B007
-        Np = np.maximum(N, N_FLOOR)
-        if fastsim:  # (C-21a..c), patch by patch
-            rx, rt, rm = _fastsim_ratios(geo, Np, cr, mu, two)
-        else:
-            rx, rt, scale, n23 = kalker_cubic(*slopes, Np, mu)
-        a1, a2 = patch_balance(cd, sgn_sd, rt)
-        det = np.where(two, two_point_determinant(a1[0], a2[0], a1[1], a2[1]), 1.0)
-        n_tread, n_flange = two_point_normal(Q, F_two, a1[0], a2[0], a1[1], a2[1], det)
-        new = np.empty_like(N)
-        new[0] = np.where(two, n_tread, single_point_normal(Q, a1[0]))
-        new[1] = np.where(two, n_flange, 0.0)
-        change = float(np.abs(new - N).max())
-        N = new
-        if change <= params.tol * qmax:
-            break
-    if not fastsim:
-        rm = kalker_spin_ratio(geo["k23"], geo["k33"], cr[1], cr[2], Np, n23, scale)
-    Np = np.maximum(N, 0.0)
-    return dict(N=Np, Fx=rx * Np, Ft=rt * Np, Mn=rm * Np), N, it
-
-
-def _fastsim_ratios(geo: dict, Np: np.ndarray, cr: tuple, mu: float,
-                    two: np.ndarray) -> tuple:
-    """``Fx/N, Ft/N, Mn/N`` of every patch by FASTSIM (C-21a..C-21c); 0 for the unloaded
-    second patch of a single-point wheel."""
-    out = np.zeros((3,) + Np.shape)
-    for idx in np.ndindex(Np.shape):
-        if idx[0] == 1 and not two[idx[1:]]:
-            continue
-        f = patch_forces(float(geo["ca"][idx]), float(geo["cb"][idx]), float(geo["k11"][idx]),
-                         float(geo["k22"][idx]), float(geo["k23"][idx]), float(Np[idx]),
-                         float(cr[0][idx]), float(cr[1][idx]), float(cr[2][idx]), mu)
-        out[(slice(None),) + idx] = f
-    return out[0] / Np, out[1] / Np, out[2] / Np
-
-
 def rate_derivatives(geo: dict, N: np.ndarray, cr: tuple, two: np.ndarray, V: np.ndarray,
                      k_r: np.ndarray, c_r: np.ndarray, mu: float) -> dict[str, np.ndarray]:
     """Secant derivatives of the wheelset resultants w.r.t. its own rates (model.md C-36).

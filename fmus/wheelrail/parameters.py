@@ -17,8 +17,8 @@ from typing import Any
 from ..common.parameters import Bounds, Param, check, plain
 from ..common.profiles import PROFILES
 from ..common.stations import N_WHEELSETS_PARAM
-from .contact_procedure import CREEP_LAWS, ContactParams
 from .geometry_table import Materials, RuntimeTable, load_table
+from .normal_problem import CREEP_LAWS, ContactParams
 
 PARAMETERS: tuple[Param, ...] = (
     Param("profile_pair", type="String", default=PROFILES[0], choices=PROFILES,

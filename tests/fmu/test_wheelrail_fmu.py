@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from railcosim.fmus.buildtools.fmu_validate import validate
-from railcosim.fmus.wheelrail.contact_procedure import ContactParams, Kinematics, evaluate_contact
+from railcosim.fmus.wheelrail.contact_procedure import Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
+from railcosim.fmus.wheelrail.normal_problem import ContactParams
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
 from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem

@@ -25,11 +25,11 @@ from railcosim.fmus.wheelrail.contact_kernels import (
 )
 from railcosim.fmus.wheelrail.contact_procedure import (
     ContactInputError,
-    ContactParams,
     Kinematics,
     evaluate_contact,
 )
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
+from railcosim.fmus.wheelrail.normal_problem import ContactParams
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5

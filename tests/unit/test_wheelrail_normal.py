@@ -9,11 +9,11 @@ import pytest
 
 from railcosim.fmus.wheelrail.contact_procedure import (
     ContactInputError,
-    ContactParams,
     Kinematics,
     evaluate_contact,
 )
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
+from railcosim.fmus.wheelrail.normal_problem import ContactParams
 from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import new_aar_wheel, worn_rail
 from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair
 
