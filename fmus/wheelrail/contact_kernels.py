@@ -84,7 +84,8 @@ WHEELSET_ROWS = ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "F_rail_R", "Y_L", "Y
                  "dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega", "W_L", "W_R",
                  "two_point_margin", "entry_margin_L", "entry_margin_R")
 N_OUT = 4 * len(PATCH_QUANTITIES) + len(WHEELSET_ROWS)
-_ROW = {name: 4 * len(PATCH_QUANTITIES) + k for k, name in enumerate(WHEELSET_ROWS)}
+#: the output array's row of each per-wheelset quantity
+OUT_ROW = {name: 4 * len(PATCH_QUANTITIES) + k for k, name in enumerate(WHEELSET_ROWS)}
 # the kernels' indices, named from the tuples above (a left/right pair: "_L" row, then +1)
 (_I_V, _I_Y, _I_VY, _I_PSI, _I_DPSI, _I_OMEGA, _I_Q, _I_Y_RAIL, _I_V_RAIL, _I_K_RAIL,
  _I_C_RAIL, _I_KAPPA, _I_Y_IRR, _I_V_IRR) = (KIN_FIELDS.index(n) for n in (
@@ -95,7 +96,7 @@ _ROW = {name: 4 * len(PATCH_QUANTITIES) + k for k, name in enumerate(WHEELSET_RO
     4 * PATCH_QUANTITIES.index(q) for q in PATCH_QUANTITIES)
 (_O_FY, _O_MZ, _O_TSPIN, _O_F_RAIL, _O_Y, _O_LV, _O_NADAL, _O_DELTA, _O_R, _O_DFY_DVY,
  _O_DFY_DY, _O_DMZ_DDPSI, _O_DTSPIN_DOMEGA, _O_W, _O_TWO_POINT_MARGIN, _O_ENTRY_MARGIN) = (
-    _ROW[n] for n in ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "Y_L", "LV_L", "nadal_L",
+    OUT_ROW[n] for n in ("Fy_ws", "Mz_ws", "Tspin_ws", "F_rail_L", "Y_L", "LV_L", "nadal_L",
                       "delta_L", "r_L", "dFy_dvy", "dFy_dy", "dMz_ddpsi", "dTspin_domega",
                       "W_L", "two_point_margin", "entry_margin_L"))
 # the table fields (first axis of the geometry arrays)
@@ -137,7 +138,7 @@ def output_source(name: str) -> tuple[str, str | None]:
     base, _, patch = name.rpartition("_")
     if patch in PATCHES:
         return _FMU_QUANTITY.get(base, base), patch
-    if name.endswith("_ws") and name not in _ROW and name[:-3] in _ROW:
+    if name.endswith("_ws") and name not in OUT_ROW and name[:-3] in OUT_ROW:
         return name[:-3], None
     return name, None
 
@@ -488,7 +489,7 @@ class CompiledContact:
             b = 4 * PATCH_QUANTITIES.index(q)
             return {p: o[b + j] for j, p in enumerate(PATCHES)}
 
-        rows = {name: o[i] for name, i in _ROW.items()}
+        rows = {name: o[i] for name, i in OUT_ROW.items()}
         return ContactResult(
             Fy_ws=rows["Fy_ws"], Mz_ws=rows["Mz_ws"], Tspin_ws=rows["Tspin_ws"],
             F_rail_L=rows["F_rail_L"], F_rail_R=rows["F_rail_R"],
@@ -512,7 +513,7 @@ class CompiledContact:
         for name in names:
             quantity, patch = output_source(name)
             rows.append(4 * PATCH_QUANTITIES.index(quantity) + PATCHES.index(patch) if patch
-                        else _ROW[quantity])
+                        else OUT_ROW[quantity])
         return np.array(rows, dtype=np.int64)
 
     def evaluate(self, kin: Kinematics, modes_prev: np.ndarray) -> ContactResult:
