@@ -143,7 +143,7 @@ class TangentModel(ReferenceModel):
     """The reference model with the track inputs of tangent track (speed settable).
 
     With numba available the contact is evaluated by WheelRail's compiled kernel
-    (``contact_kernels.CompiledContact``, equal to ``evaluate_contact`` to 1e-11 of
+    (``compiled_contact.CompiledContact``, equal to ``evaluate_contact`` to 1e-11 of
     each output's range, docs/model.md §2.5), which makes a Jacobian about 5 times cheaper.
     """
 
@@ -152,7 +152,7 @@ class TangentModel(ReferenceModel):
         from railcosim.fmus.common import jit
 
         if jit.enabled():
-            from railcosim.fmus.wheelrail.contact_kernels import CompiledContact
+            from railcosim.fmus.wheelrail.compiled_contact import CompiledContact
 
             self._compiled = CompiledContact(self.contact.table, self.contact.params, N_WS)
             self.evaluate_contact = self._compiled_contact

@@ -19,7 +19,7 @@ import timeit
 
 import numpy as np
 
-from railcosim.fmus.wheelrail.contact_kernels import CompiledContact, kinematics_array
+from railcosim.fmus.wheelrail.compiled_contact import CompiledContact, kinematics_array
 from railcosim.fmus.wheelrail.contact_procedure import Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
 from railcosim.fmus.wheelrail.normal_problem import ContactParams

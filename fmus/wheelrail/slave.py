@@ -23,7 +23,8 @@ from pythonfmu.enums import Fmi2Status
 from ..common import jit
 from ..common.slave_base import FmuInputError, ModelSlave, StateArray, Volatile
 from . import rail_kernels
-from .contact_kernels import KIN_FIELDS, CompiledContact, output_source
+from .compiled_contact import CompiledContact, output_source
+from .contact_kernels import KIN_FIELDS
 from .contact_procedure import ContactInputError, Kinematics, evaluate_contact
 from .geometry_table import DATA_DIR
 from .interface import N_WHEELSETS, VARIABLES

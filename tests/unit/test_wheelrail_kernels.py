@@ -18,11 +18,8 @@ import pytest
 
 from railcosim.fmus.common import jit
 from railcosim.fmus.common.stations import N_WHEELSETS as N_WS
-from railcosim.fmus.wheelrail.contact_kernels import (
-    KIN_FIELDS,
-    CompiledContact,
-    kinematics_array,
-)
+from railcosim.fmus.wheelrail.compiled_contact import CompiledContact, kinematics_array
+from railcosim.fmus.wheelrail.contact_kernels import KIN_FIELDS
 from railcosim.fmus.wheelrail.contact_procedure import (
     ContactInputError,
     Kinematics,
