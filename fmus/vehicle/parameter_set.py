@@ -310,6 +310,41 @@ def load_params(
     return params_from_dict(doc, where, overrides, allow_gain_override=allow_gain_override)
 
 
+def _design_gain(si: dict[str, Any], entries: dict[str, tuple[Any, str]], design: str,
+                 where: str, allow_gain_override: bool) -> float:
+    """The truck-design rules (model.md §3.1); returns the steering gain G."""
+    if design == "conventional":
+        for key in ("k_b2", "k_s2"):
+            if si[key] != 0.0:
+                raise VehicleParameterError(
+                    f"{where}: {key} = {entries[key][0]!r} {entries[key][1]} for a conventional "
+                    "truck; allowed: 0 (no interaxle coupling)"
+                )
+    else:
+        for key in ("k_b2", "k_s2"):
+            if si[key] <= 0.0:
+                raise VehicleParameterError(
+                    f"{where}: {key} = {entries[key][0]!r} {entries[key][1]} for a {design} "
+                    "truck; allowed: > 0 (interaxle coupling)"
+                )
+    g_kin = si["b"] / si["l_s"]
+    if design == "forced_steered":
+        g = si.get("G", g_kin)
+        if abs(g / g_kin - 1.0) > G_TOLERANCE and not allow_gain_override:
+            raise VehicleParameterError(
+                f"{where}: G = {g!r}; allowed: within {G_TOLERANCE:.0%} of the kinematic gain "
+                f"b/l_s = {g_kin:.6g} (or set allow_gain_override)"
+            )
+    else:
+        if "G" in si:
+            raise VehicleParameterError(
+                f"{where}: steering.G given for a {design} truck; allowed: only for "
+                "forced_steered"
+            )
+        g = 0.0
+    return g
+
+
 def params_from_dict(
     doc: dict[str, Any],
     where: str,
@@ -396,36 +431,7 @@ def params_from_dict(
             raise VehicleParameterError(
                 f"{where}: {pre}_breakpoints = {list(bps)} m; allowed: strictly increasing"
             )
-    # truck-design rules (model.md §3.1)
-    if design == "conventional":
-        for key in ("k_b2", "k_s2"):
-            if si[key] != 0.0:
-                raise VehicleParameterError(
-                    f"{where}: {key} = {entries[key][0]!r} {entries[key][1]} for a conventional "
-                    "truck; allowed: 0 (no interaxle coupling)"
-                )
-    else:
-        for key in ("k_b2", "k_s2"):
-            if si[key] <= 0.0:
-                raise VehicleParameterError(
-                    f"{where}: {key} = {entries[key][0]!r} {entries[key][1]} for a {design} "
-                    "truck; allowed: > 0 (interaxle coupling)"
-                )
-    g_kin = si["b"] / si["l_s"]
-    if design == "forced_steered":
-        g = si.get("G", g_kin)
-        if abs(g / g_kin - 1.0) > G_TOLERANCE and not allow_gain_override:
-            raise VehicleParameterError(
-                f"{where}: G = {g!r}; allowed: within {G_TOLERANCE:.0%} of the kinematic gain "
-                f"b/l_s = {g_kin:.6g} (or set allow_gain_override)"
-            )
-    else:
-        if "G" in si:
-            raise VehicleParameterError(
-                f"{where}: steering.G given for a {design} truck; allowed: only for "
-                "forced_steered"
-            )
-        g = 0.0
+    g = _design_gain(si, entries, design, where, allow_gain_override)
     kwargs: dict[str, Any] = {}
     names = {f.name for f in fields(VehicleParams)}
     for key, val in si.items():
