@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.jit import njit
-from .contact_kernels import PATCH_QUANTITIES, WHEELSET_ROWS, contact_kernel
+from .contact_kernels import OUT_ROW, contact_kernel
 from .rails import (
     newton_correction,
     rail_relax,
@@ -43,7 +43,7 @@ CONVERGED, NOT_CONVERGED = 0, 1
 BAD_RAIL = 2  #: a rail stiffness or damping not > 0
 BAD_INPUT = 3  #: the contact kernel's fast input test failed
 #: the contact kernel's output row of F_rail_L (F_rail_R follows)
-F_RAIL_ROW = 4 * len(PATCH_QUANTITIES) + WHEELSET_ROWS.index("F_rail_L")
+F_RAIL_ROW = OUT_ROW["F_rail_L"]
 #: positions in the ``pos`` array of :func:`evaluate_outputs` (flat Real, then Integer)
 (P_RAIL_OUT, P_IRR, P_KC, P_OUT, P_ECHO, P_MODE, P_DERAIL) = range(7)
 #: rows of the work array: the solved rail velocities, their slopes, the rail forces
