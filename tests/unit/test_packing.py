@@ -123,6 +123,19 @@ def test_no_import_circle_in_fmus():
             visit(node)
 
 
+def test_no_private_name_is_imported_across_modules_of_fmus():
+    """A name with a leading underscore stays in its module: ``vehicle/kernels`` once
+    imported ``affine._constant_part`` (now ``parameter_matrices``)."""
+    found = []
+    for path in _sources().values():
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom):
+                found += [f"{path.relative_to(FMUS_DIR)}:{node.lineno} imports {a.name}"
+                          for a in node.names
+                          if a.name.startswith("_") and not a.name.startswith("__")]
+    assert not found, "; ".join(found)
+
+
 def test_the_graph_sees_lazy_imports():
     """The checks above would miss nothing a function imports: the preprocessing's own
     lazy matplotlib import is found."""
