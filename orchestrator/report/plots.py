@@ -20,10 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from railcosim.fmus.common.stations import N_WHEELSETS
 from railcosim.fmus.common.units import IN as IN_M
 from railcosim.fmus.common.units import LBF as LBF_N
 
-from .columns import N_WHEELSETS, lateral_force_column, outer_side, work_columns
+from .columns import lateral_force_column, outer_side, work_columns
 from .files import atomic_write
 
 _MODE_NAMES = {0: "single-point", 1: "two-point left", 2: "two-point right"}

@@ -53,7 +53,9 @@ from typing import Any
 
 import numpy as np
 
-from .columns import N_WHEELSETS, lateral_force_column, outer_side, work_columns
+from railcosim.fmus.common.stations import N_WHEELSETS
+
+from .columns import lateral_force_column, outer_side, work_columns
 from .files import atomic_write, write_json
 from .wear_results import scenario_coefficients, wear_columns, wear_summary
 

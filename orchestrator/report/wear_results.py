@@ -17,7 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from .columns import N_WHEELSETS
+from railcosim.fmus.common.stations import N_WHEELSETS
+
 from .wear import BUILTIN, DEFAULT_SET, CoefficientSet, mass_loss, rcf_damage, wear_rate
 
 PATCHES = {"tread": "1", "flange": "2"}
