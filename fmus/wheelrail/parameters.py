@@ -16,10 +16,9 @@ from typing import Any
 
 from ..common.parameters import Bounds, Param, check, plain
 from ..common.profiles import PROFILES
-from .contact_procedure import CREEP_LAWS, ContactParams
+from ..common.stations import N_WHEELSETS_PARAM
 from .geometry_table import Materials, RuntimeTable, load_table
-
-N_WHEELSETS = 4  #: wheelsets the built FMU serves (structural: fixed at build)
+from .normal_problem import CREEP_LAWS, ContactParams
 
 PARAMETERS: tuple[Param, ...] = (
     Param("profile_pair", type="String", default=PROFILES[0], choices=PROFILES,
@@ -39,9 +38,7 @@ PARAMETERS: tuple[Param, ...] = (
           bounds=Bounds(0.0, 0.5, low_open=False)),
     Param("shear", "Pa", Materials.shear, "shear modulus G_m in Kalker's coefficients",
           bounds=Bounds(0.0)),
-    Param("n_wheelsets", type="Integer", default=N_WHEELSETS, choices=(N_WHEELSETS,),
-          why="structural size of this build",
-          description=f"number of wheelsets (structural; this build: {N_WHEELSETS})"),
+    N_WHEELSETS_PARAM,
 )
 
 

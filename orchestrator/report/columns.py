@@ -12,8 +12,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-N_WHEELSETS = 4
-
 #: Per-wheel lateral force rows of the wheelrail role, first present used, with the sign
 #: that makes a flanging force on the outer wheel positive: ``Y_s`` is the force of the
 #: rail on the wheel, positive toward the track centre; ``F_rail_s`` the force of the
