@@ -41,7 +41,6 @@ from typing import Any
 import numpy as np
 
 from railcosim.fmus.common.parameters import Param, check, defaults
-from railcosim.fmus.common.stations import N_WHEELSETS as N_WS
 from railcosim.fmus.track.geometry import layout_from_values
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.eom import (

@@ -93,10 +93,10 @@ from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import (  # noqa: E
     new_aar_wheel,
     worn_rail,
 )
-from railcosim.orchestrator.engines.reference_system import model_inputs  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.geometry import build_table, centred_pair  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.prebuild import STEP, Y_MAX  # noqa: E402
 from railcosim.fmus.wheelrail.preprocessing.profiles import ProfileError  # noqa: E402
+from railcosim.orchestrator.engines.reference_system import model_inputs  # noqa: E402
 from railcosim.orchestrator.study.runner import build_system  # noqa: E402
 from railcosim.orchestrator.study.scenario import load_scenario  # noqa: E402
 
