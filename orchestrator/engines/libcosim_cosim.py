@@ -15,16 +15,19 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
+import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .. import interrupt
+from ..cosim.column_units import system_columns
 from ..cosim.execution import libcosim_seconds
-from ..cosim.fmu_instance import Row, rows_of
+from ..cosim.fmu_instance import Row, count_instances, rows_of
 from ..cosim.master import Master
+from ..cosim.statistics import ModeChange, Statistics
 from ..cosim.step_policies import (
     FixedPolicy,
     FixedPolicyParams,
@@ -34,6 +37,8 @@ from ..cosim.step_policies import (
 )
 from ..cosim.system import SystemDescription
 from ..errors import CoSimulationError
+from ..report.results import Result, summarize
+from . import libcosim_driver
 
 DRIVER = Path(__file__).with_name("libcosim_driver.py")
 
@@ -59,26 +64,12 @@ def jacobi_master(system: SystemDescription, step_s: float = 0.5e-3, *,
                transfer="jacobi", **kw)
 
 
-def record_columns(master: Master) -> list[tuple[str, str, int]]:
-    """``(role, row, element)`` of every connected output (the transfer's buffers)
-    and of the contact modes: what both masters can record without an extra read."""
-    cols: list[tuple[str, str, int]] = []
-    seen = set()
-    for c in master.system.connections:
-        if (c.source, c.output) in seen:
-            continue
-        seen.add((c.source, c.output))
-        n = len(master.instances[c.source].rows[c.output].vrs)
-        cols.extend((c.source, c.output, i) for i in range(n))
-    role, row = master.system.mode_role, master.system.mode_row
-    cols.extend((role, row, i) for i in range(len(master.instances[role].rows[row].vrs)))
-    return cols
-
-
 def row_tables(source: Master | SystemDescription) -> dict[str, Mapping[str, Row]]:
     """The variable-table rows of each role: a set-up master's instances', or read
     from the modelDescriptions of a system's FMUs (nothing instantiated)."""
     if isinstance(source, SystemDescription):
+        # deferred: fmpy (its import, about 0.4 s, is not for every command's start-up,
+        # which reads the engine registry)
         from fmpy import read_model_description
 
         return {role: rows_of(read_model_description(str(c.path), validate=False))
@@ -129,61 +120,14 @@ def libcosim_spec(master: Master, t_end_s: float, columns: Sequence[tuple[str, s
             "record": record}
 
 
-class _BufferRecorder:
-    """Records the master's transfer buffers (what libcosim's observer sees)."""
-
-    def __init__(self, columns: Sequence[tuple[str, str, int]], every: int) -> None:
-        self.columns, self.every = list(columns), every
-        self.t: list[float] = []
-        self.rows: list[np.ndarray] = []
-        self.n = 0
-
-    def on_start(self, master: Master) -> None:
-        self.views = [(master.modes if (r, w) == (master.system.mode_role,
-                                                  master.system.mode_row)
-                       else master.value(r, w), i) for r, w, i in self.columns]
-
-    def on_step(self, master: Master, t_ns: int, h_ns: int) -> None:
-        self.n += 1
-        if self.n % self.every == 0:
-            self.t.append(t_ns * 1e-9)
-            self.rows.append(np.array([float(v[i]) for v, i in self.views]))
-
-
-def run_jacobi(master: Master, t_end_s: float, columns: Sequence[tuple[str, str, int]],
-               record_every: int = 1) -> dict[str, Any]:
-    """Run a set-up :func:`jacobi_master` to ``t_end_s``, recording ``columns``."""
-    rec = _BufferRecorder(columns, record_every)
-    master.add_observer(rec)
-    error = ""
-    try:
-        master.run(t_end_s)
-    except CoSimulationError as exc:
-        error = str(exc)
-    return {"t": np.asarray(rec.t), "values": np.asarray(rec.rows).reshape(len(rec.rows), -1),
-            "steps": master.stats.accepted, "error": error,
-            "wall_time_s": master.stats.wall_time_s}
-
-
 def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
                  workdir: Path | None = None, timeout: float = 600.0,
                  on_time: Callable[[float], None] | None = None) -> dict[str, Any]:
     """Run the driver in this process (``python=None``; ``on_time(t_s)``: libcosim's own
     time as it goes, see ``libcosim_driver.run``) or in another interpreter."""
     if python is None:
-        from ..cosim.fmu_instance import count_instances
-
         count_instances(len(spec.get("fmus", ())) or 3)  # pythonfmu FMUs in this process
-        sys.path.insert(0, str(DRIVER.parent))
-        try:
-            from . import libcosim_driver
-        finally:
-            sys.path.pop(0)
-        from .. import interrupt
-
         return libcosim_driver.run(spec, should_stop=interrupt.requested, on_time=on_time)
-    import tempfile
-
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         spec_path, out_path = Path(tmp) / "spec.json", Path(tmp) / "out.npz"
         spec_path.write_text(json.dumps(spec))
@@ -209,7 +153,7 @@ def output_columns(source: Master | SystemDescription) -> list[tuple[str, str, i
 
 def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, Any],
               columns: Sequence[tuple[str, str, int]], *, decimation: int = 1,
-              peak_rows: Sequence[tuple[str, str]] = ()) -> Any:
+              peak_rows: Sequence[tuple[str, str]] = ()) -> Result:
     """A :class:`~railcosim.orchestrator.report.results.Result` (with its summary) from a
     libcosim or Jacobi record of :func:`output_columns`, so the figures of merit are
     computed exactly as for railcosim's own runs; ``source``: the master that was set
@@ -219,9 +163,6 @@ def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, 
     ``peak_rows`` come from every step (as railcosim's :class:`Recorder` keeps them)
     and the columns keep every ``decimation``-th step, each mode change and the end.
     """
-    from ..cosim.statistics import ModeChange, Statistics
-    from ..report.results import Result, summarize
-
     system = source if isinstance(source, SystemDescription) else source.system
     tables = row_tables(source)
     t = np.asarray(out["t"], dtype=float)
@@ -258,33 +199,9 @@ def as_result(scenario: Any, source: Master | SystemDescription, out: dict[str, 
     cols: dict[str, np.ndarray] = {"t_s": t[keep], "h_s": np.full(int(keep.sum()), h)}
     cols.update({name: y[keep] for name, y in full.items()})
     error = str(out.get("error") or "") or None
-    from ..cosim.column_units import system_columns
-
     result = Result(scenario=scenario, columns=cols, stats=stats, peaks=peaks,
                     complete=error is None, error=error,
                     column_info=system_columns({r: c.path for r, c in
                                                 system.components.items()}))
     result.summary = summarize(result)
     return result
-
-
-def ensure_libcosim_venv(path: Path) -> Path:
-    """A fresh virtual environment at ``path`` with only libcosimpy and numpy (the
-    versions of this environment), created once; returns its Python."""
-    import importlib.metadata
-    import venv
-
-    python = path / "bin" / "python"
-    marker = path / "railcosim-ok"
-    if marker.is_file() and python.is_file():
-        return python
-    pins = [f"libcosimpy=={importlib.metadata.version('libcosimpy')}",
-            f"numpy=={np.__version__}"]
-    venv.EnvBuilder(with_pip=True, clear=True).create(path)
-    proc = subprocess.run([str(python), "-m", "pip", "install", "-q", *pins],
-                          capture_output=True, text=True, timeout=900)
-    if proc.returncode != 0:
-        raise CoSimulationError(f"cannot install {' '.join(pins)} into {path}: "
-                                f"{proc.stderr[-1500:]}")
-    marker.write_text(" ".join(pins) + "\n")
-    return python

@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from libcosim_host import LibcosimSystem  # tests/host (conftest.py puts it on sys.path)
 
 from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.track.geometry import TrackLayout, radius_from_degrees
 from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
-from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 
 PARAMS = {"spiral_length": 45.72, "curve_degrees": 10.0, "tangent_length": 20.0,

@@ -7,12 +7,12 @@ import zipfile
 
 import numpy as np
 import pytest
+from libcosim_host import LibcosimSystem  # tests/host (conftest.py puts it on sys.path)
 
 from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.track.irregularity import RunIn, csv_irregularity, psd_irregularity
 from railcosim.orchestrator.cosim.fmu_instance import FmuInstance, rows_of
 from railcosim.orchestrator.cosim.interface_check import check_interface, role_interface
-from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 
 K, C = 1.459e8, 1.459e5

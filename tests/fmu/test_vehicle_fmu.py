@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from libcosim_host import LibcosimSystem  # tests/host (conftest.py puts it on sys.path)
 
 from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.common import jit
@@ -13,7 +14,6 @@ from railcosim.fmus.vehicle.eom import VehicleInputs, initial_state
 from railcosim.fmus.vehicle.integrator import rk4_advance
 from railcosim.fmus.vehicle.parameter_set import load_design
 from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
-from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 
 V = 13.716

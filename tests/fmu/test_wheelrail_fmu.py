@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from libcosim_host import LibcosimSystem  # tests/host (conftest.py puts it on sys.path)
 
 from railcosim.fmus.buildtools.fmu_validate import validate
 from railcosim.fmus.wheelrail.contact_procedure import ContactParams, Kinematics, evaluate_contact
 from railcosim.fmus.wheelrail.geometry_table import RuntimeTable
 from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
 from railcosim.orchestrator.cosim.fmu_instance import FmuInstance
-from railcosim.orchestrator.engines.libcosim_runner import LibcosimSystem
 from railcosim.orchestrator.errors import CoSimulationError
 
 V, R0, Q, K, C = 13.716, 0.3556, 40e3, 1.459e8, 1.459e5

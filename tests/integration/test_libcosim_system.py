@@ -12,6 +12,7 @@ masters: libcosim").
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,18 +20,18 @@ import pytest
 
 from railcosim.orchestrator.engines.libcosim_cosim import (
     as_result,
-    ensure_libcosim_venv,
     jacobi_master,
     libcosim_spec,
     output_columns,
-    record_columns,
-    run_jacobi,
     run_libcosim,
 )
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "tests" / "host"))
+from libcosim_jacobi import ensure_libcosim_venv, record_columns, run_jacobi  # noqa: E402
+
 SCENARIO = REPO / "scenarios/paper/conventional_new_aar.toml"
 VENV = REPO / "build" / "libcosim_venv"
 T_SHORT = 0.1  # 200 steps of 0.5 ms: into the first flange contact transient

@@ -1,6 +1,6 @@
 """Run railcosim FMUs in libcosim (libcosimpy), an independent C++ FMI master.
 
-Used to show the FMUs work outside railcosim's own master (tests, benchmarks,
+Used by the FMU tests to show the FMUs work outside railcosim's own master (tests/fmu,
 docs/interfaces.md "Other masters"). libcosim's fixed-step algorithm is a Jacobi
 scheme: at each step every FMU is stepped with the inputs transferred after the
 previous step.
@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from ..cosim.connections import Connection
-from ..cosim.fmu_instance import Row, rows_of
-from ..errors import CoSimulationError
+from railcosim.orchestrator.cosim.connections import Connection
+from railcosim.orchestrator.cosim.fmu_instance import Row, rows_of
+from railcosim.orchestrator.errors import CoSimulationError
 
 
 class LibcosimSystem:
