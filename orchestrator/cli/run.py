@@ -57,7 +57,7 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
             import shutil
             import tempfile
 
-            from ..exchange.ssp import load_ssp_run
+            from ..study.ssp_run import load_ssp_run
 
             workdir = Path(tempfile.mkdtemp(prefix="railcosim_ssp_"))
             atexit.register(shutil.rmtree, workdir, True)

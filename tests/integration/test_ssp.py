@@ -14,11 +14,11 @@ from railcosim.orchestrator.exchange.ssp import (
     SspError,
     export_ssp,
     load_ssp,
-    load_ssp_run,
     validate_ssp,
 )
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
+from railcosim.orchestrator.study.ssp_run import load_ssp_run
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios/paper/conventional_new_aar.toml"
