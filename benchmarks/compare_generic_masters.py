@@ -41,9 +41,10 @@ def run_container(sc, workdir: Path):
     """Export, ``fmpy simulate`` in a fresh interpreter, and summarise the record."""
     import csv
 
+    from railcosim.orchestrator.engines.base import PEAK_ROWS
     from railcosim.orchestrator.engines.libcosim_cosim import as_result
     from railcosim.orchestrator.exchange.container_export import STEP_S, export_container
-    from railcosim.orchestrator.study.runner import PEAK_ROWS, build_system
+    from railcosim.orchestrator.study.runner import build_system
 
     fmu = export_container(sc, workdir / "system.fmu")
     columns = [(role, row, i) for role, row in SUMMARY_ROWS for i in range(4)]
@@ -87,7 +88,7 @@ def main() -> None:
     wall0 = time.perf_counter()
     results["railcosim master"] = (run_scenario(sc), time.perf_counter() - wall0)
     wall0 = time.perf_counter()
-    results["libcosim (0.5 ms)"] = (run_scenario(sc.with_updates(engine="libcosim")),
+    results["libcosim (0.5 ms)"] = (run_scenario(sc, engine="libcosim"),
                                     time.perf_counter() - wall0)
     with tempfile.TemporaryDirectory() as tmp:
         results["container FMU (0.5 ms)"] = run_container(sc, Path(tmp))

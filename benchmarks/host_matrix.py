@@ -82,15 +82,16 @@ def _fmpy_simulate(fmu: Path, t_end: float, out_csv: Path, names: list[str]) -> 
 def run_host(host: str, sc, work: Path, step_s: float = STEP_S):
     """``(Result, wall time)`` of ``host`` on scenario ``sc`` (module docstring);
     ``step_s``: the ecos hosts' fixed step (the containers' is 0.5 ms)."""
+    from railcosim.orchestrator.engines.base import PEAK_ROWS
     from railcosim.orchestrator.engines.libcosim_cosim import as_result
     from railcosim.orchestrator.exchange.ssp import export_ssp, parameter_set_name
-    from railcosim.orchestrator.study.runner import PEAK_ROWS, build_system, run_scenario
+    from railcosim.orchestrator.study.runner import build_system, run_scenario
 
     wall0 = time.perf_counter()
     if host == "master":
         return run_scenario(sc), time.perf_counter() - wall0
     if host == "libcosim":
-        return run_scenario(sc.with_updates(engine="libcosim")), time.perf_counter() - wall0
+        return run_scenario(sc, engine="libcosim"), time.perf_counter() - wall0
     step = STEP_S
     columns = _columns()
     names = [f"{role}.{row}[{i + 1}]" for role, row, i in columns]

@@ -374,8 +374,10 @@ def run_monolithic_scenario(scenario: Any, system: SystemDescription | None = No
     monolithic engine; a :class:`~railcosim.orchestrator.report.results.Result`."""
     from railcosim.orchestrator.cosim.observers import Recorder
     from railcosim.orchestrator.cosim.step_policies import SwitchLocatorParams
+    from railcosim.orchestrator.engines.base import PEAK_ROWS
+    from railcosim.orchestrator.engines.cosim_engine import make_scenario_policy
     from railcosim.orchestrator.report.results import Result, summarize
-    from railcosim.orchestrator.study.runner import PEAK_ROWS, build_system, make_scenario_policy
+    from railcosim.orchestrator.study.runner import build_system
 
     system = system if system is not None else build_system(scenario)
     locator = SwitchLocator(SwitchLocatorParams(scenario.switch_tolerance_s,

@@ -10,17 +10,33 @@ stops the run after the current step and writes what it has, with
 
 from __future__ import annotations
 
+import atexit
 import enum
+import shutil
 import sys
+import tempfile
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
 import typer
+from rich.console import Console
+from rich.progress import BarColumn, TextColumn
+from rich.progress import Progress as RichProgress
+from rich.table import Table
 
 from railcosim.fmus.common.units import LBF
 
+from .. import interrupt
+from ..cosim.observers import Progress, ProgressLines
+from ..engines.registry import DEFAULT_ENGINE, ENGINES, help_text
+from ..errors import RailcosimError, ScenarioError
+from ..report.results import STEADY_WINDOW_S, clear_results, write_results
+from ..study.locations import paper_dir
 from .app import app
 from .common import fail, parse_sets, say
+from .fmus import build_if_missing
+from .output_check import output_dir
 
 DEMO_SCENARIO = "conventional_new_aar.toml"  #: in the paper's scenarios (study/locations.py)
 #: The paper's values for the demo case (targets_tables_3_4.csv): lb and ft*lb/ft.
@@ -28,37 +44,28 @@ PAPER_DEMO = {"lateral_force_steady": 4520.0, "lateral_force_peak": 5270.0,
               "work_steady": 87.0, "work_peak": 93.0}
 
 
-class Engine(enum.StrEnum):
-    cosim = "cosim"
-    reference = "reference"
-    libcosim = "libcosim"
+#: ``--engine``'s choices: the registry's engines (orchestrator/engines/registry.py)
+Engine = enum.StrEnum("Engine", {name: name for name in ENGINES})
+ENGINE_HELP = (f"the engine (default: the scenario's [run] engine, else {DEFAULT_ENGINE}): "
+               + help_text())
 
 
 _fail = fail
 
 
-def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet: bool,
+def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine | None, quiet: bool,
          plots: bool):
     """Load, check the output folder, run under a SIGINT guard, write; see :func:`run`."""
-    from .. import interrupt
-    from ..cosim.observers import Progress, ProgressLines
-    from ..errors import RailcosimError, ScenarioError
-    from ..interrupt import SigintGuard
-    from ..report.results import clear_results, write_results
+    # deferred: numba and scipy (the FMU model modules the parameter tables import), which
+    # every command's start-up would pay
     from ..study.runner import run_scenario
     from ..study.scenario import load_scenario
-    from .output_check import output_dir
+    from ..study.ssp_run import load_ssp_run
 
     overrides = parse_sets(sets, "vehicle.speed='40 ft/s'")
     system = None
     try:
         if scenario_path.suffix.lower() == ".ssp":  # an SSP package (railcosim export-ssp)
-            import atexit
-            import shutil
-            import tempfile
-
-            from ..study.ssp_run import load_ssp_run
-
             workdir = Path(tempfile.mkdtemp(prefix="railcosim_ssp_"))
             atexit.register(shutil.rmtree, workdir, True)
             sc, system = load_ssp_run(scenario_path, overrides, workdir)
@@ -72,35 +79,32 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
         raise _fail(str(exc)) from exc
     except OSError as exc:
         raise _fail(f"--out {out}: cannot write there: {exc.strerror or exc}") from exc
-    if engine is not None:
-        sc = sc.with_updates(engine=engine.value)
+    entry = ENGINES[engine.value if engine is not None else sc.default_engine]
     observers = []
     progress = None
     if not quiet and sys.stderr.isatty():
-        from rich.progress import BarColumn, TextColumn
-        from rich.progress import Progress as RichProgress
-
         progress = RichProgress(TextColumn("[bold]{task.description}"), BarColumn(),
                                 TextColumn("t = {task.completed:.3f} / {task.total:.3f} s"),
                                 TextColumn("RTF {task.fields[rtf]:.2f}"), transient=True)
         task = progress.add_task(sc.name, total=sc.t_end_s, rtf=0.0)
         observers.append(Progress(sc.t_end_s, lambda t, _e, rtf: progress.update(
             task, completed=t, rtf=rtf)))
-        if sc.engine in ("reference", "libcosim"):  # these report their time via on_time
+        if entry.reports_time:  # the engine reports its own time via on_time
             observers.append(SimpleNamespace(on_time=_bar_time(progress, task)))
     elif not quiet:
         observers.append(ProgressLines(sc.name, sc.t_end_s,
                                        lambda line: typer.echo(line, err=True)))
-    with SigintGuard():  # a Ctrl-C while writing waits for the files to be complete
+    with interrupt.SigintGuard():  # a Ctrl-C while writing waits for the files to be complete
         if interrupt.requested():  # Ctrl-C while loading: nothing to run
             raise _fail("interrupted before the run started; nothing was written",
                         interrupt.EXIT_INTERRUPTED)
         try:
             if progress is not None:
                 with progress:
-                    result = run_scenario(sc, observers=observers, system=system)
+                    result = run_scenario(sc, engine=entry.name, observers=observers,
+                                          system=system)
             else:
-                result = run_scenario(sc, observers=observers, system=system)
+                result = run_scenario(sc, engine=entry.name, observers=observers, system=system)
         except RailcosimError as exc:
             raise _fail(str(exc)) from exc
         try:
@@ -112,9 +116,7 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine, quiet:
 
 def _bar_time(progress, task):
     """``on_time(t_s)`` for the bar: the engine's own time and the real-time factor
-    since the first report (the reference solver, libcosim)."""
-    import time
-
+    since the first report (the engines that report their own time)."""
     wall0: list[float] = []
 
     def on_time(t: float) -> None:
@@ -129,8 +131,6 @@ def _bar_time(progress, task):
 def _report(result, out: Path, table_shown: bool = False) -> None:
     """The run's summary lines; after ``demo``'s table (``table_shown``, which holds the
     step counts, wall time and the leading outer wheel's values) only what it lacks."""
-    from ..report.results import STEADY_WINDOW_S
-
     s = result.summary
     st = s["steps"]
     if table_shown:
@@ -170,25 +170,22 @@ def _report(result, out: Path, table_shown: bool = False) -> None:
 
 def _finish(result, out: Path) -> None:
     """Exit 130 after a Ctrl-C (partial results written), 1 after a failed run."""
-    from ..interrupt import EXIT_INTERRUPTED, requested
-
     if result.interrupted:
-        raise _fail(f"{result.error}; partial results in {out}/", EXIT_INTERRUPTED)
-    if requested():
+        raise _fail(f"{result.error}; partial results in {out}/", interrupt.EXIT_INTERRUPTED)
+    if interrupt.requested():
         raise _fail(f"interrupted after the run ended; results complete in {out}/",
-                    EXIT_INTERRUPTED)
+                    interrupt.EXIT_INTERRUPTED)
     if not result.complete:
         raise typer.Exit(1)
 
 
 def _second_interrupt() -> typer.Exit:
     """A ``KeyboardInterrupt`` escaped: a second Ctrl-C, or one before the guard was set."""
-    from ..interrupt import EXIT_INTERRUPTED, requested
-
-    if requested():
+    if interrupt.requested():
         return _fail("interrupted twice: stopped at once, results not written",
-                     EXIT_INTERRUPTED)
-    return _fail("interrupted before the run started; nothing was written", EXIT_INTERRUPTED)
+                     interrupt.EXIT_INTERRUPTED)
+    return _fail("interrupted before the run started; nothing was written",
+                 interrupt.EXIT_INTERRUPTED)
 
 
 @app.command()
@@ -201,16 +198,13 @@ def run(
                                    help="override: section.key=value "
                                    "(TOML value; quantities as strings with units)"),
     engine: Engine = typer.Option(None, "--engine", metavar="ENGINE",
-                                  help="cosim (default) | reference | libcosim (libcosim's "
-                                  "fixed-step master, from the SSP)"),
+                                  help=ENGINE_HELP),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write PNG plots"),
 ) -> None:
     """Run one scenario; writes timeseries.parquet, summary.json, events.json, plots."""
-    from ..interrupt import SigintGuard
-
     try:
-        with SigintGuard():  # from the start: a Ctrl-C while loading also stops cleanly
+        with interrupt.SigintGuard():  # from the start: a Ctrl-C while loading also stops cleanly
             result = _run(scenario, set_, out, engine, quiet, plots)
     except KeyboardInterrupt:
         raise _second_interrupt() from None
@@ -220,8 +214,6 @@ def run(
 
 def demo_table(summary: dict):
     """A rich table: our values (SI and the paper's units) beside the paper's."""
-    from rich.table import Table
-
     lo = summary["leading_outer_wheel"]
     table = Table(title=f"{summary['scenario']}: leading outer wheel, lateral force and "
                   "contact work")
@@ -259,17 +251,11 @@ def demo(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
 ) -> None:
     """Run the paper's conventional / new AAR / 10 deg case and compare with the paper."""
-    from rich.console import Console
-
-    from ..interrupt import SigintGuard
-    from ..study.locations import paper_dir
-    from .fmus import build_if_missing
-
     path = paper_dir() / DEMO_SCENARIO
     build_if_missing()
 
     try:
-        with SigintGuard():
+        with interrupt.SigintGuard():
             result = _run(path, set_, out, None, quiet, True)
     except KeyboardInterrupt:
         raise _second_interrupt() from None

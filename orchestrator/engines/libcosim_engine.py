@@ -20,17 +20,21 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from .. import interrupt
+from ..cosim.fmu_instance import FmuInstance
 from ..cosim.step_policies import to_ns
 from ..cosim.system import SystemDescription
 from ..errors import CoSimulationError
+from ..exchange.ssp import export_ssp
 from ..report.results import Result
-from ..study.scenario import Scenario
+from .base import PEAK_ROWS, RunSettings, check_fmu_files
+from .libcosim_cosim import as_result, output_columns, row_tables, run_libcosim
 
 #: libcosim's communication step unless the scenario's policy is ``fixed`` [s]
 DEFAULT_STEP_S = 0.5e-3
 
 
-def libcosim_step_s(scenario: Scenario) -> float:
+def libcosim_step_s(scenario: RunSettings) -> float:
     """The fixed step libcosim runs ``scenario`` with: the ``fixed`` policy's ``step``,
     else :data:`DEFAULT_STEP_S` (libcosim has no variable-step algorithm)."""
     if scenario.policy == "fixed":
@@ -38,12 +42,10 @@ def libcosim_step_s(scenario: Scenario) -> float:
     return DEFAULT_STEP_S
 
 
-def ssp_spec(ssp: Path, system: SystemDescription, scenario: Scenario,
+def ssp_spec(ssp: Path, system: SystemDescription, scenario: RunSettings,
              columns: list[tuple[str, str, int]]) -> dict[str, Any]:
     """The driver's spec for the package ``ssp`` (value references of ``columns``
     from the modelDescriptions of ``system``, the same FMUs)."""
-    from .libcosim_cosim import row_tables
-
     tables = row_tables(system)
     step_ns = to_ns(libcosim_step_s(scenario))
     record = [[role, tables[role][row].type, tables[role][row].vrs[i]]
@@ -64,33 +66,27 @@ def preload_models(system: SystemDescription) -> None:
     ``build/fmus/.<FMU>.<content hash>/``, where the cache is kept) makes libcosim's
     instances run that module and its cached machine code.
     """
-    from ..cosim.fmu_instance import FmuInstance
-
     for role, comp in system.components.items():
         with FmuInstance(Path(comp.path), f"{role}_preload"):
             pass
 
 
-def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
+def run_libcosim_scenario(scenario: RunSettings, system: SystemDescription, *,
                           from_ssp: bool = False, peak_rows: Sequence[tuple[str, str]] = (),
                           python: str | Path | None = None,
                           observers: Sequence[Any] = ()) -> Result:
     """Run ``scenario``'s ``system`` under libcosim (module docstring); ``railcosim run
     --engine libcosim`` and :func:`~railcosim.orchestrator.study.runner.run_scenario`
-    with ``engine = "libcosim"`` come here.
+    with ``engine="libcosim"`` come here (:class:`LibcosimEngine`).
 
     ``from_ssp``: ``system`` was read from the ``.ssp`` the scenario came from
-    (``scenario.source``, :func:`~railcosim.orchestrator.exchange.ssp.load_ssp_run`) and
+    (``scenario.source``, :func:`~railcosim.orchestrator.study.ssp_run.load_ssp_run`) and
     that package is run as it is; else ``system`` is exported to a temporary one.
     ``peak_rows``: the rows whose peaks the summary takes from every step.
     ``python``: run the driver in that interpreter (it needs only libcosimpy and
     numpy) instead of in this process. ``observers``: those with ``on_time(t_s)``
     (progress) get libcosim's own simulation time as the run goes (in this process).
     """
-    from .. import interrupt
-    from ..exchange.ssp import export_ssp
-    from .libcosim_cosim import as_result, output_columns, run_libcosim
-
     tmp = Path(tempfile.mkdtemp(prefix="railcosim_libcosim_"))
     try:
         if from_ssp:
@@ -119,3 +115,17 @@ def run_libcosim_scenario(scenario: Scenario, system: SystemDescription, *,
                        peak_rows=peak_rows)
     result.interrupted = stopped
     return result
+
+
+class LibcosimEngine:
+    """libcosim's master on the system's SSP package (:func:`run_libcosim_scenario`);
+    ``python``: run the driver in that interpreter instead of in this process."""
+
+    def __init__(self, python: str | Path | None = None) -> None:
+        self.python = python
+
+    def run(self, system: SystemDescription, settings: RunSettings,
+            observers: Sequence[Any] = (), *, from_ssp: bool = False) -> Result:
+        check_fmu_files(system)
+        return run_libcosim_scenario(settings, system, from_ssp=from_ssp, peak_rows=PEAK_ROWS,
+                                     python=self.python, observers=tuple(observers))

@@ -21,7 +21,7 @@ spiral at most a quarter circle, the cant angle) are the layout's own
                           # rail_stiffness, rail_damping
     [vehicle]             # speed ("45 ft/s" or "balance"), truck, axle_torque
     [contact]             # profile, friction, creep_law ("kalker_cubic" | "fastsim")
-    [run]                 # t_end, engine
+    [run]                 # t_end, engine (the default engine of a run; the registry's names)
     [output]              # decimation
     [step]                # policy + its params, switch_tolerance, max_rejections
     [wear]                # coefficients: a built-in set ("usfd_r8t") or a .toml file
@@ -42,6 +42,7 @@ from typing import Any
 from railcosim.fmus.common.parameters import Bounds
 from railcosim.fmus.common.units import FT, starts_with_number
 
+from ..engines.registry import DEFAULT_ENGINE, ENGINES
 from ..errors import ScenarioError
 from ..report.wear import DEFAULT_SET, CoefficientError, CoefficientSet, load_coefficients
 from . import parameter_binding as binding
@@ -59,7 +60,6 @@ def ureg():
     return _UREG
 
 
-ENGINES = ("cosim", "reference", "libcosim")
 POLICIES = ("paper", "coarse_tread", "fixed", "step_doubling")
 ROLES = ("track", "wheelrail", "vehicle")
 
@@ -139,7 +139,8 @@ SCHEMA: Mapping[str, Mapping[str, Key]] = MappingProxyType({
                     help="end time, or 'auto' (rear wheelset in the curve + settling)"),
         "settling": _q("s", 1.5, low=0.0, high=60.0, low_inclusive=True,
                        help="with t_end = 'auto': time after the rear wheelset enters the curve"),
-        "engine": Key("choice", choices=ENGINES, default="cosim"),
+        "engine": Key("choice", choices=tuple(ENGINES), default=DEFAULT_ENGINE,
+                      help="the engine a run uses unless it names one (--engine)"),
     },
     "output": {
         "decimation": Key("int", default=1, bounds=Bounds(1, 10**6, low_open=False),
@@ -218,7 +219,9 @@ class Scenario:
     axle_torque_Nm: float
     creep_law: str
     t_end_s: float
-    engine: str
+    #: the engine a run of this scenario uses unless the run names one (``[run] engine``;
+    #: ``railcosim run --engine``, ``run_scenario(engine=...)``)
+    default_engine: str
     decimation: int
     policy: str
     policy_params: Mapping[str, float]
@@ -527,7 +530,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: Path | None = None,
         truck=values["vehicle"]["truck"], profile=values["contact"]["profile"],
         friction=values["contact"]["friction"], axle_torque_Nm=values["vehicle"]["axle_torque"],
         creep_law=values["contact"]["creep_law"],
-        t_end_s=float(t_end), engine=values["run"]["engine"],
+        t_end_s=float(t_end), default_engine=values["run"]["engine"],
         decimation=values["output"]["decimation"], policy=pol,
         policy_params=MappingProxyType(policy_params),
         switch_tolerance_s=values["step"]["switch_tolerance"],

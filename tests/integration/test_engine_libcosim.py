@@ -149,8 +149,9 @@ def test_libcosim_reports_its_own_time_to_progress_observers(fake_scenario_file,
     from railcosim.orchestrator.study.scenario import load_scenario
 
     times: list[float] = []
-    sc = load_scenario(fake_scenario_file(t_end=0.3)).with_updates(engine="libcosim")
-    result = run_scenario(sc, observers=[SimpleNamespace(on_time=times.append)])
+    sc = load_scenario(fake_scenario_file(t_end=0.3))
+    result = run_scenario(sc, engine="libcosim",
+                          observers=[SimpleNamespace(on_time=times.append)])
     assert result.complete and times, times
     assert times == sorted(times) and times[-1] == pytest.approx(0.3, abs=1e-9)
     res = CliRunner().invoke(app, ["run", str(fake_scenario_file(t_end=0.3)), "--engine",

@@ -72,7 +72,7 @@ def _read_csv(path: Path) -> dict[str, np.ndarray]:
 @pytest.fixture(scope="module")
 def first_2s(fmu_path):
     sc = _scenario(fmu_path, **{"run.t_end": '"2 s"'})
-    return sc, run_scenario(sc), run_scenario(sc.with_updates(engine="libcosim"))
+    return sc, run_scenario(sc), run_scenario(sc, engine="libcosim")
 
 
 def test_libcosim_runs_the_demo_from_its_ssp_package(first_2s):
@@ -193,7 +193,7 @@ def _centred(y_ws: list[np.ndarray], y_l: np.ndarray, y_r: np.ndarray) -> None:
 
 def test_tangent_track_stays_centred_under_libcosim(fmu_path):
     sc = _scenario(fmu_path, **{"track.layout": '"tangent"', "run.t_end": '"0.5 s"'})
-    cols = run_scenario(sc.with_updates(engine="libcosim")).columns
+    cols = run_scenario(sc, engine="libcosim").columns
     _centred([cols[f"vehicle.y_ws[{i}]"] for i in range(1, 5)], cols["wheelrail.Y_L[1]"],
              cols["wheelrail.Y_R[1]"])
 

@@ -121,7 +121,7 @@ def test_step_keys_of_another_policy_are_reported():
 
 def test_coarse_tread_policy_takes_the_flange_step_only():
     from railcosim.orchestrator.cosim.step_policies import COARSE_TREAD_STEP_S, to_ns
-    from railcosim.orchestrator.study.runner import make_scenario_policy
+    from railcosim.orchestrator.engines.cosim_engine import make_scenario_policy
 
     sc = scenario_from_dict(with_(step={"policy": "coarse_tread", "flange_step": "0.4 ms"}),
                             Path("curve.toml"))
