@@ -38,7 +38,7 @@ from ..cosim.connections import Connection
 from ..cosim.interface_check import fmu_file_problems
 from ..cosim.system import ROLES, SystemDescription
 from ..errors import ScenarioError
-from ..study.scenario import Scenario
+from ..study.scenario_spec import Scenario
 from .ssp import value_text
 
 #: The container's fixed internal step and the DefaultExperiment's step [s].

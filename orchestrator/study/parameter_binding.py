@@ -3,7 +3,7 @@
 The three FMUs' parameter tables (``fmus/track/parameters.py``,
 ``fmus/wheelrail/parameters.py``, ``fmus/vehicle/parameters.py``)
 are the contract: a scenario key bound here takes its unit, default and allowed
-values from the row of its first target (``scenario.SCHEMA``), and
+values from the row of its first target (``scenario_schema.SCHEMA``), and
 :func:`role_values` gives the values a run sets on each role, by the names the
 rows give. An FMU that plays a role (the default build or a scenario's
 ``[fmu.<role>] path``) takes them under these names; a required one it lacks is
@@ -16,15 +16,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from railcosim.fmus.common.parameters import Param, defaults, rows
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
 from railcosim.fmus.wheelrail.parameters import PARAMETERS as WHEELRAIL_PARAMETERS
 
-if TYPE_CHECKING:
-    from .scenario import Scenario, TrackSpec
+from .scenario_spec import Scenario, TrackSpec
 
 #: The parameter table of each role's default FMU.
 ROLE_PARAMETERS: Mapping[str, tuple[Param, ...]] = MappingProxyType({

@@ -31,7 +31,7 @@ from ..errors import RailcosimError
 from ..report.results import Result
 from .locations import default_fmu_dir
 from .parameter_binding import role_values
-from .scenario import Scenario
+from .scenario_spec import Scenario
 
 
 def _parameter_names(path: Path) -> set[str] | None:

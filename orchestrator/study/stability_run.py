@@ -33,7 +33,8 @@ from railcosim.fmus.common.units import MPH
 
 from ..cosim.interface_check import fmu_file_problems
 from ..cosim.system import SystemDescription
-from .scenario import Scenario, ureg
+from .scenario_spec import Scenario
+from .scenario_values import ureg
 
 _RANGE = re.compile(r"^\s*([-+0-9.eE]+)\s*\.\.\s*([-+0-9.eE]+)\s*(.*)$")
 

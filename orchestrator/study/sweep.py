@@ -111,7 +111,7 @@ class RunRecord:
 # ---------------------------------------------------------------------- keys and grid
 def valid_keys() -> list[str]:
     """Every ``section.key`` a scenario accepts (the ``--set`` keys)."""
-    from .scenario import SCHEMA
+    from .scenario_schema import SCHEMA
 
     return [f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys]
 

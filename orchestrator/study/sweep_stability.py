@@ -39,7 +39,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError, SweepError
-from .scenario import Scenario, load_scenario, parse_quantity
+from .scenario import load_scenario
+from .scenario_spec import Scenario
+from .scenario_values import parse_quantity
 from .sweep import RunTask, axis_values, build_grid, inputs_digest, resolve_key, run_id
 from .vehicle_overrides import vehicle_override, vehicle_problem, with_vehicle_overrides
 
@@ -112,7 +114,7 @@ def study_key(raw: str) -> tuple[str | None, str | None]:
     name = raw.removeprefix("vehicle.")
     if name in keys:
         return raw, None
-    from .scenario import SCHEMA
+    from .scenario_schema import SCHEMA
 
     near = difflib.get_close_matches(name, [*SCHEMA["vehicle"], *keys], n=1, cutoff=0.5)
     hint = f"; did you mean 'vehicle.{near[0]}'?" if near else ""

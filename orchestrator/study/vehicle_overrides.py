@@ -30,7 +30,7 @@ from railcosim.fmus.vehicle.parameters import PARAMETERS as VEHICLE_PARAMETERS
 
 from ..errors import RailcosimError
 from .parameter_binding import scenario_key
-from .scenario import Scenario
+from .scenario_spec import Scenario
 
 #: the ``--set`` key of the Vehicle FMU's overrides text
 VEHICLE_OVERRIDES_KEY = "fmu.vehicle.parameters.overrides"

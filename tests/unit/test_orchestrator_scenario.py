@@ -11,9 +11,9 @@ from railcosim.orchestrator.errors import ScenarioError
 from railcosim.orchestrator.study.scenario import (
     auto_end_time,
     load_scenario,
-    parse_quantity,
     scenario_from_dict,
 )
+from railcosim.orchestrator.study.scenario_values import parse_quantity
 
 PAPER = Path(__file__).resolve().parents[2] / "scenarios" / "paper"
 FT, LBF = 0.3048, 4.4482216152605

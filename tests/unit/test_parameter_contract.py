@@ -27,7 +27,8 @@ from railcosim.fmus.vehicle.slave import VehicleSlave
 from railcosim.fmus.wheelrail.slave import WheelRailSlave
 from railcosim.orchestrator.errors import ScenarioError
 from railcosim.orchestrator.study import parameter_binding as binding
-from railcosim.orchestrator.study.scenario import SCHEMA, scenario_from_dict
+from railcosim.orchestrator.study.scenario import scenario_from_dict
+from railcosim.orchestrator.study.scenario_schema import SCHEMA
 
 FT, IN = 0.3048, 0.0254
 #: a wide curve (1 deg: R = 1746 m), so that the spirals' own bounds are reached first
