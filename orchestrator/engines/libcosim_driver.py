@@ -56,6 +56,7 @@ def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dic
     early with ``error`` "interrupted at t = ... s" (railcosim's Ctrl-C);
     ``on_time(t_s)`` (optional) gets libcosim's own simulation time (its execution
     status) at most every ``every_s`` wall seconds and after the last step."""
+    # deferred: libcosimpy, the optional package (railcosim[libcosim]) only this engine needs
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level

@@ -41,7 +41,7 @@ DEFAULT_ENGINE = "cosim"
 
 ENGINES: Mapping[str, EngineEntry] = MappingProxyType({e.name: e for e in (
     EngineEntry("cosim", "railcosim's master: the step policy, contact mode changes located "
-                "by rollback (the default)", CosimEngine()),
+                "by rollback", CosimEngine()),
     EngineEntry("reference", "the in-process reference solver (model.md §4.3), no FMUs "
                 "stepped", ReferenceEngine(), reports_time=True),
     EngineEntry("libcosim", "libcosim's fixed-step master, from the SSP", LibcosimEngine(),
