@@ -51,24 +51,17 @@ import numpy as np
 CHUNK = 256
 
 
-def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dict:
-    """Run the spec; ``should_stop()`` (optional, polled between steps) ends the run
-    early with ``error`` "interrupted at t = ... s" (railcosim's Ctrl-C);
-    ``on_time(t_s)`` (optional) gets libcosim's own simulation time (its execution
-    status) at most every ``every_s`` wall seconds and after the last step."""
+def _execution(spec: dict) -> tuple:
+    """libcosim's execution of ``spec``: built from its SSP package, or its FMUs added
+    with their initial values; ``(execution, slave index by role, the slaves, kept
+    alive for the run)``."""
     # deferred: libcosimpy, the optional package (railcosim[libcosim]) only this engine needs
-    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimManipulator import CosimManipulator
-    from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    log_output_level(CosimLogLevel.ERROR)
     index: dict[str, int] = {}
     keep = []
-    from_ssp = "ssp" in spec
-    if from_ssp:
+    if "ssp" in spec:
         ex = CosimExecution.from_ssp_file(str(spec["ssp"]), step_size=int(spec["step_ns"]))
         index = {s.name.decode(): s.index for s in ex.slave_infos()}
     else:
@@ -89,6 +82,23 @@ def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dic
             if not fn(idx, int(vr), conv(value)):
                 raise RuntimeError(f"libcosim: {f['role']}: initial value {value!r} "
                                    f"of vr {vr} refused")
+    return ex, index, keep
+
+
+def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dict:
+    """Run the spec; ``should_stop()`` (optional, polled between steps) ends the run
+    early with ``error`` "interrupted at t = ... s" (railcosim's Ctrl-C);
+    ``on_time(t_s)`` (optional) gets libcosim's own simulation time (its execution
+    status) at most every ``every_s`` wall seconds and after the last step."""
+    # deferred: libcosimpy, the optional package (railcosim[libcosim]) only this engine needs
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    ex, index, _slaves = _execution(spec)
+    from_ssp = "ssp" in spec
     manip = CosimManipulator.create_override()
     ex.add_manipulator(manipulator=manip)
     # libcosim's last-value observer reads every variable of every FMU at every step
