@@ -1,2 +1,3 @@
-"""Other ways to run the same system: the in-process reference solver, libcosim's own
-master, the whole system as one container FMU (docs/orchestrator.md, "Engines")."""
+"""The engines, the ways to run a system over a scenario's run: one protocol
+(:mod:`.base`), one registry (:mod:`.registry`): railcosim's master, the in-process
+reference solver, libcosim's own master (docs/orchestrator.md, "Engines")."""
