@@ -55,7 +55,7 @@ from ..cosim.interface_check import fmu_file_problems
 from ..cosim.system import ROLES, SystemDescription
 from ..errors import ScenarioError
 from ..study.runner import build_system
-from ..study.scenario import Scenario
+from ..study.scenario_spec import Scenario
 from .ssp import value_text
 
 #: The container's fixed internal step and the DefaultExperiment's step [s].

@@ -35,7 +35,8 @@ from ..cosim.interface_check import fmu_file_problems
 from ..cosim.system import SystemDescription
 from ..engines.reference_system import model_inputs
 from ..errors import RailcosimError
-from .scenario import Scenario, ureg
+from .scenario_spec import Scenario
+from .scenario_values import ureg
 
 
 class StabilityError(RailcosimError, ValueError):

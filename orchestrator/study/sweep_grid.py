@@ -21,7 +21,8 @@ from pathlib import Path
 from ..cosim.system import DEFAULT_FMU_FILES
 from ..errors import ScenarioError, SweepError
 from .locations import default_fmu_dir
-from .scenario import SCHEMA, load_scenario
+from .scenario import load_scenario
+from .scenario_schema import SCHEMA
 from .sweep import RunTask
 
 #: Shorthands accepted by ``--vary`` besides ``section.key`` and unique bare keys.

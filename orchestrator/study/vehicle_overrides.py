@@ -32,7 +32,7 @@ from railcosim.fmus.vehicle.parameters import vehicle_from_values
 
 from ..errors import RailcosimError
 from .parameter_binding import scenario_key
-from .scenario import Scenario
+from .scenario_spec import Scenario
 from .stability_run import tangent_system
 
 #: the ``--set`` key of the Vehicle FMU's overrides text
