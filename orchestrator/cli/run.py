@@ -58,9 +58,9 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine | None,
     """Load, check the output folder, run under a SIGINT guard, write; see :func:`run`."""
     # deferred: numba and scipy (the FMU model modules the parameter tables import), which
     # every command's start-up would pay
+    from ..exchange.ssp_run import load_ssp_run
     from ..study.runner import run_scenario
     from ..study.scenario import load_scenario
-    from ..study.ssp_run import load_ssp_run
 
     overrides = parse_sets(sets, "vehicle.speed='40 ft/s'")
     system = None

@@ -80,7 +80,7 @@ def run_libcosim_scenario(scenario: RunSettings, system: SystemDescription, *,
     with ``engine="libcosim"`` come here (:class:`LibcosimEngine`).
 
     ``from_ssp``: ``system`` was read from the ``.ssp`` the scenario came from
-    (``scenario.source``, :func:`~railcosim.orchestrator.study.ssp_run.load_ssp_run`) and
+    (``scenario.source``, :func:`~railcosim.orchestrator.exchange.ssp_run.load_ssp_run`) and
     that package is run as it is; else ``system`` is exported to a temporary one.
     ``peak_rows``: the rows whose peaks the summary takes from every step.
     ``python``: run the driver in that interpreter (it needs only libcosimpy and

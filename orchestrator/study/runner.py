@@ -73,7 +73,7 @@ def run_scenario(scenario: Scenario, *, engine: str | None = None,
 
     ``policy``: the co-simulation master's step policy instead of the scenario's
     (engine ``cosim``). ``system``: run this system instead of :func:`build_system`'s
-    (an SSP package's, :func:`~railcosim.orchestrator.study.ssp_run.load_ssp_run`); the
+    (an SSP package's, :func:`~railcosim.orchestrator.exchange.ssp_run.load_ssp_run`); the
     scenario gives the run settings.
     """
     entry = engine_entry(engine or scenario.default_engine)

@@ -12,9 +12,9 @@ from typer.testing import CliRunner
 from railcosim.orchestrator.cli import app
 from railcosim.orchestrator.exchange.ssp import SspError, export_ssp, validate_ssp
 from railcosim.orchestrator.exchange.ssp_load import load_ssp
+from railcosim.orchestrator.exchange.ssp_run import load_ssp_run
 from railcosim.orchestrator.study.runner import build_system, run_scenario
 from railcosim.orchestrator.study.scenario import load_scenario
-from railcosim.orchestrator.study.ssp_run import load_ssp_run
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios/paper/conventional_new_aar.toml"

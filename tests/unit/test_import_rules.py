@@ -191,7 +191,7 @@ FMUS_MAY_IMPORT = {"": set(), "common": set(), "runtime": set(), "track": {"comm
 CONTRACT = (
     "railcosim.fmus.common.parameters", "railcosim.fmus.common.variables",
     "railcosim.fmus.common.units", "railcosim.fmus.common.operating_point",
-    "railcosim.fmus.common.profiles",
+    "railcosim.fmus.common.profiles", "railcosim.fmus.common.stations",
     "railcosim.fmus.track.parameters", "railcosim.fmus.track.interface",
     "railcosim.fmus.track.irregular_interface",
     "railcosim.fmus.vehicle.parameters", "railcosim.fmus.vehicle.interface",
@@ -208,12 +208,11 @@ CONTRACT_NAMES = {
     # the contact-table file: where its metadata lies, the error of a bad file
     "railcosim.fmus.wheelrail.geometry_table": {"meta_path", "TableError"},
 }
-#: breaches that other changes of issue 23 remove (engines: one Engine protocol;
-#: orchside: report and study untangled); each (from, to) package edge with its owner.
-#: Empty this once they are merged.
+#: package edges that go up a floor on purpose, each with the reason (docs/architecture.md,
+#: "Dependencies"); a test fails once an edge is gone, so the list stays true
 KNOWN_BREACHES = {
-    ("orchestrator.engines", "orchestrator.study"): "engines",
-    ("orchestrator.engines", "orchestrator.exchange"): "engines",
+    # libcosim reads a system only as an SSP package: its engine writes one (exchange.ssp)
+    ("orchestrator.engines", "orchestrator.exchange"): "libcosim takes an SSP",
 }
 
 

@@ -12,9 +12,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..exchange.ssp import SCENARIO_RESOURCE, SspError
-from ..exchange.ssp_load import load_ssp
-from .scenario import load_scenario
+from ..study.scenario import load_scenario
+from .ssp import SCENARIO_RESOURCE, SspError
+from .ssp_load import load_ssp
 
 #: Scenario sections whose values the SSP's parameter sets fix (``--set`` there is refused).
 MODEL_SECTIONS = ("track", "vehicle", "contact", "fmu")
