@@ -80,7 +80,7 @@ def assert_close(x, y, what: str) -> None:
         err = float(np.max(np.abs(x[fin] - y[fin])))
         assert err <= 1e-11 * scale, (f"{what}: {x} vs {y} (after editing a module the "
                                       "kernel calls, delete its stale numba cache, "
-                                      "fmus/wheelrail/__pycache__/wheelrail_kernels*.nb*)")
+                                      "fmus/wheelrail/__pycache__/contact_kernels*.nb*)")
 
 
 @pytest.mark.parametrize("law, cases", [("kalker_cubic", 400), ("fastsim", 150)])
