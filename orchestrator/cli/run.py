@@ -28,10 +28,8 @@ from rich.table import Table
 from railcosim.fmus.common.units import LBF
 
 from .. import interrupt
-from ..cosim.observers import Progress, ProgressLines
 from ..engines.registry import DEFAULT_ENGINE, ENGINES, help_text
 from ..errors import RailcosimError, ScenarioError
-from ..report.results import STEADY_WINDOW_S, clear_results, write_results
 from ..study.locations import paper_dir
 from .app import app
 from .common import fail, parse_sets, say
@@ -56,9 +54,12 @@ _fail = fail
 def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine | None, quiet: bool,
          plots: bool):
     """Load, check the output folder, run under a SIGINT guard, write; see :func:`run`."""
-    # deferred: numba and scipy (the FMU model modules the parameter tables import), which
-    # every command's start-up would pay
+    # deferred: numba and scipy (the FMU model modules the parameter tables import), fmpy
+    # and numpy (the master's observers, the result files), which every command's
+    # start-up would pay
+    from ..cosim.observers import Progress, ProgressLines
     from ..exchange.ssp_run import load_ssp_run
+    from ..report.results import clear_results, write_results
     from ..study.runner import run_scenario
     from ..study.scenario import load_scenario
 
@@ -131,6 +132,8 @@ def _bar_time(progress, task):
 def _report(result, out: Path, table_shown: bool = False) -> None:
     """The run's summary lines; after ``demo``'s table (``table_shown``, which holds the
     step counts, wall time and the leading outer wheel's values) only what it lacks."""
+    from ..report.results import STEADY_WINDOW_S  # deferred: numpy, as in _run
+
     s = result.summary
     st = s["steps"]
     if table_shown:

@@ -10,16 +10,14 @@ than railcosim's master's ``on_step``. docs/orchestrator.md, "Engines".
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from ..errors import RailcosimError
 from .base import Engine
-from .cosim_engine import CosimEngine
-from .libcosim_engine import LibcosimEngine
-from .reference_engine import ReferenceEngine
 
 
 @dataclass(frozen=True)
@@ -29,11 +27,24 @@ class EngineEntry:
 
     name: str
     description: str
-    engine: Engine
+    #: ``module:Class`` (relative to this package) of the engine, made on first use
+    factory: str
     needs: str | None = None
     extra: str | None = None
     #: progress comes as ``on_time(t_s)`` calls (the engine keeps its own time)
     reports_time: bool = False
+    _made: list[Engine] = field(default_factory=list, repr=False, compare=False)
+
+    @property
+    def engine(self) -> Engine:
+        """The engine, its module imported on first use: the registry is read by the
+        CLI's start-up and the scenario schema, which must not pay for the engines'
+        modules (the master with fmpy and numpy; numba and scipy behind the reference
+        solver)."""
+        if not self._made:
+            module, cls = self.factory.split(":")
+            self._made.append(getattr(importlib.import_module(module, __package__), cls)())
+        return self._made[0]
 
 
 #: The default engine of a run whose scenario names none.
@@ -41,10 +52,11 @@ DEFAULT_ENGINE = "cosim"
 
 ENGINES: Mapping[str, EngineEntry] = MappingProxyType({e.name: e for e in (
     EngineEntry("cosim", "railcosim's master: the step policy, contact mode changes located "
-                "by rollback", CosimEngine()),
+                "by rollback", ".cosim_engine:CosimEngine"),
     EngineEntry("reference", "the in-process reference solver (model.md §4.3), no FMUs "
-                "stepped", ReferenceEngine(), reports_time=True),
-    EngineEntry("libcosim", "libcosim's fixed-step master, from the SSP", LibcosimEngine(),
+                "stepped", ".reference_engine:ReferenceEngine", reports_time=True),
+    EngineEntry("libcosim", "libcosim's fixed-step master, from the SSP",
+                ".libcosim_engine:LibcosimEngine",
                 needs="libcosimpy", extra="libcosim", reports_time=True),
 )})
 
