@@ -4,6 +4,12 @@ The wall time and real-time factor are left out (they measure the machine). Prin
 the largest relative difference and the leaves above ``--rtol``; exit 1 if any is.
 
     .venv/bin/python benchmarks/compare_summaries.py A/summary.json B/summary.json [--rtol 1e-9]
+
+Given two ``railcosim reproduce`` output folders it compares every run's
+``runs/<id>/summary.json`` and ``stability_vehicles.json`` (a run or file only one
+folder has is a difference):
+
+    .venv/bin/python benchmarks/compare_summaries.py OUT_A OUT_B
 """
 
 from __future__ import annotations
@@ -46,17 +52,46 @@ def differences(a: Any, b: Any) -> tuple[list[tuple[str, float, float, float]], 
     return sorted(rows, key=lambda r: -r[3]), sorted(la.keys() ^ lb.keys())
 
 
+def study_files(out: Path) -> dict[str, Path]:
+    """The JSON results of a ``railcosim reproduce`` folder, by name relative to it."""
+    files = {p.relative_to(out).as_posix(): p for p in sorted(out.glob("runs/*/summary.json"))}
+    if (out / "stability_vehicles.json").is_file():
+        files["stability_vehicles.json"] = out / "stability_vehicles.json"
+    return files
+
+
+def compare_folders(a: Path, b: Path, rtol: float) -> int:
+    fa, fb = study_files(a), study_files(b)
+    status = 0
+    for name in sorted(fa.keys() ^ fb.keys()):
+        print(f"{name}: only in {a if name in fa else b}")
+        status = 1
+    for name in sorted(fa.keys() & fb.keys()):
+        print(f"{name}: ", end="")
+        status |= compare(fa[name], fb[name], rtol)
+    print(f"{len(fa.keys() & fb.keys())} file(s) compared: "
+          + ("all within rtol" if status == 0 else "DIFFERENCES above"))
+    return status
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("a", type=Path)
     ap.add_argument("b", type=Path)
     ap.add_argument("--rtol", type=float, default=1e-9)
     args = ap.parse_args(argv)
-    rows, only = differences(json.loads(args.a.read_text()), json.loads(args.b.read_text()))
+    if args.a.is_dir() and args.b.is_dir():
+        return compare_folders(args.a, args.b, args.rtol)
+    return compare(args.a, args.b, args.rtol)
+
+
+def compare(a: Path, b: Path, rtol: float) -> int:
+    """Print the comparison of two JSON files; 1 if a leaf differs by more than ``rtol``."""
+    rows, only = differences(json.loads(a.read_text()), json.loads(b.read_text()))
     worst = rows[0] if rows else ("", 0.0, 0.0, 0.0)
     print(f"{len(rows)} numeric leaves compared; largest relative difference "
           f"{worst[3]:.3g} ({worst[0]})")
-    bad = [r for r in rows if r[3] > args.rtol]
+    bad = [r for r in rows if r[3] > rtol]
     for k, x, y, rel in bad[:20]:
         print(f"  {k}: {x!r} vs {y!r} (relative {rel:.3g})")
     for k in only:

@@ -11,7 +11,7 @@ failed run leaves "missing" cells and is named with its error; nothing is filled
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -50,8 +50,10 @@ RUN_PLOTS = (("lateral.png", "wheelset lateral excursions"),
 
 
 def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
-                   meta: Mapping[str, Any] | None = None) -> Document:
-    """The report of the runs in ``out_dir`` (figures written to ``out_dir/figures``)."""
+                   meta: Mapping[str, Any] | None = None,
+                   drawn: Collection[Path] = ()) -> Document:
+    """The report of the runs in ``out_dir`` (figures written to ``out_dir/figures``;
+    those in ``drawn`` were drawn for it already and are not drawn again)."""
     from . import figures as rf
 
     out = Path(out_dir)
@@ -151,7 +153,7 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
 
     from .wear_section import wear_blocks  # -- wear and RCF indices (docs/model.md §2.6)
 
-    doc.add(*wear_blocks(out, runs))
+    doc.add(*wear_blocks(out, runs, drawn))
 
     # -- curvature study
     doc.add(Heading("Curvature study"))
@@ -203,7 +205,9 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     doc.add(Heading("Truck designs compared, per profile"))
     for profile in pt.PROFILES:
         have = {t: runs[f"{t}_{profile}"].path for t in pt.TRUCKS if f"{t}_{profile}" in runs}
-        fig = rf.comparison_panel(profile, have, out / "figures" / f"comparison_{profile}.png")
+        path = rf.comparison_path(out, profile)
+        fig = path if rf.already_drawn(path, drawn) else rf.comparison_panel(profile, have,
+                                                                              path)
         if fig is None:
             doc.add(Para(f"{pt.PROFILE_LABEL[profile]}: no time histories to compare."))
         else:
@@ -277,13 +281,15 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
 
 
 def write_report(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
-                 meta: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
-    """Write ``report.md`` and ``report.html`` into ``out_dir``; returns their paths."""
+                 meta: Mapping[str, Any] | None = None,
+                 drawn: Collection[Path] = ()) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``report.html`` into ``out_dir``; returns their paths
+    (``drawn``: figures drawn for this report already, :func:`build_document`)."""
     from .files import atomic_write
     from .html_page import render_html
 
     out = Path(out_dir)
-    doc = build_document(out, runs=runs, meta=meta)
+    doc = build_document(out, runs=runs, meta=meta, drawn=drawn)
     md = render_markdown(doc)
     page = render_html(doc, out)
     p_md = atomic_write(out / "report.md", lambda p: p.write_text(md, encoding="utf-8"))

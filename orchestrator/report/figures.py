@@ -14,7 +14,7 @@ histories are the PNGs :mod:`~railcosim.orchestrator.report.plots` writes with e
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -72,6 +72,34 @@ def load_histories(run_dir: Path, hand: str = "left") -> dict[str, np.ndarray] |
     if work and all(w in cols for w in work):
         out["work"] = np.sum([cols[w] for w in work], axis=0) / LBF_N
     return out
+
+
+def already_drawn(path: Path, drawn: Collection[Path]) -> bool:
+    """``path`` is one of the figures ``drawn`` for this report (on the batch's cluster,
+    :mod:`~railcosim.orchestrator.study.side_jobs`) and is there."""
+    return Path(path).is_file() and Path(path).resolve() in {Path(d).resolve() for d in drawn}
+
+
+def comparison_path(out: Path, profile: str) -> Path:
+    return Path(out) / "figures" / f"comparison_{profile}.png"
+
+
+def comparison_runs(out: Path, profile: str, run_ids: Collection[str]) -> dict[str, Path]:
+    """Truck -> run folder of the runs on ``profile`` among ``run_ids`` (as the report's
+    :func:`~.scoring.collect_runs` names them)."""
+    from .paper_targets import TRUCKS
+
+    return {t: Path(out) / "runs" / f"{t}_{profile}" for t in TRUCKS
+            if f"{t}_{profile}" in run_ids}
+
+
+def draw_comparison_panel(out: Path, profile: str) -> Path | None:
+    """:func:`comparison_panel` of ``profile`` from the run folders in ``out``, as the
+    report draws it (a job on the batch's cluster once its runs are done)."""
+    base = Path(out) / "runs"
+    ids = {d.name for d in base.iterdir() if d.is_dir()} if base.is_dir() else set()
+    return comparison_panel(profile, comparison_runs(out, profile, ids),
+                            comparison_path(out, profile))
 
 
 def mode_change_times(run_dir: Path) -> list[float]:

@@ -49,7 +49,7 @@ def stability_blocks(out_dir: Path) -> list[Any]:
         "(model.md §5): linear creep, the yaw friction damper **removed** (the paper's "
         f"'linear' reading, model.md §5.6), {data['n_speeds']} speeds from {lo / MPH:.0f} to "
         f"{hi / MPH:.0f} mph, critical speed refined to 0.01 m/s "
-        f"({data['wall_time_s']:.0f} s)."))
+        f"({data['wall_time_s']:.0f} s of computation)."))
     rows = []
     for name, v in data["vehicles"].items():
         f = v.get("frequency_Hz")

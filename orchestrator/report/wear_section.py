@@ -14,7 +14,7 @@ ug/(m.mm^2), beside its coefficients (SI on the second axis).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +22,7 @@ import numpy as np
 
 from . import paper_targets as pt
 from .blocks import Figure, Heading, Para, Table
-from .figures import mode_change_times
+from .figures import already_drawn, mode_change_times
 from .files import atomic_write
 from .plots import second_axis
 from .wear import UG_PER_M_MM2
@@ -153,8 +153,26 @@ def wear_panel(run_id: str, run_dir: Path, side: str, path: Path) -> Path | None
 
 
 # ---------------------------------------------------------------------- section
-def wear_blocks(out: Path, runs: Mapping[str, Any]) -> list[Any]:
-    """The section's blocks (figures written under ``out/figures``)."""
+def wear_panel_path(out: Path, run_id: str) -> Path:
+    return Path(out) / "figures" / f"wear_{run_id}.png"
+
+
+def draw_wear_panel(out: Path, run_id: str) -> Path | None:
+    """:func:`wear_panel` of run ``run_id`` of the study in ``out``, as the report draws it
+    (a job on the batch's cluster, right after the run: :mod:`..study.side_jobs`)."""
+    from ..study.sweep import read_summary
+
+    run_dir = Path(out) / "runs" / run_id
+    lw = lead_wear(read_summary(run_dir))
+    if lw is None:
+        return None
+    return wear_panel(run_id, run_dir, lw["side"], wear_panel_path(out, run_id))
+
+
+def wear_blocks(out: Path, runs: Mapping[str, Any],
+                drawn: Collection[Path] = ()) -> list[Any]:
+    """The section's blocks (figures written under ``out/figures``; those in ``drawn``
+    were drawn for this report already, by :func:`draw_wear_panel`)."""
     blocks: list[Any] = [Heading("Wear and rolling-contact fatigue indices")]
     any_summary = next((r.summary for r in runs.values() if lead_wear(r.summary)), None)
     cs = (any_summary or {}).get("wear") or {}
@@ -176,7 +194,9 @@ def wear_blocks(out: Path, runs: Mapping[str, Any]) -> list[Any]:
             lw = lead_wear(r.summary) if r is not None else None
             if r is None or lw is None:
                 continue
-            fig = wear_panel(rid, r.path, lw["side"], out / "figures" / f"wear_{rid}.png")
+            path = wear_panel_path(out, rid)
+            fig = path if already_drawn(path, drawn) else wear_panel(rid, r.path,
+                                                                     lw["side"], path)
             if fig is not None:
                 blocks.append(Figure(fig.relative_to(out), f"{rid}: tread and flange wear "
                                                            "rate and RCF damage"))

@@ -5,7 +5,9 @@
 a Dask address at all, into one :class:`~railcosim.orchestrator.errors.ClusterError`
 naming it; without an address it starts a ``LocalCluster`` (``processes=True``,
 one thread per worker, one worker per core by default, a worker that dies is
-retried once: ``distributed.scheduler.allowed-failures = 1``).
+retried once: ``distributed.scheduler.allowed-failures = 1``; one task at a time per
+worker thread, ``worker-saturation = 1.0``, so that the tasks' priorities decide what
+runs next).
 """
 
 from __future__ import annotations
@@ -50,7 +52,11 @@ def make_client(workers: int | None = None, scheduler: str | None = None) -> tup
     if scheduler:
         return connect(scheduler), None
     n = workers or default_workers()
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+    # worker-saturation 1.0: a worker holds only the task it runs, so each free worker
+    # takes the highest-priority task left (the longest runs first, no queue behind a
+    # long run on one worker while the other idles)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1,
+                          "distributed.scheduler.worker-saturation": 1.0}):
         cluster = LocalCluster(n_workers=n, processes=True, threads_per_worker=1,
                                dashboard_address=":0", silence_logs=logging.ERROR)
     return Client(cluster), cluster

@@ -46,6 +46,7 @@ from typing import Any
 from .. import interrupt
 from ..errors import RailcosimError, ScenarioError, SweepError
 from .cluster import make_client
+from .side_jobs import SideJobs
 
 #: Shorthands accepted by ``--vary`` besides ``section.key`` and unique bare keys.
 KEY_ALIASES = {
@@ -85,6 +86,8 @@ class RunTask:
     inputs_digest: str = ""  #: of the scenario file, overrides and FMU files (resume check)
     #: keyword arguments of the run function beyond the scenario (a stability point's speed)
     run_args: tuple[tuple[str, str], ...] = ()
+    #: Dask priority (higher first): the longest runs first keep the batch's tail short
+    priority: int = 0
 
 
 @dataclass
@@ -471,12 +474,16 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
             workers: int | None = None, scheduler: str | None = None,
             run_fn: RunFn | None = None,
             on_record: Callable[[dict, int, int], None] | None = None,
-            on_start: Callable[[int], None] | None = None) -> list[dict]:
+            on_start: Callable[[int], None] | None = None,
+            side: SideJobs | None = None) -> list[dict]:
     """Run every task not already complete; returns the records in task order.
 
     ``on_start(n)`` is called once the cluster is there, with the number of runs
     submitted; ``on_record(record, done, total)`` is called as each run finishes (or is
-    found complete). The table is rewritten after every finished run.
+    found complete). The table is rewritten after every finished run. ``side``: jobs
+    that share the cluster with the runs (:mod:`.side_jobs`), submitted as their runs
+    finish and collected before the cluster closes; with no run to do no cluster is
+    started and ``side`` is left untouched (the caller does that work itself).
     """
     from distributed import as_completed
     from distributed.client import FutureCancelledError
@@ -534,12 +541,15 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
             try:
                 by_key = {}
                 futures = []
-                for task in todo:
+                # highest priority first: the first tasks submitted start at once
+                for task in sorted(todo, key=lambda t: -t.priority):
                     f = client.submit(execute_task, task, run_fn,
                                       key=f"railcosim-run-{task.run_id}-{time.time_ns()}",
-                                      pure=False, retries=1)
+                                      pure=False, retries=1, priority=task.priority)
                     by_key[f.key] = task
                     futures.append(f)
+                if side is not None:
+                    side.start(client, done=records)
                 waiting = as_completed(futures)
                 while not waiting.is_empty() and not interrupt.requested():
                     if not waiting.has_ready():
@@ -547,8 +557,14 @@ def execute(tasks: Sequence[RunTask], out_dir: Path | str, *, table: str = "swee
                         continue
                     for f in waiting.next_batch(block=False):
                         finished(f, by_key[f.key])
+                        if side is not None:
+                            side.run_done(client, by_key[f.key].run_id)
+                if side is not None and not interrupt.requested():
+                    side.wait(client)
                 if interrupt.requested():
                     client.cancel([f for f in futures if not f.done()])
+                    if side is not None:
+                        side.cancel(client)
             finally:
                 client.close()
                 if cluster is not None:

@@ -77,3 +77,58 @@ def test_values_equal_to_the_shown_digits_tie(tmp_path: Path):
     header, rows = ranking_table(runs)
     col = header.index("tread RCF peak")
     assert {r[col] for r in rows} == {"5.00e-05 (1)"}
+
+
+def test_a_panel_drawn_ahead_on_the_cluster_is_the_reports_own_and_is_not_redrawn(
+        tmp_path: Path, monkeypatch):
+    """draw_wear_panel (the batch's side job) writes the very file the report would draw;
+    given as ``drawn``, the report uses it and draws nothing."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fakes"))
+    from fake_runs import fake_summary, write_summary
+
+    from railcosim.orchestrator.report import wear_section
+    from railcosim.orchestrator.report.results import validate_summary
+    from railcosim.orchestrator.report.scoring import collect_runs
+
+    out = tmp_path / "rep"
+    rid = "conventional_new_aar"
+    d = out / "runs" / rid
+    s = fake_summary(rid)
+    s["wear"] = _summary(1)["wear"]
+    assert validate_summary(s) == []
+    write_summary(d, s)
+    t = np.linspace(0.0, 1.0, 11)
+    pd.DataFrame({"t_s": t, "wear.rate_R1[1]": 0.01 + t, "wear.rate_R2[1]": 0 * t,
+                  "wear.rcf_R1[1]": 1e-5 * t, "wear.rcf_R2[1]": 0 * t}
+                 ).to_parquet(d / "timeseries.parquet")
+    ahead = wear_section.draw_wear_panel(out, rid)
+    assert ahead == out / "figures" / f"wear_{rid}.png"
+    drawn_bytes = ahead.read_bytes()
+    ahead.unlink()
+    wear_blocks(out, collect_runs(out))  # the report drawing it itself
+    assert ahead.read_bytes() == drawn_bytes
+
+    def no_drawing(*_a, **_k):
+        raise AssertionError("the report drew a panel it was given")
+    monkeypatch.setattr(wear_section, "wear_panel", no_drawing)
+    blocks = wear_blocks(out, collect_runs(out), drawn=[ahead])
+    assert [b.path for b in blocks if type(b).__name__ == "Figure"] == [
+        Path("figures") / f"wear_{rid}.png"]
+    # a panel said to be drawn but absent is drawn again (here: refused by the patch)
+    ahead.unlink()
+    try:
+        wear_blocks(out, collect_runs(out), drawn=[ahead])
+    except AssertionError as exc:
+        assert "drew a panel" in str(exc)
+    else:
+        raise AssertionError("a missing panel was not redrawn")
+
+
+def test_no_panel_ahead_for_a_run_without_a_valid_summary(tmp_path: Path):
+    from railcosim.orchestrator.report.wear_section import draw_wear_panel
+
+    (tmp_path / "runs" / "conventional_new_aar").mkdir(parents=True)
+    assert draw_wear_panel(tmp_path, "conventional_new_aar") is None
+    assert not (tmp_path / "figures").exists()
