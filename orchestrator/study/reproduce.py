@@ -29,7 +29,7 @@ from ..errors import ScenarioError, SweepError
 from .cluster import default_workers
 from .locations import paper_dir
 from .side_jobs import SideJob, SideJobs
-from .sweep import RunFn, RunTask, execute, inputs_digest
+from .sweep import RunFn, RunTask, execute, inputs_digest, remove_partial_files
 
 TABLE = "runs"
 #: the vehicles of the report's stability section (:func:`write_stability`)
@@ -140,8 +140,11 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
                f"LocalCluster, {workers or default_workers()} worker process(es)")
     t0 = time.perf_counter()
     side = side_jobs_for(tasks, out, stability=run_fn is None)
-    records = execute(tasks, out, table=TABLE, workers=workers, scheduler=scheduler,
-                      run_fn=run_fn, on_record=on_record, on_start=on_start, side=side)
+    try:
+        records = execute(tasks, out, table=TABLE, workers=workers, scheduler=scheduler,
+                          run_fn=run_fn, on_record=on_record, on_start=on_start, side=side)
+    finally:  # a figure job stopped mid-write (Ctrl-C) leaves its temporary file
+        remove_partial_files(out / "figures")
     elapsed = time.perf_counter() - t0
     meta: dict[str, Any] = {"elapsed_s": elapsed, "cluster": cluster,
                             "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
