@@ -11,7 +11,7 @@ failed run leaves "missing" cells and is named with its error; nothing is filled
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -201,12 +201,15 @@ def _spiral_study(doc: Document, runs: Mapping[str, RunData], out: Path) -> None
         doc.add(Para("No spiral-length runs found (spiral_*)."))
 
 
-def _comparison_panels(doc: Document, runs: Mapping[str, RunData], out: Path) -> None:
+def _comparison_panels(doc: Document, runs: Mapping[str, RunData], out: Path,
+                       drawn: Collection[Path] = ()) -> None:
     """The three truck designs compared, one panel per profile."""
     doc.add(Heading("Truck designs compared, per profile"))
     for profile in pt.PROFILES:
         have = {t: runs[f"{t}_{profile}"].path for t in pt.TRUCKS if f"{t}_{profile}" in runs}
-        fig = rf.comparison_panel(profile, have, out / "figures" / f"comparison_{profile}.png")
+        path = rf.comparison_path(out, profile)
+        fig = path if rf.already_drawn(path, drawn) else rf.comparison_panel(profile, have,
+                                                                              path)
         if fig is None:
             doc.add(Para(f"{pt.PROFILE_LABEL[profile]}: no time histories to compare."))
         else:
@@ -289,8 +292,10 @@ def _failed_runs(doc: Document, runs: Mapping[str, RunData]) -> None:
 
 
 def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
-                   meta: Mapping[str, Any] | None = None) -> Document:
-    """The report of the runs in ``out_dir`` (figures written to ``out_dir/figures``)."""
+                   meta: Mapping[str, Any] | None = None,
+                   drawn: Collection[Path] = ()) -> Document:
+    """The report of the runs in ``out_dir`` (figures written to ``out_dir/figures``;
+    those in ``drawn`` were drawn for it already and are not drawn again)."""
     out = Path(out_dir)
     runs = collect_runs(out) if runs is None else runs
     meta = _load_meta(out, meta)
@@ -302,10 +307,10 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
     _tables_3_4(doc, rows)
     _orderings(doc, checks)
     doc.add(*stability_blocks(out))  # linear stability (docs/model.md §5)
-    doc.add(*wear_blocks(out, runs))  # wear and RCF indices (docs/model.md §2.6)
+    doc.add(*wear_blocks(out, runs, drawn))  # wear and RCF indices (docs/model.md §2.6)
     _curvature_study(doc, runs)
     _spiral_study(doc, runs, out)
-    _comparison_panels(doc, runs, out)
+    _comparison_panels(doc, runs, out, drawn)
     _time_histories(doc, runs, out)
     _run_statistics(doc, runs, meta)
     _failed_runs(doc, runs)
@@ -313,10 +318,12 @@ def build_document(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
 
 
 def write_report(out_dir: Path, *, runs: Mapping[str, RunData] | None = None,
-                 meta: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
-    """Write ``report.md`` and ``report.html`` into ``out_dir``; returns their paths."""
+                 meta: Mapping[str, Any] | None = None,
+                 drawn: Collection[Path] = ()) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``report.html`` into ``out_dir``; returns their paths
+    (``drawn``: figures drawn for this report already, :func:`build_document`)."""
     out = Path(out_dir)
-    doc = build_document(out, runs=runs, meta=meta)
+    doc = build_document(out, runs=runs, meta=meta, drawn=drawn)
     md = render_markdown(doc)
     page = render_html(doc, out)
     p_md = atomic_write(out / "report.md", lambda p: p.write_text(md, encoding="utf-8"))
