@@ -25,6 +25,7 @@ from .blocks import Figure, Heading, Para, Table
 from .figures import already_drawn, mode_change_times
 from .files import atomic_write
 from .plots import second_axis
+from .run_folder import read_summary
 from .wear import UG_PER_M_MM2
 
 PATCHES = ("tread", "flange")
@@ -160,8 +161,6 @@ def wear_panel_path(out: Path, run_id: str) -> Path:
 def draw_wear_panel(out: Path, run_id: str) -> Path | None:
     """:func:`wear_panel` of run ``run_id`` of the study in ``out``, as the report draws it
     (a job on the batch's cluster, right after the run: :mod:`..study.side_jobs`)."""
-    from ..study.sweep import read_summary
-
     run_dir = Path(out) / "runs" / run_id
     lw = lead_wear(read_summary(run_dir))
     if lw is None:

@@ -38,11 +38,25 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+from railcosim.fmus.vehicle.parameter_set import SCHEMA as VEHICLE_SCHEMA
+
 from ..errors import ScenarioError, SweepError
+from ..report.files import write_json
+from ..report.run_folder import read_summary
 from .scenario import load_scenario
+from .scenario_schema import SCHEMA as SCENARIO_SCHEMA
 from .scenario_spec import Scenario
 from .scenario_values import parse_quantity
-from .sweep import RunTask
+from .stability_run import (
+    DAMPER_READINGS,
+    StabilityError,
+    parse_speed_range,
+    run_stability,
+    speed_grid,
+    tangent_system,
+    write_outputs,
+)
+from .sweep import RunTask, execute
 from .sweep_grid import axis_values, build_grid, inputs_digest, resolve_key, run_id
 from .vehicle_overrides import vehicle_override, vehicle_problem, with_vehicle_overrides
 
@@ -84,8 +98,6 @@ class StabilityStudy:
 def make_study(speeds: str = DEFAULT_SPEEDS, n_speeds: int = DEFAULT_N_SPEEDS, *,
                saturated: bool = False, fmu_dir: Path | str | None = None) -> StabilityStudy:
     """The study from the command's options (``--speeds 20..250 mph``, ``--n-speeds``)."""
-    from .stability_run import parse_speed_range, speed_grid
-
     grid = speed_grid(*parse_speed_range(speeds), n_speeds)
     return StabilityStudy(speeds_m_s=tuple(float(v) for v in grid), linear_creep=not saturated,
                           fmu_dir=None if fmu_dir is None else str(fmu_dir))
@@ -94,9 +106,7 @@ def make_study(speeds: str = DEFAULT_SPEEDS, n_speeds: int = DEFAULT_N_SPEEDS, *
 # ---------------------------------------------------------------------- keys
 def vehicle_keys() -> list[str]:
     """The Table 1 keys a stability sweep varies as ``vehicle.<key>`` (scalars the model uses)."""
-    from railcosim.fmus.vehicle.parameter_set import SCHEMA
-
-    return [k for k, spec in SCHEMA.items() if spec.used and not spec.is_list]
+    return [k for k, spec in VEHICLE_SCHEMA.items() if spec.used and not spec.is_list]
 
 
 def study_key(raw: str) -> tuple[str | None, str | None]:
@@ -115,9 +125,7 @@ def study_key(raw: str) -> tuple[str | None, str | None]:
     name = raw.removeprefix("vehicle.")
     if name in keys:
         return raw, None
-    from .scenario_schema import SCHEMA
-
-    near = difflib.get_close_matches(name, [*SCHEMA["vehicle"], *keys], n=1, cutoff=0.5)
+    near = difflib.get_close_matches(name, [*SCENARIO_SCHEMA["vehicle"], *keys], n=1, cutoff=0.5)
     hint = f"; did you mean 'vehicle.{near[0]}'?" if near else ""
     return None, (f"unknown key {raw!r}{hint} (vehicle keys of a stability sweep: "
                   f"vehicle.speed, vehicle.truck and vehicle.<Table 1 key>: "
@@ -224,8 +232,6 @@ def build_stability_grid(scenario: Path | str, vary: Sequence[str], out_dir: Pat
     Scenario keys are checked and combined by :func:`sweep.build_grid`; the speed and
     the vehicle keys here. All problems are raised together as one :class:`SweepError`.
     """
-    from .stability_run import StabilityError, tangent_system
-
     study = study or make_study()
     path = Path(scenario).resolve()
     sets = dict(sets or {})
@@ -322,8 +328,6 @@ def stability_point(scenario: Scenario, out_dir: Path, *, study: StabilityStudy,
     ``speed_m_s`` (the task's ``run_args``, text of a float): the point's speed; without
     it the study's speed range is scanned for the critical speed.
     """
-    from ..report.results import write_json
-    from .stability_run import DAMPER_READINGS, run_stability, write_outputs
 
     out = Path(out_dir)
     (out / "summary.json").unlink(missing_ok=True)
@@ -346,16 +350,12 @@ def run_function(study: StabilityStudy) -> Any:
 def execute_stability(tasks: Sequence[RunTask], out_dir: Path | str, study: StabilityStudy,
                       **kw: Any) -> list[dict]:
     """:func:`sweep.execute` with the stability run function, table ``stability_sweep``."""
-    from .sweep import execute
-
     return execute(tasks, out_dir, table=TABLE, run_fn=run_function(study), **kw)
 
 
 # ---------------------------------------------------------------------- reporting
 def result_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Per point: its parameters, status and, per reading, the summary's figures (SI)."""
-    from .sweep import read_summary
-
     rows = []
     for rec in records:
         s = read_summary(Path(rec.get("out_dir", ""))) if rec.get("out_dir") else None
@@ -370,8 +370,6 @@ def _cell(v: Any, fmt: str) -> str:
 
 def table_lines(records: Sequence[Mapping[str, Any]]) -> list[str]:
     """A plain-text table of the sweep's results, one line per point."""
-    from .stability_run import DAMPER_READINGS
-
     rows = result_rows(records)
     if not rows:
         return []
