@@ -40,7 +40,9 @@ from typing import Any
 
 import numpy as np
 
+from railcosim.fmus.buildtools.registry import spec
 from railcosim.fmus.common.parameters import Param, check, defaults
+from railcosim.fmus.runtime.kernel_cache import cache_root
 from railcosim.fmus.track.geometry import layout_from_values
 from railcosim.fmus.track.parameters import PARAMETERS as TRACK_PARAMETERS
 from railcosim.fmus.vehicle.eom import (
@@ -82,15 +84,14 @@ def _cached_table(params: Mapping[str, Any]) -> dict[str, Any]:
     cache's ``tables/``) (the same preprocessor and grid as
     the FMU's prebuild, so both use identical tables).
     """
+    # deferred: the build tools (fmu_build, 0.14-0.31 s cumulative at load 6) and scipy (the
+    # profile preprocessor), only for a built-in pair without a table file
     from railcosim.fmus.buildtools.fmu_build import runtime_package
-    from railcosim.fmus.buildtools.registry import spec
-    from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table
+    from railcosim.fmus.wheelrail.preprocessing.prebuild import builtin_table  # deferred: as above
 
     params = dict(params)
     if params.get("table_file"):
         return params
-    from railcosim.fmus.runtime.kernel_cache import cache_root
-
     pair = str(params.get("profile_pair", "new_aar"))
     # a checkout's build/cache; an installed railcosim's per-user cache (site-packages
     # is no place for generated files)

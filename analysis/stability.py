@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from scipy import linalg, optimize
 
+from railcosim.fmus.common import jit
 from railcosim.fmus.common.units import MPH
 from railcosim.fmus.vehicle.eom import N_STATIONS, VehicleInputs, initial_state
 from railcosim.fmus.vehicle.layout import (
@@ -159,9 +160,8 @@ class TangentModel(ReferenceModel):
 
     def __init__(self, inputs: ModelInputs) -> None:
         super().__init__(inputs)
-        from railcosim.fmus.common import jit
-
         if jit.enabled():
+            # deferred: numba (WheelRail's compiled contact kernel), only with the JIT on
             from railcosim.fmus.wheelrail.compiled_contact import CompiledContact
 
             self._compiled = CompiledContact(self.contact.table, self.contact.params, N_WS)

@@ -24,6 +24,7 @@ from scipy import linalg
 from railcosim.fmus.vehicle.eom import VehicleInputs, derivatives, initial_state
 from railcosim.fmus.vehicle.layout import N_STATES, N_WS, wheelset_states
 from railcosim.fmus.vehicle.parameter_set import VehicleParams
+from railcosim.fmus.wheelrail.geometry_table import RUN_FIELDS
 
 from .reference_solver import RAIL_L, RAIL_R
 from .stability import (
@@ -139,8 +140,6 @@ def contact_centre(sm: StabilityModel, h: float = 1.0e-6) -> dict[str, float]:
     table = sm.model.contact.table
     e = np.array([[-h, 0.0, h], [-h, 0.0, h]])  # both wheels at their excursion y (C-9)
     q = table.evaluate_both(e)
-    from railcosim.fmus.wheelrail.geometry_table import RUN_FIELDS
-
     r, arm = q[RUN_FIELDS.index("r")], q[RUN_FIELDS.index("arm")]
     dr = r[0] - r[1]  # r_L - r_R at y = -h, 0, +h
     return {"r0": float(r[0, 1]), "a": float(0.5 * (arm[0, 1] + arm[1, 1])),

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import typer
 
+from ..errors import ClusterError
 from ..interrupt import EXIT_INTERRUPTED, SigintGuard
 from .common import fail, say
 
@@ -38,7 +39,7 @@ def progress_display(total: int, quiet: bool):
     if not sys.stderr.isatty():
         yield lambda rec, done, n: typer.echo(line(rec, done, n))
         return
-    from rich.progress import (
+    from rich.progress import (  # deferred: rich.progress (a TTY's bar only)
         BarColumn,
         MofNCompleteColumn,
         Progress,
@@ -65,6 +66,8 @@ def start_line(quiet: bool):
 
 
 def print_totals(records: list[dict], elapsed_s: float) -> None:
+    # deferred: study.sweep (numpy, the result files), off every command's start-up
+    # (railcosim --help)
     from ..study.sweep import summarize_records
 
     s = summarize_records(records)
@@ -81,8 +84,7 @@ def execute_with_progress(tasks: list, out: Path, *, table: str, workers: int | 
                           folder: str = "runs") -> list[dict]:
     """``sweep.execute`` with the progress display; Ctrl-C exits 130 (the table holds
     what finished; the same command resumes); a scheduler that does not answer exits 2."""
-    from ..errors import ClusterError
-    from ..study.sweep import BatchInterrupted, execute
+    from ..study.sweep import BatchInterrupted, execute  # deferred: as in print_totals
 
     try:
         with SigintGuard(), progress_display(len(tasks), quiet) as on_record:

@@ -14,8 +14,10 @@ import typer
 
 from railcosim.fmus.common.units import IN
 
+from ..errors import RailcosimError
 from .app import app
 from .common import fail
+from .output_check import output_file
 
 IN_MM = 25.4
 #: The depth below the rail top where standard gauge is measured (EN 13848-1) [mm].
@@ -57,20 +59,24 @@ def contact_table(
                               help="PNG of the table and profiles (default: next to the CSV)"),
 ) -> None:
     """Tabulate rigid-profile contact geometry versus lateral wheelset shift (model.md §2.2)."""
+    # deferred: numpy, scipy (the preprocessor), off every command's start-up (railcosim --help)
     from railcosim.fmus.wheelrail.geometry_table import TableError, meta_path
+
+    # deferred: as above
     from railcosim.fmus.wheelrail.preprocessing.builtin_profiles import worn_rail
-    from railcosim.fmus.wheelrail.preprocessing.geometry import (
+    from railcosim.fmus.wheelrail.preprocessing.geometry import (  # deferred: as above
         GaugeDepthError,
         PairSetup,
         build_table,
         centred_pair,
     )
-    from railcosim.fmus.wheelrail.preprocessing.plots import plot_table
-    from railcosim.fmus.wheelrail.preprocessing.profile_files import load_profile
-    from railcosim.fmus.wheelrail.preprocessing.profiles import ProfileError, rotated
+    from railcosim.fmus.wheelrail.preprocessing.plots import plot_table  # deferred: as above
 
-    from ..errors import RailcosimError
-    from .output_check import output_file
+    # deferred: as above
+    from railcosim.fmus.wheelrail.preprocessing.profile_files import load_profile
+
+    # deferred: as above
+    from railcosim.fmus.wheelrail.preprocessing.profiles import ProfileError, rotated
 
     png_path = plot or output.with_suffix(".png")
     try:

@@ -16,10 +16,13 @@ from pathlib import Path
 
 import typer
 
+from ..errors import RailcosimError
 from ..interrupt import EXIT_INTERRUPTED, SigintGuard
 from .app import app
 from .batch import check_cluster_options, print_totals, progress_display, start_line
 from .common import fail as _fail
+from .fmus import build_if_missing
+from .output_check import output_dir
 
 
 @app.command()
@@ -38,9 +41,9 @@ def reproduce(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress output"),
 ) -> None:
     """Run the paper's studies and write OUT/report.md and OUT/report.html."""
-    from ..errors import RailcosimError
+    # deferred: numpy (report), dask (study), off every command's start-up (railcosim --help)
     from ..report.document import write_report
-    from ..report.scoring import (
+    from ..report.scoring import (  # deferred: as above
         collect_runs,
         main_values,
         n_published,
@@ -48,12 +51,10 @@ def reproduce(
         score_sentence,
         target_rows,
     )
-    from ..study.locations import paper_dir
-    from ..study.reproduce import read_meta, select
-    from ..study.reproduce import reproduce as run_all
-    from ..study.sweep import BatchInterrupted
-    from .fmus import build_if_missing
-    from .output_check import output_dir
+    from ..study.locations import paper_dir  # deferred: as above
+    from ..study.reproduce import read_meta, select  # deferred: as above
+    from ..study.reproduce import reproduce as run_all  # deferred: as above
+    from ..study.sweep import BatchInterrupted  # deferred: as above
 
     check_cluster_options(workers, scheduler)
     if report_only and not collect_runs(out):

@@ -13,8 +13,10 @@ from pathlib import Path
 
 import typer
 
+from ..errors import RailcosimError
 from .app import app
 from .common import fail
+from .output_check import output_dir
 
 
 class Reading(enum.StrEnum):
@@ -67,9 +69,10 @@ def stability(
                                  "(default build/fmus; only their parameter names are read)"),
 ) -> None:
     """Linear stability on tangent track: eigenvalues, mode shapes, critical speed."""
-    from ..errors import RailcosimError
+    # deferred: scipy, numba (study.scenario, analysis), off every command's start-up
+    # (railcosim --help)
     from ..study.scenario import load_scenario
-    from ..study.stability_run import (
+    from ..study.stability_run import (  # deferred: as above
         DAMPER_READINGS,
         parse_speed_range,
         run_stability,
@@ -77,12 +80,11 @@ def stability(
         summary_lines,
         write_outputs,
     )
-    from ..study.vehicle_overrides import (
+    from ..study.vehicle_overrides import (  # deferred: as above
         vehicle_param_pieces,
         vehicle_problem,
         with_vehicle_overrides,
     )
-    from .output_check import output_dir
 
     try:
         output_dir(out, "--out")  # before any work: a bad output location is one line

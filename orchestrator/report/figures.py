@@ -23,15 +23,15 @@ from railcosim.fmus.common.units import FT
 
 from .columns import lateral_force_column, outer_side, work_columns
 from .files import atomic_write
-from .paper_targets import LBF_N, PROFILE_LABEL, TRUCK_LABEL
+from .paper_targets import LBF_N, PROFILE_LABEL, TRUCK_LABEL, TRUCKS
 from .plots import second_axis
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # deferred: matplotlib (only when plotting)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib (Agg chosen first)
 
     return plt
 
@@ -46,7 +46,7 @@ def _save(fig, path: Path) -> Path:
 
 def load_histories(run_dir: Path, hand: str = "left") -> dict[str, np.ndarray] | None:
     """t [s], lateral force [lb], aoa [mrad], work [ft*lb/ft] of one run, or None."""
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # deferred: pyarrow (only when a run's histories are read)
 
     p = Path(run_dir) / "timeseries.parquet"
     if not p.is_file():
@@ -87,8 +87,6 @@ def comparison_path(out: Path, profile: str) -> Path:
 def comparison_runs(out: Path, profile: str, run_ids: Collection[str]) -> dict[str, Path]:
     """Truck -> run folder of the runs on ``profile`` among ``run_ids`` (as the report's
     :func:`~.scoring.collect_runs` names them)."""
-    from .paper_targets import TRUCKS
-
     return {t: Path(out) / "runs" / f"{t}_{profile}" for t in TRUCKS
             if f"{t}_{profile}" in run_ids}
 

@@ -26,6 +26,12 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError, SweepError
+from ..report import paper_targets as pt
+from ..report.document import write_report
+from ..report.figures import draw_comparison_panel
+from ..report.files import write_json
+from ..report.stability_section import FILE, READING
+from ..report.wear_section import draw_wear_panel
 from .cluster import default_workers
 from .locations import paper_dir
 from .side_jobs import SideJob, SideJobs
@@ -63,7 +69,7 @@ def tasks_for(files: Sequence[Path], out_dir: Path) -> list[RunTask]:
     The longer a run's simulated time, the higher its priority (:func:`run_priority`):
     the longest runs start first and the short ones fill the batch's tail.
     """
-    from .scenario import load_scenario
+    from .scenario import load_scenario  # deferred: scipy, numba (study.scenario)
 
     problems = []
     t_end = {}
@@ -99,10 +105,6 @@ def side_jobs_for(tasks: Sequence[RunTask], out_dir: Path, *,
     (:func:`stability_entry`), each main run's wear panel once it is done and each
     profile's comparison panel once its three runs are (the report's most expensive
     figures, drawn by the same functions the report calls)."""
-    from ..report import paper_targets as pt
-    from ..report.figures import draw_comparison_panel
-    from ..report.wear_section import draw_wear_panel
-
     out = Path(out_dir).resolve()
     ids = {t.run_id for t in tasks}
     jobs = [SideJob(f"stability-{name}", stability_entry, (name,),
@@ -132,8 +134,6 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
               on_record: Callable[[dict, int, int], None] | None = None,
               on_start: Callable[[int], None] | None = None) -> Reproduction:
     """Run the paper's scenarios (those not already complete) and write the report."""
-    from ..report.document import write_report
-
     out = Path(out_dir)
     files = select(scenario_dir or paper_dir(), only)
     tasks = tasks_for(files, out)
@@ -151,8 +151,6 @@ def reproduce(out_dir: Path, *, workers: int | None = None, scheduler: str | Non
                             "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                             "runs": [r["run_id"] for r in records],
                             "kept": [r["run_id"] for r in records if r.get("resumed")]}
-    from ..report.files import write_json
-
     write_json(out / "reproduce.json", meta)
     if run_fn is None:  # the real model: the six vehicles' linear stability (docs/model.md §5)
         write_stability(out, entries={k.removeprefix("stability-"): v
@@ -174,9 +172,10 @@ def read_meta(out_dir: Path) -> dict:
 def stability_entry(name: str, n_speeds: int = 24, fmu_dir: Path | None = None) -> dict:
     """Critical speed, frequency and mode of paper vehicle ``name`` (its scenario file's
     stem), or ``{"error": ...}``; ``wall_time_s`` its computing time."""
-    from ..report.stability_section import READING
+    # deferred: scipy, numba (study.scenario, study.stability_run): a Dask worker
+    # unpickling a side job imports this module; they load only when the job runs
     from .scenario import load_scenario
-    from .stability_run import parse_speed_range, run_stability, speed_grid
+    from .stability_run import parse_speed_range, run_stability, speed_grid  # deferred: as above
 
     wall = time.perf_counter()
     grid = speed_grid(*parse_speed_range(STABILITY_SPEEDS), n_speeds)
@@ -204,8 +203,7 @@ def write_stability(out_dir: Path, n_speeds: int = 24, fmu_dir: Path | None = No
     same ``n_speeds`` and FMUs); the others are analysed here. ``wall_time_s`` is the sum
     of the vehicles' computing times.
     """
-    from ..report.stability_section import FILE, READING
-    from .stability_run import parse_speed_range, speed_grid
+    from .stability_run import parse_speed_range, speed_grid  # deferred: as in stability_entry
 
     grid = speed_grid(*parse_speed_range(STABILITY_SPEEDS), n_speeds)
     done = dict(entries or {})
