@@ -33,6 +33,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -59,6 +60,8 @@ class FmuBuildError(RuntimeError):
 
 def _version() -> str:
     try:
+        # deferred: importlib.metadata (about 0.3 s cumulative under load, 6); only a build
+        # reads the version, and analysis/reference_solver.py imports this module
         from importlib.metadata import version
 
         return version("railcosim")
@@ -293,8 +296,6 @@ def _repack(spec: FmuSpec, table, raw: Path, final: Path, version: str,
 
 def _check_value_references(spec: FmuSpec, table, pythonfmu_md: str) -> None:
     """Our value references must equal the ones the pythonfmu runtime registers."""
-    import xml.etree.ElementTree as ET
-
     root = ET.fromstring(pythonfmu_md)
     theirs = {sv.get("name"): int(sv.get("valueReference"))
               for sv in root.iter("ScalarVariable")}

@@ -19,6 +19,7 @@ container is a whole system for a host's fixed-step run (docs/interfaces.md,
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -43,8 +44,6 @@ def archive_problem(path: Path | str) -> str | None:
     """Why the file at ``path`` is not a readable FMU archive, or None: missing, not a
     zip file, no ``modelDescription.xml``, or an entry whose data does not decompress
     or fails its CRC (every entry is read, as unpacking does)."""
-    import zipfile
-
     path = Path(path)
     if not path.is_file():
         return f"{path}: no such file"
@@ -67,8 +66,6 @@ def archive_problem(path: Path | str) -> str | None:
 
 def is_container(path: Path | str, md: Any) -> bool:
     """Whether the FMU at ``path`` is an fmpy container (``railcosim export-fmu``)."""
-    import zipfile
-
     cs = md.coSimulation
     if cs is None or cs.modelIdentifier != "container_fmu":
         return False
@@ -78,8 +75,10 @@ def is_container(path: Path | str, md: Any) -> bool:
 
 def validate(path: Path) -> Verdict:
     """Validate one FMU file."""
+    # deferred: fmpy (cli/fmus.py imports this module: off every command's start-up,
+    # railcosim --help)
     from fmpy import read_model_description
-    from fmpy.validation import validate_fmu
+    from fmpy.validation import validate_fmu  # deferred: fmpy, as above
 
     verdict = Verdict(Path(path))
     if not Path(path).is_file():

@@ -92,6 +92,7 @@ def jitable(fn: Callable[..., Any]) -> Callable[..., Any]:
     """
     if _numba is None:
         return fn
+    # deferred: numba (optional: absent or RAILCOSIM_JIT=0)
     from numba.extending import register_jitable
 
     return register_jitable(fn)

@@ -25,6 +25,7 @@ build`` runs the same warm-up, so the FMUs it builds start warm on that machine.
 
 from __future__ import annotations
 
+import importlib
 import os
 import shutil
 import subprocess
@@ -173,8 +174,6 @@ def warm(package: str) -> int:
     :data:`READY`. One warm-up per package at a time (a lock file). Returns the
     exit code.
     """
-    import importlib
-
     pkg = importlib.import_module(package)
     state = importlib.import_module(f"{package}._kernel_cache")  # __main__ is a second copy
     home = state.HOME

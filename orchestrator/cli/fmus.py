@@ -29,7 +29,7 @@ def build(
     # which would add about 0.4 s (load 10) to every start-up, `railcosim --help` too
     from railcosim.fmus.buildtools import fmu_build
 
-    from ..cosim.fmu_unpack import remove_stale_unpacked
+    from ..cosim.fmu_unpack import remove_stale_unpacked  # deferred: as above
 
     try:
         output_dir(out, "--out")
@@ -73,7 +73,9 @@ def _check_wiring(scenario: Path | None) -> int:
     # deferred: the master's modules (as in build), off every start-up
     from ..cosim.fmu_instance import rows_of
     from ..cosim.interface_check import connections_made, fmu_file_problems
-    from ..cosim.system import default_system
+    from ..cosim.system import default_system  # deferred: as above
+
+    # deferred: as above
     from ..cosim.transfer_plan import algebraic_loops, describe_loop, feedthrough_of
     from ..study.runner import build_system  # deferred: scipy (via study.scenario)
     from ..study.scenario import load_scenario  # deferred: scipy (via fmus/wheelrail)

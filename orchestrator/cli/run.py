@@ -57,11 +57,11 @@ def _run(scenario_path: Path, sets: list[str], out: Path, engine: Engine | None,
     # deferred: numba and scipy (the FMU model modules the parameter tables import), fmpy
     # and numpy (the master's observers, the result files), which every command's
     # start-up would pay
-    from ..cosim.observers import Progress, ProgressLines
-    from ..exchange.ssp_run import load_ssp_run
-    from ..report.results import clear_results, write_results
-    from ..study.runner import run_scenario
-    from ..study.scenario import load_scenario
+    from ..cosim.observers import Progress, ProgressLines  # deferred: as above
+    from ..exchange.ssp_run import load_ssp_run  # deferred: as above
+    from ..report.results import clear_results, write_results  # deferred: as above
+    from ..study.runner import run_scenario  # deferred: as above
+    from ..study.scenario import load_scenario  # deferred: as above
 
     overrides = parse_sets(sets, "vehicle.speed='40 ft/s'")
     system = None

@@ -27,7 +27,7 @@ def export_ssp_cmd(
     # deferred: fmpy (exchange.ssp), scipy (study.runner, study.scenario: via fmus/wheelrail)
     from ..exchange.ssp import export_ssp, parameter_set_name, validate_ssp
     from ..study.runner import build_system
-    from ..study.scenario import load_scenario
+    from ..study.scenario import load_scenario  # deferred: as above
 
     overrides = parse_sets(set_)
     try:

@@ -21,6 +21,7 @@ import ctypes
 import os
 import re
 import shutil
+import zipfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,7 +70,7 @@ def fmi_function(fmu: Any, name: str) -> Callable[..., int]:
 
 def status_error(function: str, status: int) -> Exception:
     """What fmpy raises for FMI function ``function`` returning ``status`` above warning."""
-    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi1 import FMICallException  # deferred: fmpy, only when an FMU is run
 
     return FMICallException(function=function, status=status)
 
@@ -109,8 +110,7 @@ def rows_of(model_description: Any) -> dict[str, Row]:
 
 def _check_archive(path: Path, identifier: str, instance_name: str) -> None:
     """The FMU holds its Python sources and a binary for this platform, or a clear error."""
-    import zipfile
-
+    # deferred: fmpy, as in status_error
     from fmpy import platform, sharedLibraryExtension  # FMI 2.0 folder (linux64) and suffix
 
     with zipfile.ZipFile(path) as zf:
@@ -143,8 +143,8 @@ class FmuInstance:
 
     def __init__(self, path: Path, instance_name: str, *, unzip_dir: Path | None = None,
                  logger: Callable[[str], None] | None = None) -> None:
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
+        from fmpy import extract, read_model_description  # deferred: fmpy, as in status_error
+        from fmpy.fmi2 import FMU2Slave  # deferred: fmpy
 
         self.path = Path(path)
         self.name = instance_name
@@ -200,7 +200,7 @@ class FmuInstance:
     # ------------------------------------------------------------------ logging
     def _make_callbacks(self) -> Any:
         """FMI callbacks whose logger keeps the FMU's messages for error reports."""
-        from fmpy import fmi2
+        from fmpy import fmi2  # deferred: fmpy, as in status_error
 
         def log(_env: Any, instance: bytes, status: int, category: bytes,
                 message: bytes) -> None:
@@ -402,7 +402,7 @@ class ValueBlock:
     """
 
     def __init__(self, inst: FmuInstance, names: tuple[str, ...], kind: str) -> None:
-        from fmpy import fmi2
+        from fmpy import fmi2  # deferred: fmpy, as in status_error
 
         rows = [inst.row(n) for n in names]
         types = {r.type for r in rows}

@@ -93,8 +93,10 @@ def run(spec: dict, should_stop=None, on_time=None, every_s: float = 0.2) -> dic
     # deferred: libcosimpy, the optional package (railcosim[libcosim]) only this engine needs
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    # deferred: libcosimpy (optional extra)
     from libcosimpy.CosimManipulator import CosimManipulator
-    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimObserver import CosimObserver  # deferred: libcosimpy (optional extra)
 
     log_output_level(CosimLogLevel.ERROR)
     ex, index, _slaves = _execution(spec)

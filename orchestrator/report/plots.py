@@ -38,10 +38,10 @@ def second_axis(ax: Any, factor: float, label: str) -> Any:
 
 
 def _figure():
-    import matplotlib
+    import matplotlib  # deferred: matplotlib (only when plotting)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib (Agg chosen first)
 
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110)
     return plt, fig, ax

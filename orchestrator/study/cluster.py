@@ -12,6 +12,7 @@ runs next).
 
 from __future__ import annotations
 
+import logging
 import os
 from typing import Any
 
@@ -27,7 +28,7 @@ def default_workers() -> int:
 
 def connect(scheduler: str, timeout_s: float = CONNECT_TIMEOUT_S) -> Any:
     """A Client on the scheduler at ``scheduler``; :class:`ClusterError` if none answers."""
-    from distributed import Client
+    from distributed import Client  # deferred: dask/distributed (only a batch needs them)
 
     try:
         return Client(scheduler, timeout=timeout_s)
@@ -44,10 +45,8 @@ def connect(scheduler: str, timeout_s: float = CONNECT_TIMEOUT_S) -> Any:
 def make_client(workers: int | None = None, scheduler: str | None = None) -> tuple[Any, Any]:
     """``(client, cluster)``: a Client on ``scheduler`` (cluster None), or on a new
     LocalCluster of ``workers`` processes (default :func:`default_workers`)."""
-    import logging
-
-    import dask
-    from distributed import Client, LocalCluster
+    import dask  # deferred: dask/distributed (only a batch needs them)
+    from distributed import Client, LocalCluster  # deferred: dask/distributed
 
     if scheduler:
         return connect(scheduler), None

@@ -84,6 +84,8 @@ def tangent_system(sc: Scenario, use_scenario_track: bool = False,
     With ``use_scenario_track`` a curved layout is refused (the analysis linearises
     about centred running, which exists on tangent track only).
     """
+    # deferred: fmpy and the engines (study.runner); a Dask worker unpickling a stability
+    # task imports this module (via study.vehicle_overrides), the runner loads only when it runs
     from .runner import build_system
 
     if use_scenario_track and sc.track.layout != "tangent":
@@ -182,7 +184,7 @@ def write_outputs(run: StabilityRun, out: Path, plots: bool = True) -> list[Path
 
 
 def _plots(run: StabilityRun, out: Path) -> list[Path]:
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib (only when plotting)
 
     paths = []
     for fig, name in ((root_locus_figure(run), "root_locus.png"),
@@ -196,10 +198,10 @@ def _plots(run: StabilityRun, out: Path) -> list[Path]:
 def root_locus_figure(run: StabilityRun):  # noqa: ANN201 - a matplotlib Figure
     """Eigenvalues below 15 Hz per damper reading, coloured by speed (m/s, with the
     paper's mph on the colour bar's other side)."""
-    import matplotlib
+    import matplotlib  # deferred: matplotlib (only when plotting)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib (Agg chosen first)
 
     readings = list(run.scans)
     # constrained layout: the figure title, the two-line panel titles and the colour bar
@@ -231,10 +233,10 @@ def root_locus_figure(run: StabilityRun):  # noqa: ANN201 - a matplotlib Figure
 
 def growth_rate_figure(run: StabilityRun):  # noqa: ANN201 - a matplotlib Figure
     """Largest real part against speed, m/s with the paper's mph on the top axis."""
-    import matplotlib
+    import matplotlib  # deferred: matplotlib (only when plotting)
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib (Agg chosen first)
 
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=110, layout="constrained")
     for reading, sc in run.scans.items():

@@ -14,10 +14,10 @@ from .geometry import PairSetup, carrying, rolling_radius_difference
 def plot_table(table: ContactTable, setup: PairSetup, path: str | Path,
                shifts_mm: tuple[float, ...] = ()) -> Path:
     """Four panels: left wheel/rail with contact points, contact angles, dr, roll (PNG)."""
-    import matplotlib
+    import matplotlib  # deferred: matplotlib (only when plotting)
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib (Agg chosen first)
 
     path = Path(path)
     d = table.data
