@@ -33,7 +33,6 @@ from ..errors import CoSimulationError
 from .fmu_unpack import shared_unpack
 
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$")
-_CREATED = [0]  #: FMU instances created in this process
 _WARNING = 1  #: fmi2Warning: a status above it fails the call (as fmpy's wrapper has it)
 #: when not None, :func:`fmi_function` counts every call of the functions it binds
 #: (``benchmarks/bench_split.py`` sets it to count the FMI calls per step)
@@ -73,11 +72,6 @@ def status_error(function: str, status: int) -> Exception:
     from fmpy.fmi1 import FMICallException  # deferred: fmpy, only when an FMU is run
 
     return FMICallException(function=function, status=status)
-
-
-def count_instances(n: int) -> None:
-    """Count ``n`` FMU instances another host (libcosim in this process) created."""
-    _CREATED[0] += n
 
 
 @dataclass(frozen=True)
@@ -175,7 +169,6 @@ class FmuInstance:
         self._callbacks = self._make_callbacks()
         # this host reports the FMUs' error messages from their log: no stderr copy
         os.environ.setdefault("RAILCOSIM_FMU_STDERR", "0")
-        _CREATED[0] += 1
         try:
             self._fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
         except Exception as exc:

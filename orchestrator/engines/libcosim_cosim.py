@@ -25,7 +25,7 @@ import numpy as np
 from .. import interrupt
 from ..cosim.column_units import system_columns
 from ..cosim.execution import libcosim_seconds
-from ..cosim.fmu_instance import Row, count_instances, rows_of
+from ..cosim.fmu_instance import Row, rows_of
 from ..cosim.master import Master
 from ..cosim.statistics import ModeChange, Statistics
 from ..cosim.step_policies import (
@@ -126,7 +126,6 @@ def run_libcosim(spec: dict[str, Any], python: str | Path | None = None,
     """Run the driver in this process (``python=None``; ``on_time(t_s)``: libcosim's own
     time as it goes, see ``libcosim_driver.run``) or in another interpreter."""
     if python is None:
-        count_instances(len(spec.get("fmus", ())) or 3)  # pythonfmu FMUs in this process
         return libcosim_driver.run(spec, should_stop=interrupt.requested, on_time=on_time)
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
         spec_path, out_path = Path(tmp) / "spec.json", Path(tmp) / "out.npz"
