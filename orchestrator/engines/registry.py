@@ -13,7 +13,8 @@ from __future__ import annotations
 import importlib
 import importlib.util
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from types import MappingProxyType
 
 from ..errors import RailcosimError
@@ -33,18 +34,15 @@ class EngineEntry:
     extra: str | None = None
     #: progress comes as ``on_time(t_s)`` calls (the engine keeps its own time)
     reports_time: bool = False
-    _made: list[Engine] = field(default_factory=list, repr=False, compare=False)
 
-    @property
+    @cached_property
     def engine(self) -> Engine:
         """The engine, its module imported on first use: the registry is read by the
         CLI's start-up and the scenario schema, which must not pay for the engines'
         modules (the master with fmpy and numpy; numba and scipy behind the reference
         solver)."""
-        if not self._made:
-            module, cls = self.factory.split(":")
-            self._made.append(getattr(importlib.import_module(module, __package__), cls)())
-        return self._made[0]
+        module, cls = self.factory.split(":")
+        return getattr(importlib.import_module(module, __package__), cls)()
 
 
 #: The default engine of a run whose scenario names none.
